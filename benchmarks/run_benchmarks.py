@@ -558,30 +558,42 @@ def write_c_input(path: Path, inp: KernelInput) -> None:
     path.write_text("\n".join(lines) + "\n")
 
 
-C_BUILDS = {
+C_FLAGS = {  # build label -> gcc flags
     "same rounding as numba": ["-O3", "-march=native", "-ffp-contract=off"],
     "GCC default (FMA contraction)": ["-O3", "-march=native"],
 }
+#: The C rows: (loop structure passed to the program, build label).  The first row is the
+#: operation-for-operation twin of the numba kernel; the requirement compares numba with the
+#: fastest row that rounds like numba.
+C_RUNS = [
+    ("fused", "same rounding as numba"),
+    ("two-pass", "same rounding as numba"),
+    ("fused", "GCC default (FMA contraction)"),
+    ("two-pass", "GCC default (FMA contraction)"),
+]
+C_LOOPS = {
+    "fused": "fused loop, as numba",
+    "two-pass": "two-pass loop",
+}
 
 
-def run_c(exe: Path, input_file: Path) -> tuple[float, int, int, int, float]:
+def run_c(exe: Path, loop: str, input_file: Path) -> tuple[float, int, int, int, float]:
     """One run of the C twin: ``(seconds, status, samples, pairs, E_1 at the last sample)``."""
-    out = subprocess.run([str(exe), str(input_file), "1"], capture_output=True, text=True, check=True)
+    out = subprocess.run([str(exe), str(input_file), "1", loop], capture_output=True, text=True, check=True)
     sec, status, written, pairs, e1, _ = out.stdout.split()
     return float(sec), int(status), int(written), int(pairs), float(e1)
 
 
-def compile_c(tmp: Path) -> dict[str, object]:
-    """Every C build as a callable ``input_file -> run_c(...)``, compiled into ``tmp`` (empty without gcc)."""
+def compile_c(tmp: Path) -> dict[tuple[str, str], object]:
+    """Every C run of ``C_RUNS`` as a callable ``input_file -> run_c(...)``, compiled into ``tmp`` (empty without gcc)."""
     gcc = shutil.which("gcc")
     if gcc is None:
         return {}
-    builds = {}
-    for k, (label, flags) in enumerate(C_BUILDS.items()):
-        exe = tmp / f"fput_bm6_{k}"
-        subprocess.run([gcc, *flags, "-o", str(exe), str(C_SOURCE), "-lm"], check=True)
-        builds[label] = partial(run_c, exe)
-    return builds
+    exes = {}
+    for k, (label, flags) in enumerate(C_FLAGS.items()):
+        exes[label] = tmp / f"fput_bm6_{k}"
+        subprocess.run([gcc, *flags, "-o", str(exes[label]), str(C_SOURCE), "-lm"], check=True)
+    return {(loop, label): partial(run_c, exes[label], loop) for loop, label in C_RUNS}
 
 
 def kernel_row(label: str, build: str, seconds: float, e1: float, inp: KernelInput, pairs: int, t_nb: float) -> list:
@@ -605,8 +617,8 @@ def kernel_speed(cfg: Config) -> tuple[str, dict]:
         write_c_input(input_file, inp)
         runners = {"numba": lambda _file: run_numba_kernel(inp), **compile_c(Path(tmp))}
         runners["numba"](input_file)  # compile / load from the cache
-        log(f"(b) numba kernel and {len(runners) - 1} C builds, {inp.steps:,} steps, best of {cfg.kernel_repeats}")
-        best: dict[str, tuple] = {}
+        log(f"(b) numba kernel and {len(runners) - 1} C runs, {inp.steps:,} steps, best of {cfg.kernel_repeats}")
+        best: dict = {}
         for _ in range(cfg.kernel_repeats):  # interleaved, so that a change of machine load hits all alike
             for name, runner in runners.items():
                 best[name] = min(best.get(name, (math.inf,)), runner(input_file))
@@ -616,16 +628,19 @@ def kernel_speed(cfg: Config) -> tuple[str, dict]:
     for name, (_, status_c, _, pairs_c, _) in best.items():
         if (status_c, pairs_c) != (status, pairs):
             raise RuntimeError(f"C ({name}) and numba did different work: {pairs_c} vs {pairs} pairs")
-    label = "fpulib numba kernel (`_integrate_kernel`)"
+    label = "fpulib numba kernel (`_integrate_kernel`, fused loop)"
     rows = [[*kernel_row(label, f"numba {numba.__version__}", t_nb, e1_nb, inp, pairs, t_nb), "—"]]
-    for name, (t_c, _, _, _, e1_c) in best.items():
-        row = kernel_row(f"plain C, {name}", "gcc " + " ".join(C_BUILDS[name]), t_c, e1_c, inp, pairs, t_nb)
+    for (loop, build), (t_c, _, _, _, e1_c) in best.items():
+        row = kernel_row(f"plain C, {C_LOOPS[loop]}, {build}", "gcc " + " ".join(C_FLAGS[build]), t_c, e1_c, inp, pairs, t_nb)
         rows.append([*row, f"{abs(e1_c - e1_nb) / abs(e1_nb):.1e}"])
     if not best:
         rows.append(["plain C", "gcc not found", *["—"] * 6])
-    first = next(iter(C_BUILDS))
-    agree = abs(best[first][4] - e1_nb) / abs(e1_nb) if first in best else math.nan
-    ratio = t_nb / best[first][0] if first in best else math.nan
+    same = next(iter(C_FLAGS))
+    same_rounding = {key: val for key, val in best.items() if key[1] == same}
+    agree = max((abs(val[4] - e1_nb) / abs(e1_nb) for val in same_rounding.values()), default=math.nan)
+    fastest = min(same_rounding, key=lambda key: same_rounding[key][0]) if same_rounding else None
+    ratio = t_nb / same_rounding[fastest][0] if fastest else math.nan
+    fastest_any = min(best, key=lambda key: best[key][0]) if best else None
     headers = [
         "implementation",
         "build",
@@ -636,27 +651,37 @@ def kernel_speed(cfg: Config) -> tuple[str, dict]:
         "E_1 at the last sample",
         "rel. diff. to numba",
     ]
-    text = "\n".join(
-        [
-            f"## (b) Kernel speed: {DEFAULT_SCHEME}, dt {inp.h:g}, N = {inp.n}, homogeneous chain",
-            "",
-            f"{inp.steps:,} steps ({inp.steps * inp.h / recurrence_time(N, ALPHA):.2f} T_R) of the same merged interval "
-            f"program (`interval_program({DEFAULT_SCHEME}, {inp.steps_per_sample})`: {len(inp.program[1])} "
-            f"force evaluations per {inp.steps_per_sample} steps), sampled every {inp.steps_per_sample} steps with "
-            f"the on-the-fly projection onto {MODES} modes, in both implementations; only the integration loop is timed, "
-            f"best of {cfg.kernel_repeats} runs taken in turns (`time.perf_counter` around the numba call, "
-            "`CLOCK_MONOTONIC` in C).  "
-            f"The C twin is `benchmarks/c/fput_bm6.c`, compiled in this run.",
-            "",
-            table(headers, rows),
-            "",
-            f"C ({first}) and numba agree on E_1 to {agree:.1e} relative (required ≤ 1e-10)"
+    lines = [
+        f"## (b) Kernel speed: {DEFAULT_SCHEME}, dt {inp.h:g}, N = {inp.n}, homogeneous chain",
+        "",
+        f"{inp.steps:,} steps ({inp.steps * inp.h / recurrence_time(N, ALPHA):.2f} T_R) of the same merged interval "
+        f"program (`interval_program({DEFAULT_SCHEME}, {inp.steps_per_sample})`: {len(inp.program[1])} "
+        f"force evaluations per {inp.steps_per_sample} steps), sampled every {inp.steps_per_sample} steps with "
+        f"the on-the-fly projection onto {MODES} modes, in both implementations; only the integration loop is timed, "
+        f"best of {cfg.kernel_repeats} runs taken in turns (`time.perf_counter` around the numba call, "
+        "`CLOCK_MONOTONIC` in C).  "
+        "The C twin is `benchmarks/c/fput_bm6.c`, compiled in this run.  It is built in the kernel's own loop "
+        "structure (*fused*: kick, drift and the new bond force in one loop over the sites, the new position of "
+        "the left neighbour carried in a register) and in the *two-pass* structure (kick and drift, then a "
+        "separate loop over the bonds), because GCC does not vectorise the fused loop (`-fopt-info-vec-missed`: "
+        "“unsupported use in stmt” for the carried neighbour) while it does vectorise both loops of the "
+        "two-pass form; both forms give the same bits.  The requirement compares numba with the fastest C run "
+        "that rounds as numba does.",
+        "",
+        table(headers, rows),
+        "",
+    ]
+    if fastest:
+        lines.append(
+            f"The C runs that round as numba does agree with it on E_1 to {agree:.1e} relative (required ≤ 1e-10)"
             + (": they compute the same thing." if agree <= 1e-10 else ": **they do not compute the same thing**.")
-            if math.isfinite(agree)
-            else "No C compiler: the C rows are missing.",
-        ]
-    )
-    return text, {"numba_over_c": ratio, "agree": agree}
+            + f"  Numba ÷ fastest C of the same rounding ({C_LOOPS[fastest[0]]}): **{ratio:.2f}×**; "
+            f"numba ÷ fastest C of any build ({C_LOOPS[fastest_any[0]]}, {fastest_any[1]}): "
+            f"{t_nb / best[fastest_any][0]:.2f}×."
+        )
+    else:
+        lines.append("No C compiler: the C rows are missing.")
+    return "\n".join(lines), {"numba_over_c": ratio, "agree": agree}
 
 
 # ----------------------------------------------------------------------------- (c) ensemble and compile time
@@ -786,7 +811,7 @@ def summary(res: dict, quick: bool) -> str:
             f"{wp:.0f}×",
             lambda x: x >= 100,
         ),
-        row("numba kernel ÷ plain C, same scheme and algorithm (b)", "≤ 1.0×", nc, f"{nc:.2f}×", lambda x: x <= 1.0),
+        row("numba kernel ÷ fastest plain C of the same scheme and rounding (b)", "≤ 1.0×", nc, f"{nc:.2f}×", lambda x: x <= 1.0),
         row("C and numba agree on E_1, relative (b)", "≤ 1e-10", agree, f"{agree:.1e}", lambda x: x <= 1e-10),
         row(
             "ensemble of 100 draws, N = 64, 1.5 T_R, workers=2 (c)",

@@ -27,7 +27,10 @@ term needs none either (:func:`bond_forces_y_conservative`).
 
 Writing the force as a difference of per-bond quantities,
 ``F_i = g_i - g_{i-1}`` with ``g_j = (u_{j+1} - u_j) + α b_j (y_{j+1} - y_j)^2``,
-costs one pass over the N+1 bonds and one over the N sites.
+costs one pass over the N+1 bonds and one over the N sites.  The bond force
+itself is written once, in :func:`bond_force` (Hamiltonian variants) and
+:func:`bond_force_general`; the splitting kernel calls them inside its fused
+kick-drift loop (:func:`fpulib.integrators.splitting._integrate_kernel`).
 
 :func:`barrier_indicator` returns ``min_j α b_j (y_{j+1} - y_j)``.  When that value is
 below ``-1`` a bond has passed the barrier of the cubic potential
@@ -43,6 +46,8 @@ __all__ = [
     "acceleration",
     "acceleration_into",
     "barrier_indicator",
+    "bond_force",
+    "bond_force_general",
     "bond_forces_into",
     "bond_forces_y_conservative",
     "bond_forces_y_general",
@@ -68,30 +73,46 @@ def bond_forces_into(x, linear, nonlinear, bonds, alpha, g):
     g[n] = -linear[n - 1] * x[n - 1] + alpha * bonds[n] * dy * dy
 
 
-@nb.njit(cache=True, nogil=True, boundscheck=False)
-def bond_forces_y_conservative(y, bonds, alpha, g):
-    """``g_j = V_j'(y_{j+1} - y_j) = r + α b_j r^2`` in the coordinates ``y = m x`` when ``ℓ = m``.
+@nb.njit(cache=True, nogil=True, inline="always")
+def bond_force(r, alpha_b):
+    """``V_j'(r) = r + α b_j r^2``, the force of bond ``j`` at stretch ``r`` (``alpha_b = α b_j``).
 
-    The fast path of the integrators for the Hamiltonian variants (Eq. 1,
-    Eq. 2 with tolerance in both terms, Eq. 5 with tolerance in the nonlinear term only).
+    The one place where the integrators' Hamiltonian bond force is written out;
+    :func:`bond_forces_y_conservative` and the fused loops of
+    :mod:`fpulib.integrators.splitting` call it.
+    """
+    return r + alpha_b * r * r
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def bond_force_general(du, r, alpha_b):
+    """``g_j = (u_{j+1} - u_j) + α b_j r^2`` with ``du = u_{j+1} - u_j`` and ``r = y_{j+1} - y_j``."""
+    return du + alpha_b * r * r
+
+
+@nb.njit(cache=True, nogil=True, boundscheck=False)
+def bond_forces_y_conservative(y, alpha_bonds, g):
+    """``g_j = V_j'(y_{j+1} - y_j)`` (:func:`bond_force`) in the coordinates ``y = m x`` when ``ℓ = m``.
+
+    ``alpha_bonds`` holds ``α b_j`` for the N+1 bonds.  The fast path of the
+    integrators for the Hamiltonian variants (Eq. 1, Eq. 2 with tolerance in
+    both terms, Eq. 5 with tolerance in the nonlinear term only).
     """
     n = y.shape[0]
-    g[0] = y[0] + alpha * bonds[0] * y[0] * y[0]
+    g[0] = bond_force(y[0], alpha_bonds[0])  # the walls hold y = 0
     for j in range(1, n):
-        r = y[j] - y[j - 1]
-        g[j] = r + alpha * bonds[j] * r * r
-    g[n] = -y[n - 1] + alpha * bonds[n] * y[n - 1] * y[n - 1]
+        g[j] = bond_force(y[j] - y[j - 1], alpha_bonds[j])
+    g[n] = bond_force(-y[n - 1], alpha_bonds[n])
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
-def bond_forces_y_general(y, ratio, bonds, alpha, g):
-    """``g_j`` in the coordinates ``y = m x`` for any variant: ``u = (ℓ/m) y`` (``ratio = ℓ/m``)."""
+def bond_forces_y_general(y, ratio, alpha_bonds, g):
+    """``g_j`` (:func:`bond_force_general`) in the coordinates ``y = m x`` for any variant: ``u = (ℓ/m) y``."""
     n = y.shape[0]
-    g[0] = ratio[0] * y[0] + alpha * bonds[0] * y[0] * y[0]
+    g[0] = bond_force_general(ratio[0] * y[0], y[0], alpha_bonds[0])
     for j in range(1, n):
-        r = y[j] - y[j - 1]
-        g[j] = (ratio[j] * y[j] - ratio[j - 1] * y[j - 1]) + alpha * bonds[j] * r * r
-    g[n] = -ratio[n - 1] * y[n - 1] + alpha * bonds[n] * y[n - 1] * y[n - 1]
+        g[j] = bond_force_general(ratio[j] * y[j] - ratio[j - 1] * y[j - 1], y[j] - y[j - 1], alpha_bonds[j])
+    g[n] = bond_force_general(-ratio[n - 1] * y[n - 1], -y[n - 1], alpha_bonds[n])
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)

@@ -99,3 +99,53 @@ def test_loose_rk45_fakes_a_loss_of_recurrence(n64):
     assert 0.2 < f_loose < 0.45
     heating = F.harmonic_energy(loose.x[-1], loose.v[-1]) / F.harmonic_energy(loose.x[0], loose.v[0])
     assert heating > 2
+
+
+def _program_in_numpy(chain, scheme, steps, h, intervals):
+    """The interval program of ``scheme`` run step by step in plain NumPy, in ``x`` coordinates.
+
+    An independent check of the compiled kernel's fused kick-drift-force loop:
+    the acceleration is written out from the general chain of :mod:`fpulib.forces`
+    (Eq. 2 / Eq. 5) with NumPy slicing, and the kicks and drifts follow the
+    program one after the other, with a fresh force evaluation before every kick.
+    """
+    from fpulib.integrators.splitting import interval_program
+
+    lead, kicks, drifts, _check = interval_program(SCHEMES[scheme], steps)
+    lin, nl, bonds, alpha = chain.linear, chain.nonlinear, chain.bonds, chain.alpha
+
+    def accel(x):
+        u = np.concatenate(([0.0], lin * x, [0.0]))
+        y = np.concatenate(([0.0], nl * x, [0.0]))
+        g = np.diff(u) + alpha * bonds * np.diff(y) ** 2
+        return np.diff(g)
+
+    x, v = chain.x0.copy(), chain.v0.copy()
+    out = [x.copy()]
+    for _ in range(intervals):
+        x = x + lead * h * v
+        for b, a in zip(kicks, drifts, strict=True):
+            v = v + b * h * accel(x)
+            x = x + a * h * v
+        out.append(x.copy())
+    return np.array(out)
+
+
+@pytest.mark.parametrize("scheme", ["bm6", "aba864"])  # BAB (no leading drift) and ABA (leading drift)
+@pytest.mark.parametrize(
+    ("terms", "coupling"),
+    [("both", "symmetric"), ("linear", "symmetric"), ("nonlinear", "asymmetric"), ("both", "asymmetric")],
+)
+def test_fused_kernel_runs_the_interval_program_exactly(scheme, terms, coupling):
+    """The kernel (one fused pass per kick-drift pair) against the same program done naively in NumPy.
+
+    Both sides do the same arithmetic up to rounding order, so after 30 intervals of
+    8 steps they agree to rounding; a kernel that used a stale neighbour or a stale
+    force anywhere in the fused loop would differ at the size of a step's change, ~1e-2.
+    """
+    chain = F.tolerant_chain(17, 0.25, 10.0, terms=terms, coupling=coupling, seed=11)
+    h, steps, intervals = 0.5, 8, 30
+    res = F.simulate(chain, h * steps * intervals, h * steps, method=scheme, dt=h)
+    ref = _program_in_numpy(chain, scheme, steps, h, intervals)
+    assert res.x.shape == ref.shape
+    assert np.abs(res.x - ref).max() <= 1e-12 * np.abs(ref).max()

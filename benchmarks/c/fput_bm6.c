@@ -2,16 +2,23 @@
  * benchmarks/run_benchmarks.py (section b).
  *
  * It mirrors fpulib/integrators/splitting.py:_integrate_kernel on its conservative fast path
- * (fpulib/forces.py: bond_forces_y_conservative, barrier_indicator) operation for operation:
+ * (fpulib/forces.py: bond_force, barrier_indicator) operation for operation:
  *
  *   - the state is y = m x and w = m v (m = the per-site tolerances, "mass" below);
+ *   - the products ab_j = alpha b_j and km_{c,i} = (b_c h) m_i (one row per distinct kick
+ *     coefficient b_c) are tabled once, as the numba kernel does;
  *   - every sample interval runs the same merged interval program that fpulib's
  *     interval_program(scheme, steps) builds (Python writes it into the input file): a leading
- *     drift, then P pairs (kick b_p, drift a_p).  Per pair: one pass over the N+1 bonds,
- *         g_j = r + alpha b_j r^2,   r = y_{j+1} - y_j   (walls y_0 = y_{N+1} = 0),
- *     and one fused loop over the N sites,
- *         w_i += b_p h m_i (g_{i+1} - g_i);   y_i += a_p h w_i;
- *   - the barrier test min_j alpha b_j r_j < -1 in the pair that ends a step (once per step);
+ *     drift, then P pairs (kick b_p, drift a_p).  The bond forces
+ *         g_j = r + ab_j r^2,   r = y_{j+1} - y_j   (walls y_0 = y_{N+1} = 0)
+ *     of the current y are kept in g; a pair is one kick w_i += km_i (g_{i+1} - g_i), one drift
+ *     y_i += a_p h w_i and the new g.  Two loop structures are built from the same file:
+ *       KERNEL "fused" (what numba runs): one loop over the sites does the kick, the drift and the
+ *         force of the bond to the left of site i, carrying the new y of the left neighbour in a
+ *         register;
+ *       KERNEL "two-pass": one loop for the kick and drift, then one loop over the N+1 bonds.
+ *     Both compute every number with the same operations, so they give the same bits;
+ *   - the barrier test min_j ab_j r_j < -1 in the pair that ends a step (once per step);
  *   - at every sample: x = y/m, v = w/m, a finiteness check, the energies
  *     E_k = (Qdot_k^2 + omega_k^2 Q_k^2)/2 of the first M modes and the harmonic energy sum_k E_k.
  *
@@ -25,13 +32,14 @@
  *   mass[N]  bonds[N+1]  x0[N]  v0[N]
  *   proj[(N+1)*M]                     (row-major: rows 0..N-1 sine vectors of modes 1..M, row N omega_k^2)
  *
- * Usage:  fput_bm6 INPUT_FILE REPEATS
+ * Usage:  fput_bm6 INPUT_FILE REPEATS fused|two-pass
  * Output (one line): best_seconds status samples_written pairs_done E_1(last sample) sum_E(last sample)
  * Only the integration loop is timed (CLOCK_MONOTONIC); the state is reset before each repeat.
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 enum { STATUS_OK = 0, STATUS_BARRIER = 1, STATUS_NONFINITE = 2 };
@@ -84,16 +92,14 @@ static Problem read_input(const char *path) {
     return pb;
 }
 
-/* g_j = r + alpha b_j r^2 for the N+1 bonds, r = y_{j+1} - y_j with the walls at 0
- * (fpulib.forces.bond_forces_y_conservative). */
-static void bond_forces(int n, const double *restrict y, const double *restrict bonds, double alpha,
-                        double *restrict g) {
-    g[0] = y[0] + alpha * bonds[0] * y[0] * y[0];
-    for (int j = 1; j < n; j++) {
-        double r = y[j] - y[j - 1];
-        g[j] = r + alpha * bonds[j] * r * r;
-    }
-    g[n] = -y[n - 1] + alpha * bonds[n] * y[n - 1] * y[n - 1];
+/* V_j'(r) = r + ab_j r^2, the force of bond j at stretch r (fpulib.forces.bond_force). */
+static inline double bond_force(double r, double ab) { return r + ab * r * r; }
+
+/* g_j for the N+1 bonds of y, walls at 0 (fpulib.forces.bond_forces_y_conservative). */
+static void bond_forces(int n, const double *restrict y, const double *restrict ab, double *restrict g) {
+    g[0] = bond_force(y[0], ab[0]);
+    for (int j = 1; j < n; j++) g[j] = bond_force(y[j] - y[j - 1], ab[j]);
+    g[n] = bond_force(-y[n - 1], ab[n]);
 }
 
 /* min_j alpha b_j (y_{j+1} - y_j); -inf for a NaN state (fpulib.forces.barrier_indicator). */
@@ -111,23 +117,41 @@ static double barrier_indicator(int n, const double *restrict y, const double *r
 /* The kernel: advance (y, w) through n_samples - 1 intervals, writing E_1..E_M and sum_k E_k at
  * each sample s >= 1 into out_e[s*M + k] and out_total[s].  Returns the status; *written and
  * *done get the samples written and the pairs (force evaluations) done. */
-static int integrate(const Problem *pb, double *restrict y, double *restrict w, double *restrict g,
+static int integrate(const Problem *pb, int fused, const double *restrict ab, const double *restrict km,
+                     const int *restrict kick_row, double *restrict y, double *restrict w, double *restrict g,
                      double *restrict x, double *restrict v, double *restrict out_e, double *restrict out_total,
                      long *written, long *done) {
     const int n = pb->n, m = pb->m;
     const double *restrict mass = pb->mass, *restrict bonds = pb->bonds, *restrict proj = pb->proj;
     const double a0 = pb->lead * pb->h;
     *done = 0;
+    bond_forces(n, y, ab, g);
     for (long s = 1; s < pb->n_samples; s++) {
-        if (a0 != 0.0)
+        if (a0 != 0.0) {
             for (int i = 0; i < n; i++) y[i] += a0 * w[i];
+            bond_forces(n, y, ab, g);
+        }
         for (int p = 0; p < pb->pairs; p++) {
-            bond_forces(n, y, bonds, pb->alpha, g);
-            const double b = pb->kicks[p] * pb->h;
+            const double *restrict kick = km + (long)kick_row[p] * n;
             const double a = pb->drifts[p] * pb->h;
-            for (int i = 0; i < n; i++) { /* fused kick and drift */
-                w[i] += b * mass[i] * (g[i + 1] - g[i]);
-                y[i] += a * w[i];
+            if (a == 0.0) {
+                for (int i = 0; i < n; i++) w[i] += kick[i] * (g[i + 1] - g[i]);
+            } else if (fused) { /* kick, drift and the new bond force in one loop */
+                double left = 0.0;
+                for (int i = 0; i < n; i++) {
+                    w[i] += kick[i] * (g[i + 1] - g[i]);
+                    const double yi = y[i] + a * w[i];
+                    y[i] = yi;
+                    g[i] = bond_force(yi - left, ab[i]);
+                    left = yi;
+                }
+                g[n] = bond_force(-left, ab[n]);
+            } else { /* two passes: kick and drift, then the bonds */
+                for (int i = 0; i < n; i++) {
+                    w[i] += kick[i] * (g[i + 1] - g[i]);
+                    y[i] += a * w[i];
+                }
+                bond_forces(n, y, ab, g);
             }
             (*done)++;
             if (pb->check[p] && barrier_indicator(n, y, bonds, pb->alpha) < -1.0) {
@@ -164,12 +188,31 @@ static int integrate(const Problem *pb, double *restrict y, double *restrict w, 
 }
 
 int main(int argc, char **argv) {
-    if (argc != 3) { fprintf(stderr, "usage: %s INPUT_FILE REPEATS\n", argv[0]); return 2; }
+    if (argc != 4) { fprintf(stderr, "usage: %s INPUT_FILE REPEATS fused|two-pass\n", argv[0]); return 2; }
     Problem pb = read_input(argv[1]);
     int repeats = atoi(argv[2]);
+    int fused;
+    if (strcmp(argv[3], "fused") == 0) fused = 1;
+    else if (strcmp(argv[3], "two-pass") == 0) fused = 0;
+    else { fprintf(stderr, "unknown kernel '%s': fused or two-pass\n", argv[3]); return 2; }
     int n = pb.n;
     double *y = alloc(n), *w = alloc(n), *g = alloc(n + 1), *x = alloc(n), *v = alloc(n);
     double *out_e = alloc(pb.n_samples * (pb.m > 0 ? pb.m : 1)), *out_total = alloc(pb.n_samples);
+    /* the tables: ab_j = alpha b_j; km rows for the distinct kick coefficients, in order of appearance */
+    double *ab = alloc(n + 1);
+    for (int j = 0; j <= n; j++) ab[j] = pb.alpha * pb.bonds[j];
+    double *distinct = alloc(pb.pairs);
+    int *kick_row = malloc((size_t)pb.pairs * sizeof *kick_row);
+    int n_distinct = 0;
+    for (int p = 0; p < pb.pairs; p++) {
+        int c = 0;
+        while (c < n_distinct && distinct[c] != pb.kicks[p]) c++;
+        if (c == n_distinct) distinct[n_distinct++] = pb.kicks[p];
+        kick_row[p] = c;
+    }
+    double *km = alloc((long)n_distinct * n);
+    for (int c = 0; c < n_distinct; c++)
+        for (int i = 0; i < n; i++) km[(long)c * n + i] = distinct[c] * pb.h * pb.mass[i];
     double best = INFINITY;
     int status = STATUS_OK;
     long written = 0, done = 0;
@@ -177,7 +220,7 @@ int main(int argc, char **argv) {
         for (int i = 0; i < n; i++) { y[i] = pb.mass[i] * pb.x0[i]; w[i] = pb.mass[i] * pb.v0[i]; }
         struct timespec t0, t1;
         clock_gettime(CLOCK_MONOTONIC, &t0);
-        status = integrate(&pb, y, w, g, x, v, out_e, out_total, &written, &done);
+        status = integrate(&pb, fused, ab, km, kick_row, y, w, g, x, v, out_e, out_total, &written, &done);
         clock_gettime(CLOCK_MONOTONIC, &t1);
         double sec = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
         if (sec < best) best = sec;

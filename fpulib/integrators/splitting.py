@@ -41,7 +41,13 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ..forces import barrier_indicator, bond_forces_y_conservative, bond_forces_y_general
+from ..forces import (
+    barrier_indicator,
+    bond_force,
+    bond_force_general,
+    bond_forces_y_conservative,
+    bond_forces_y_general,
+)
 
 __all__ = ["DEFAULT_DT", "DEFAULT_SCHEME", "SCHEMES", "SplittingScheme", "integrate_splitting"]
 
@@ -174,14 +180,32 @@ def interval_program(scheme: SplittingScheme, steps: int) -> tuple[float, np.nda
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
+def _bond_forces(y, ratio, alpha_bonds, conservative, g):
+    """The bond forces ``g`` of ``y`` (:mod:`fpulib.forces`), the fast form when ``conservative``."""
+    if conservative:
+        bond_forces_y_conservative(y, alpha_bonds, g)
+    else:
+        bond_forces_y_general(y, ratio, alpha_bonds, g)
+
+
+@nb.njit(cache=True, nogil=True, boundscheck=False)
 def _integrate_kernel(
     y, w, mass, ratio, bonds, alpha, conservative, h, program, n_samples, out_x, out_v, proj, out_e, out_total
 ):
     """Advance ``(y, w) = (m x, m v)`` in place through ``n_samples - 1`` sample intervals.
 
     Each interval runs ``program = (lead, kicks, drifts, check)`` of
-    :func:`interval_program`: per pair one evaluation of the bond forces ``g``
-    and one fused loop ``w += b h m (g_{i+1} - g_i)``, ``y += a h w``.
+    :func:`interval_program`.  Invariant: ``g`` holds the bond forces of the
+    current ``y``.  Per pair one pass over the sites does the kick
+    ``w_i += b h m_i (g_{i+1} - g_i)``, the drift ``y_i += a h w_i`` and the new
+    force ``g_i`` of the bond to the left of site ``i`` (whose two ends are both
+    drifted by then: the new ``y`` of the left neighbour is carried in
+    ``left``).  Fusing the force pass into the drift loop, instead of a
+    second loop over the bonds, makes the kernel about 1.4 times faster
+    (``benchmarks/``); each ``g_i`` is computed with the same operations as in
+    :mod:`fpulib.forces`, so the numbers are bit-identical to the two-pass form.
+    The products ``α b_j`` and ``b h m_i`` (one row per distinct kick
+    coefficient ``b``) are tabled once, with the same roundings as in the loop.
     ``mass`` is ``m`` and ``ratio`` is ``ℓ/m`` (unused when ``conservative``).
 
     At each sample ``s >= 1`` the state ``x = y/m``, ``v = w/m`` is written into
@@ -190,32 +214,61 @@ def _integrate_kernel(
     ``proj[:N, k]`` is the sine vector of mode k+1 (so ``x @ proj[:N, k] = Q``)
     and ``proj[N, k]`` is its ``ω²``; then ``out_total[s]`` gets the harmonic
     energy ``Σ_k E_k = Σ v²/2 + Σ (x_{i+1} - x_i)²/2`` (walls at 0).  Returns
-    ``(status, samples_written, pairs_done)``.
+    ``(status, samples_written, pairs_done)``; ``pairs_done`` counts kicks,
+    each of which uses one evaluation of the force field.
     """
     lead, kicks, drifts, check = program
     n = y.shape[0]
     store_states = out_x.shape[0] > 0
     n_modes = out_e.shape[1]
     pairs = kicks.shape[0]
+    alpha_bonds = np.empty(n + 1)
+    for j in range(n + 1):
+        alpha_bonds[j] = alpha * bonds[j]
+    distinct = np.unique(kicks)
+    kick_row = np.searchsorted(distinct, kicks)
+    kick_mass = np.empty((distinct.shape[0], n))
+    for c in range(distinct.shape[0]):
+        for i in range(n):
+            kick_mass[c, i] = distinct[c] * h * mass[i]
     g = np.empty(n + 1)
     x = np.empty(n)
     v = np.empty(n)
     a0 = lead * h
     done = 0
+    _bond_forces(y, ratio, alpha_bonds, conservative, g)
     for s in range(1, n_samples):
         if a0 != 0.0:
             for i in range(n):
                 y[i] += a0 * w[i]
+            _bond_forces(y, ratio, alpha_bonds, conservative, g)
         for p in range(pairs):
-            if conservative:
-                bond_forces_y_conservative(y, bonds, alpha, g)
-            else:
-                bond_forces_y_general(y, ratio, bonds, alpha, g)
-            b = kicks[p] * h
+            kick = kick_mass[kick_row[p]]
             a = drifts[p] * h
-            for i in range(n):
-                w[i] += b * mass[i] * (g[i + 1] - g[i])
-                y[i] += a * w[i]
+            if a == 0.0:
+                for i in range(n):
+                    w[i] += kick[i] * (g[i + 1] - g[i])
+            elif conservative:
+                left = 0.0  # the wall
+                for i in range(n):
+                    w[i] += kick[i] * (g[i + 1] - g[i])
+                    yi = y[i] + a * w[i]
+                    y[i] = yi
+                    g[i] = bond_force(yi - left, alpha_bonds[i])
+                    left = yi
+                g[n] = bond_force(-left, alpha_bonds[n])
+            else:
+                left = 0.0
+                u_left = 0.0
+                for i in range(n):
+                    w[i] += kick[i] * (g[i + 1] - g[i])
+                    yi = y[i] + a * w[i]
+                    y[i] = yi
+                    u = ratio[i] * yi
+                    g[i] = bond_force_general(u - u_left, yi - left, alpha_bonds[i])
+                    left = yi
+                    u_left = u
+                g[n] = bond_force_general(-u_left, -left, alpha_bonds[n])
             done += 1
             if check[p] and barrier_indicator(y, bonds, alpha) < -1.0:
                 return STATUS_BARRIER, s, done
