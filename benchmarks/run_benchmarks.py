@@ -50,6 +50,7 @@ MODES = 4  # E_1..E_4: what the error metric, the ensembles and the widgets look
 SCIPY_DEFAULT_RTOL, SCIPY_DEFAULT_ATOL = 1e-3, 1e-6
 REFERENCE = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-14}
 ONCE_ABOVE = 2.0  # seconds: runs shorter than this are timed best of 3, longer ones once
+ENSEMBLE_REPEATS = 3  # (c): every ensemble is timed this many times (best and slowest reported)
 PROBE_FRACTION = 0.02  # share of the window a SciPy run is first probed on, to project its cost
 PIECES = 4  # windows of a probed / extrapolated SciPy run, spread over the run
 
@@ -729,10 +730,20 @@ def ensemble_speed(cfg: Config) -> tuple[str, dict]:
         result = ensemble(setting, draws=cfg.draws, seed=0, progress=False, workers=workers)
         return time.process_time() - cpu, result
 
-    runs = {}  # workers -> (seconds, timing runs, (CPU seconds, result))
+    runs = {}  # workers -> (best seconds, timing runs, (CPU seconds, result) of the best run)
+    slowest = {}  # workers -> seconds of the slowest run
     for workers in (2, 1):
-        log(f"(c) ensemble, {cfg.draws} draws, workers={workers}")
-        runs[workers] = timed(partial(run, workers))
+        log(f"(c) ensemble, {cfg.draws} draws, workers={workers}, {ENSEMBLE_REPEATS} runs")
+        times = []
+
+        def one(workers=workers, times=times):
+            start = time.perf_counter()
+            out = run(workers)
+            times.append(time.perf_counter() - start)
+            return out
+
+        runs[workers] = timed(one, repeats=ENSEMBLE_REPEATS, once_above=math.inf)
+        slowest[workers] = max(times)
     a, b = runs[2][2][1], runs[1][2][1]
     identical = np.array_equal(a.R, b.R, equal_nan=True) and np.array_equal(a.energies, b.energies, equal_nan=True)
     counts = {c: int(np.sum(a.labels == c)) for c in ("recurrence", "weak", "broken", "diverged")}
@@ -744,6 +755,7 @@ def ensemble_speed(cfg: Config) -> tuple[str, dict]:
         [
             f"ensemble, {cfg.draws} draws, workers={w}",
             fmt_s(seconds) + ("" if n_runs == 1 else f" (best of {n_runs})"),
+            fmt_s(slowest[w]),
             fmt_s(seconds * 100 / cfg.draws),
             fmt_s(seconds / cfg.draws),
             f"{cpu / seconds:.2f}",
@@ -763,10 +775,11 @@ def ensemble_speed(cfg: Config) -> tuple[str, dict]:
             "Default run length 1.5 T_R, sampling T_1/8, bm6 dt 0.5, 4 modes kept.  Timed with the kernel compiled "
             "and T_R cached (both are one-off costs per process, listed below).",
             "",
-            table(["run", "wall time", "per 100 draws", "per draw", "CPU time ÷ wall time"], rows),
+            table(["run", "wall time", "slowest run", "per 100 draws", "per draw", "CPU time ÷ wall time"], rows),
             "",
-            f"Parallel speed-up with 2 workers: {runs[1][0] / runs[2][0]:.2f}× (CPU ÷ wall near 2 means both cores "
-            "were ours; less means other processes took them).  Results identical for workers=1 "
+            f"Parallel speed-up with 2 workers: {runs[1][0] / runs[2][0]:.2f}× (best runs).  CPU ÷ wall below 2 "
+            "means other processes of this machine took a core; on a virtual machine a busy host can slow the "
+            "runs without showing there, which the slowest run shows.  Results identical for workers=1 "
             f"and 2: {'yes' if identical else '**no**'}.  Classes: {counts}.",
             "",
             table(["one-off cost", "time"], once),

@@ -179,6 +179,30 @@ def interval_program(scheme: SplittingScheme, steps: int) -> tuple[float, np.nda
     return lead, np.array(kicks), np.array(drifts), np.array(check, dtype=np.bool_)
 
 
+#: Padding, in doubles, on both sides of every array the kernel touches in its inner loops: 128
+#: bytes, two cache lines.  The ensemble runs draws in threads of one process; without it a
+#: thread's state could share a cache line with another thread's data (NumPy hands small freed
+#: blocks from one thread to another), and every write would then evict the line from the other
+#: core ("false sharing").  Measured while this was written (the 100-draw ensemble of
+#: ``benchmarks/``, section c, on 2 threads): 17 runs without the padding took 3.7 to 12.1 s
+#: (the first run in a process was the slowest), 18 runs with it 3.6 to 4.0 s.
+_PAD = 16
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _private(n, dtype):
+    """A zeroed array of ``n`` items with no other data within ``_PAD`` items of it."""
+    return np.zeros(n + 2 * _PAD, dtype)[_PAD : _PAD + n]
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _private_copy(a):
+    """A copy of the 1-d array ``a`` in memory of its own (:func:`_private`)."""
+    out = _private(a.shape[0], a.dtype)
+    out[:] = a
+    return out
+
+
 @nb.njit(cache=True, nogil=True, boundscheck=False)
 def _bond_forces(y, ratio, alpha_bonds, conservative, g):
     """The bond forces ``g`` of ``y`` (:mod:`fpulib.forces`), the fast form when ``conservative``."""
@@ -190,9 +214,12 @@ def _bond_forces(y, ratio, alpha_bonds, conservative, g):
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
 def _integrate_kernel(
-    y, w, mass, ratio, bonds, alpha, conservative, h, program, n_samples, out_x, out_v, proj, out_e, out_total
+    y0, w0, mass, ratio, bonds, alpha, conservative, h, program, n_samples, out_x, out_v, proj, out_e, out_total
 ):
-    """Advance ``(y, w) = (m x, m v)`` in place through ``n_samples - 1`` sample intervals.
+    """Advance ``(y, w) = (m x, m v)`` from ``(y0, w0)`` through ``n_samples - 1`` sample intervals.
+
+    The kernel works on private, padded copies (:data:`_PAD`) of everything its
+    inner loops read or write; ``y0`` and ``w0`` are not modified.
 
     Each interval runs ``program = (lead, kicks, drifts, check)`` of
     :func:`interval_program`.  Invariant: ``g`` holds the bond forces of the
@@ -218,22 +245,28 @@ def _integrate_kernel(
     each of which uses one evaluation of the force field.
     """
     lead, kicks, drifts, check = program
-    n = y.shape[0]
+    n = y0.shape[0]
     store_states = out_x.shape[0] > 0
     n_modes = out_e.shape[1]
     pairs = kicks.shape[0]
-    alpha_bonds = np.empty(n + 1)
+    y = _private_copy(y0)
+    w = _private_copy(w0)
+    ratio = _private_copy(ratio)
+    bonds = _private_copy(bonds)
+    drifts = _private_copy(drifts)
+    check = _private_copy(check)
+    alpha_bonds = _private(n + 1, np.float64)
     for j in range(n + 1):
         alpha_bonds[j] = alpha * bonds[j]
     distinct = np.unique(kicks)
-    kick_row = np.searchsorted(distinct, kicks)
-    kick_mass = np.empty((distinct.shape[0], n))
+    kick_row = _private_copy(np.searchsorted(distinct, kicks))
+    kick_mass = _private(distinct.shape[0] * n, np.float64).reshape((distinct.shape[0], n))
     for c in range(distinct.shape[0]):
         for i in range(n):
             kick_mass[c, i] = distinct[c] * h * mass[i]
-    g = np.empty(n + 1)
-    x = np.empty(n)
-    v = np.empty(n)
+    g = _private(n + 1, np.float64)
+    x = _private(n, np.float64)
+    v = _private(n, np.float64)
     a0 = lead * h
     done = 0
     _bond_forces(y, ratio, alpha_bonds, conservative, g)
