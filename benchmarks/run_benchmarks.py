@@ -35,6 +35,7 @@ import scipy
 
 import fpulib as F
 from fpulib.ensemble import Setting, ensemble
+from fpulib.fidelity import machine
 from fpulib.forces import acceleration_into
 from fpulib.integrators.splitting import DEFAULT_DT, DEFAULT_SCHEME, SCHEMES, _integrate_kernel, interval_program
 from fpulib.modes import mode_frequencies, mode_matrix
@@ -149,16 +150,6 @@ def fmt_x(ratio: float) -> str:
     return f"{ratio:.0f}×" if ratio >= 10 else f"{ratio:.2f}×"
 
 
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def command_output(args: list[str]) -> str:
     try:
         return subprocess.run(args, capture_output=True, text=True, check=True, cwd=ROOT).stdout.strip()
@@ -179,7 +170,7 @@ def header(cfg: Config, argv: list[str]) -> str:
         "",
         f"- date: {datetime.datetime.now().astimezone().isoformat(timespec='seconds')}",
         f"- command: `{' '.join([python, script, *argv])}` (from the repository root)",
-        f"- CPU: {cpu_model()}, {os.cpu_count()} logical cores; load average (1, 5, 15 min) at start: {load}",
+        f"- CPU: {machine()}; load average (1, 5, 15 min) at start: {load}",
         f"- Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
         f"scipy {scipy.__version__}, fpulib {F.__version__} (git {revision})",
         f"- C compiler: {command_output(['gcc', '--version']).splitlines()[0]}",

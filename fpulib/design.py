@@ -59,7 +59,7 @@ import numpy as np
 
 from ._validate import check_choice, check_int, check_real
 from .ensemble import EnsembleResult, Setting
-from .recurrence import EXCHANGE_THRESHOLD, RECURRENCE_THRESHOLD, binomial_interval
+from .recurrence import EXCHANGE_THRESHOLD, RECURRENCE_THRESHOLD, binomial_interval, classify
 
 __all__ = [
     "COUPLINGS",
@@ -128,16 +128,17 @@ def grid_plan(coupling: str, *, alpha: float = 0.25) -> list[tuple[Setting, int]
 
 
 def success(R, depth, diverged, threshold: float = RECURRENCE_THRESHOLD) -> np.ndarray:
-    """Whether each draw keeps recurrence: not diverged, depth ≤ EXCHANGE_THRESHOLD and R ≥ ``threshold``.
+    """Whether each draw keeps recurrence: :func:`fpulib.recurrence.classify` calls it "recurrence".
 
-    NaN entries (missing draws) count as no success.
+    That is: not diverged, depth ≤ EXCHANGE_THRESHOLD and R ≥ ``threshold``.  The arrays
+    broadcast; NaN entries (missing draws) count as no success.
     """
     threshold = check_real("threshold", threshold, minimum=0.0, maximum=1.0)
-    R = np.asarray(R, dtype=float)
-    depth = np.asarray(depth, dtype=float)
-    diverged = np.asarray(diverged, dtype=bool)
-    with np.errstate(invalid="ignore"):
-        return (~diverged) & (depth <= EXCHANGE_THRESHOLD) & (R >= threshold)
+    R, depth, diverged = np.broadcast_arrays(
+        np.asarray(R, dtype=float), np.asarray(depth, dtype=float), np.asarray(diverged, dtype=bool)
+    )
+    labels = [classify(r, d, v, recurrence=threshold) for r, d, v in zip(R.flat, depth.flat, diverged.flat, strict=True)]
+    return (np.array(labels, dtype=object) == "recurrence").reshape(R.shape).astype(bool)
 
 
 @dataclass(frozen=True, eq=False)
@@ -744,15 +745,10 @@ def plot_heatmap(ax, grid: DesignGrid, values, *, title: str, label: str, fmt: s
     return mesh
 
 
-def size_colours(sizes):
-    """Ordered (viridis) colours for ordered sizes, as in the array-size chapter."""
-    import matplotlib.pyplot as plt
-
-    return plt.cm.viridis(np.linspace(0.0, 0.85, len(sizes)))
-
-
 def plot_fraction_curves(ax, grid: DesignGrid, levels: LevelResult, *, title: str):
     """Recurrence fraction per cell (95 % Clopper–Pearson bars) and each size's fitted logistic curve."""
+    from .plot import size_colours  # matplotlib only when plotting
+
     k, n = grid.counts(levels.threshold)
     tau = np.geomspace(grid.percents[0] / 1.5, grid.percents[-1] * 1.2, 200)
     for s, (size, colour) in enumerate(zip(grid.sizes, size_colours(grid.sizes), strict=True)):
@@ -805,6 +801,8 @@ def fit_coverage(grid: DesignGrid, levels: LevelResult, confidence: float = 0.95
 def plot_r_bands(ax, grid: DesignGrid, quantiles, *, title: str):
     """Median R (points) and its 10–90 % band against tolerance, one colour per size; ``quantiles`` from
     :meth:`DesignGrid.r_quantiles` with ``(0.1, 0.5, 0.9)``."""
+    from .plot import size_colours  # matplotlib only when plotting
+
     q10, q50, q90 = quantiles
     for s, (n, colour) in enumerate(zip(grid.sizes, size_colours(grid.sizes), strict=True)):
         have = grid.draws[s] > 0

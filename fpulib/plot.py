@@ -30,6 +30,7 @@ __all__ = [
     "plot_class_fractions",
     "plot_draw",
     "plot_mode_energies",
+    "size_colours",
     "use_book_style",
 ]
 
@@ -43,6 +44,11 @@ CLASS_COLOURS = {
     "no exchange": "#56B4E9",
     "diverged": "#000000",
 }
+
+
+def size_colours(sizes) -> np.ndarray:
+    """Ordered (viridis) colours for ordered array sizes, one RGBA row per size (chapters 4 and 9)."""
+    return plt.cm.viridis(np.linspace(0.0, 0.85, len(sizes)))
 
 
 def use_book_style() -> None:
