@@ -258,8 +258,19 @@ def _integrate_kernel(
     alpha_bonds = _private(n + 1, np.float64)
     for j in range(n + 1):
         alpha_bonds[j] = alpha * bonds[j]
-    distinct = np.unique(kicks)
-    kick_row = _private_copy(np.searchsorted(distinct, kicks))
+    # the distinct kick coefficients in order of appearance (a scan: np.unique would add 2 s of compile time)
+    distinct = np.empty(pairs)
+    kick_row = _private(pairs, np.int64)
+    n_distinct = 0
+    for p in range(pairs):
+        c = 0
+        while c < n_distinct and distinct[c] != kicks[p]:
+            c += 1
+        if c == n_distinct:
+            distinct[c] = kicks[p]
+            n_distinct += 1
+        kick_row[p] = c
+    distinct = distinct[:n_distinct]
     kick_mass = _private(distinct.shape[0] * n, np.float64).reshape((distinct.shape[0], n))
     for c in range(distinct.shape[0]):
         for i in range(n):
