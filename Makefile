@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 NOTEBOOKS := $(wildcard book/*.ipynb)
 
-.PHONY: setup vendor book test lint unit notebooks browser clean
+.PHONY: setup vendor book test lint unit notebooks browser clean clean-numba
 
 $(VENV)/.installed: requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -47,3 +47,7 @@ test: lint unit book notebooks browser
 
 clean:
 	rm -rf _build
+
+# numba keys its disk cache on each function's own file only: run this after editing fpulib/forces.py
+clean-numba:
+	find fpulib \( -name '*.nbi' -o -name '*.nbc' \) -delete
