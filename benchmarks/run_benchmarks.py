@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/run_benchmarks.py           # full run, 6-7 min on 2 cores, writes benchmarks/results.md
+    .venv/bin/python benchmarks/run_benchmarks.py           # full run, ~5 min on 2 cores, writes benchmarks/results.md
     .venv/bin/python benchmarks/run_benchmarks.py --quick   # smoke test, < 1 min, prints only
 
 Sections: (a) work–precision of every integrator on the paper's N = 64 chain over 1.2 T_R
