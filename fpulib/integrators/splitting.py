@@ -184,8 +184,8 @@ def interval_program(scheme: SplittingScheme, steps: int) -> tuple[float, np.nda
 #: thread's state could share a cache line with another thread's data (NumPy hands small freed
 #: blocks from one thread to another), and every write would then evict the line from the other
 #: core ("false sharing").  Measured while this was written (the 100-draw ensemble of
-#: ``benchmarks/``, section c, on 2 threads): 17 runs without the padding took 3.7 to 12.1 s
-#: (the first run in a process was the slowest), 18 runs with it 3.6 to 4.0 s.
+#: ``benchmarks/``, section c, on 2 threads): 35 runs without the padding took 3.7 to 12.1 s
+#: (the first run in a process was often the slowest), 18 runs with it 3.6 to 4.0 s.
 _PAD = 16
 
 
