@@ -550,19 +550,15 @@ def write_c_input(path: Path, inp: KernelInput) -> None:
     path.write_text("\n".join(lines) + "\n")
 
 
+SAME_ROUNDING, FMA = "same rounding as numba", "GCC default (FMA contraction)"
 C_FLAGS = {  # build label -> gcc flags
-    "same rounding as numba": ["-O3", "-march=native", "-ffp-contract=off"],
-    "GCC default (FMA contraction)": ["-O3", "-march=native"],
+    SAME_ROUNDING: ["-O3", "-march=native", "-ffp-contract=off"],
+    FMA: ["-O3", "-march=native"],
 }
 #: The C rows: (loop structure passed to the program, build label).  The first row is the
 #: operation-for-operation twin of the numba kernel; the requirement compares numba with the
 #: fastest row that rounds like numba.
-C_RUNS = [
-    ("fused", "same rounding as numba"),
-    ("two-pass", "same rounding as numba"),
-    ("fused", "GCC default (FMA contraction)"),
-    ("two-pass", "GCC default (FMA contraction)"),
-]
+C_RUNS = [("fused", SAME_ROUNDING), ("two-pass", SAME_ROUNDING), ("fused", FMA), ("two-pass", FMA)]
 C_LOOPS = {
     "fused": "fused loop, as numba",
     "two-pass": "two-pass loop",
@@ -627,8 +623,7 @@ def kernel_speed(cfg: Config) -> tuple[str, dict]:
         rows.append([*row, f"{abs(e1_c - e1_nb) / abs(e1_nb):.1e}"])
     if not best:
         rows.append(["plain C", "gcc not found", *["—"] * 6])
-    same = next(iter(C_FLAGS))
-    same_rounding = {key: val for key, val in best.items() if key[1] == same}
+    same_rounding = {key: val for key, val in best.items() if key[1] == SAME_ROUNDING}
     agree = max((abs(val[4] - e1_nb) / abs(e1_nb) for val in same_rounding.values()), default=math.nan)
     fastest = min(same_rounding, key=lambda key: same_rounding[key][0]) if same_rounding else None
     ratio = t_nb / same_rounding[fastest][0] if fastest else math.nan
@@ -725,15 +720,13 @@ def ensemble_speed(cfg: Config) -> tuple[str, dict]:
     slowest = {}  # workers -> seconds of the slowest run
     for workers in (2, 1):
         log(f"(c) ensemble, {cfg.draws} draws, workers={workers}, {ENSEMBLE_REPEATS} runs")
-        times = []
-
-        def one(workers=workers, times=times):
+        times, outs = [], []
+        for _ in range(ENSEMBLE_REPEATS):
             start = time.perf_counter()
-            out = run(workers)
+            outs.append(run(workers))
             times.append(time.perf_counter() - start)
-            return out
-
-        runs[workers] = timed(one, repeats=ENSEMBLE_REPEATS, once_above=math.inf)
+        best = int(np.argmin(times))
+        runs[workers] = (times[best], ENSEMBLE_REPEATS, outs[best])
         slowest[workers] = max(times)
     a, b = runs[2][2][1], runs[1][2][1]
     identical = np.array_equal(a.R, b.R, equal_nan=True) and np.array_equal(a.energies, b.energies, equal_nan=True)

@@ -137,8 +137,9 @@ def success(R, depth, diverged, threshold: float = RECURRENCE_THRESHOLD) -> np.n
     R, depth, diverged = np.broadcast_arrays(
         np.asarray(R, dtype=float), np.asarray(depth, dtype=float), np.asarray(diverged, dtype=bool)
     )
-    labels = [classify(r, d, v, recurrence=threshold) for r, d, v in zip(R.flat, depth.flat, diverged.flat, strict=True)]
-    return (np.array(labels, dtype=object) == "recurrence").reshape(R.shape).astype(bool)
+    cells = zip(R.flat, depth.flat, diverged.flat, strict=True)
+    ok = [classify(r, d, v, recurrence=threshold) == "recurrence" for r, d, v in cells]
+    return np.array(ok, dtype=bool).reshape(R.shape)
 
 
 @dataclass(frozen=True, eq=False)

@@ -63,14 +63,12 @@ def bond_forces_into(x, linear, nonlinear, bonds, alpha, g):
     """
     n = x.shape[0]
     # bond j joins site j-1 and site j (0-based sites; the walls at -1 and n hold 0)
-    dy = nonlinear[0] * x[0]
-    g[0] = linear[0] * x[0] + alpha * bonds[0] * dy * dy
+    g[0] = bond_force_general(linear[0] * x[0], nonlinear[0] * x[0], alpha * bonds[0])
     for j in range(1, n):
         du = linear[j] * x[j] - linear[j - 1] * x[j - 1]
         dy = nonlinear[j] * x[j] - nonlinear[j - 1] * x[j - 1]
-        g[j] = du + alpha * bonds[j] * dy * dy
-    dy = -nonlinear[n - 1] * x[n - 1]
-    g[n] = -linear[n - 1] * x[n - 1] + alpha * bonds[n] * dy * dy
+        g[j] = bond_force_general(du, dy, alpha * bonds[j])
+    g[n] = bond_force_general(-linear[n - 1] * x[n - 1], -nonlinear[n - 1] * x[n - 1], alpha * bonds[n])
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -128,16 +126,16 @@ def acceleration_into(x, linear, nonlinear, bonds, alpha, out, g):
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
-def barrier_indicator(y, bonds, alpha):
-    """``min_j α b_j (y_{j+1} - y_j)`` for ``y = m x``: below -1 a bond is past the cubic barrier.
+def barrier_indicator(y, alpha_bonds):
+    """``min_j α b_j (y_{j+1} - y_j)`` for ``y = m x`` (``alpha_bonds`` holds ``α b_j``): below -1 a bond is past the cubic barrier.
 
     A non-finite state returns ``-inf`` (reported as diverged).
     """
     n = y.shape[0]
-    worst = alpha * bonds[0] * y[0]
+    worst = alpha_bonds[0] * y[0]
     for j in range(1, n):
-        worst = min(worst, alpha * bonds[j] * (y[j] - y[j - 1]))
-    worst = min(worst, -alpha * bonds[n] * y[n - 1])
+        worst = min(worst, alpha_bonds[j] * (y[j] - y[j - 1]))
+    worst = min(worst, -alpha_bonds[n] * y[n - 1])
     if worst != worst:
         return -np.inf
     return worst

@@ -102,14 +102,14 @@ static void bond_forces(int n, const double *restrict y, const double *restrict 
     g[n] = bond_force(-y[n - 1], ab[n]);
 }
 
-/* min_j alpha b_j (y_{j+1} - y_j); -inf for a NaN state (fpulib.forces.barrier_indicator). */
-static double barrier_indicator(int n, const double *restrict y, const double *restrict bonds, double alpha) {
-    double worst = alpha * bonds[0] * y[0];
+/* min_j ab_j (y_{j+1} - y_j); -inf for a NaN state (fpulib.forces.barrier_indicator). */
+static double barrier_indicator(int n, const double *restrict y, const double *restrict ab) {
+    double worst = ab[0] * y[0];
     for (int j = 1; j < n; j++) {
-        double s = alpha * bonds[j] * (y[j] - y[j - 1]);
+        double s = ab[j] * (y[j] - y[j - 1]);
         worst = s < worst ? s : worst;
     }
-    double s = -alpha * bonds[n] * y[n - 1];
+    double s = -ab[n] * y[n - 1];
     worst = s < worst ? s : worst;
     return worst != worst ? -INFINITY : worst;
 }
@@ -122,7 +122,7 @@ static int integrate(const Problem *pb, int fused, const double *restrict ab, co
                      double *restrict x, double *restrict v, double *restrict out_e, double *restrict out_total,
                      long *written, long *done) {
     const int n = pb->n, m = pb->m;
-    const double *restrict mass = pb->mass, *restrict bonds = pb->bonds, *restrict proj = pb->proj;
+    const double *restrict mass = pb->mass, *restrict proj = pb->proj;
     const double a0 = pb->lead * pb->h;
     *done = 0;
     bond_forces(n, y, ab, g);
@@ -154,7 +154,7 @@ static int integrate(const Problem *pb, int fused, const double *restrict ab, co
                 bond_forces(n, y, ab, g);
             }
             (*done)++;
-            if (pb->check[p] && barrier_indicator(n, y, bonds, pb->alpha) < -1.0) {
+            if (pb->check[p] && barrier_indicator(n, y, ab) < -1.0) {
                 *written = s;
                 return STATUS_BARRIER;
             }

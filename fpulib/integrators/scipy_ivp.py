@@ -33,6 +33,7 @@ def integrate_scipy(chain, times: np.ndarray, method: str, rtol: float, atol: fl
     nl = np.ascontiguousarray(chain.nonlinear)
     bonds = np.ascontiguousarray(chain.bonds)
     alpha = float(chain.alpha)
+    alpha_bonds = alpha * bonds  # α b_j, as the barrier test takes it
     acc = np.empty(n)
     scratch = np.empty(n + 1)
 
@@ -44,7 +45,7 @@ def integrate_scipy(chain, times: np.ndarray, method: str, rtol: float, atol: fl
     def barrier(_t, y):
         # min_j α b_j Δy_j + 1 crosses zero when a bond reaches the barrier
         x = np.ascontiguousarray(y[:n])
-        return barrier_indicator(x * nl, bonds, alpha) + 1.0
+        return barrier_indicator(x * nl, alpha_bonds) + 1.0
 
     barrier.terminal = True
     barrier.direction = -1

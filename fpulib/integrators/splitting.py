@@ -252,7 +252,6 @@ def _integrate_kernel(
     y = _private_copy(y0)
     w = _private_copy(w0)
     ratio = _private_copy(ratio)
-    bonds = _private_copy(bonds)
     drifts = _private_copy(drifts)
     check = _private_copy(check)
     alpha_bonds = _private(n + 1, np.float64)
@@ -314,7 +313,7 @@ def _integrate_kernel(
                     u_left = u
                 g[n] = bond_force_general(-u_left, -left, alpha_bonds[n])
             done += 1
-            if check[p] and barrier_indicator(y, bonds, alpha) < -1.0:
+            if check[p] and barrier_indicator(y, alpha_bonds) < -1.0:
                 return STATUS_BARRIER, s, done
         for i in range(n):
             x[i] = y[i] / mass[i]
