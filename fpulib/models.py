@@ -53,11 +53,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import check_array, check_choice, check_int, check_real
+from ._validate import MAX_N, check_array, check_choice, check_int, check_n, check_real, check_real_array
 from .tolerances import MAX_PERCENT, as_generator, draw_tolerances
 
 __all__ = [
     "COUPLINGS",
+    "MAX_N",
     "TERMS",
     "FPUTChain",
     "eq1_homogeneous",
@@ -76,7 +77,7 @@ TERMS = ("both", "linear", "nonlinear")
 
 def mode_initial_state(n: int, mode: int = 1, amplitude: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """All energy in homogeneous mode ``mode``: ``x_i = A sin(π i k/(N+1))``, ``ẋ_i = 0``."""
-    n = check_int("n", n, minimum=2)
+    n = check_n("n", n)
     mode = check_int("mode", mode, minimum=1, maximum=n)
     amplitude = check_real("amplitude", amplitude)
     if amplitude == 0.0:
@@ -125,8 +126,10 @@ class FPUTChain:
     label: str = ""
 
     def __post_init__(self):
-        n = check_int("n", self.n, minimum=2)
+        n = check_n("n", self.n)
         object.__setattr__(self, "n", n)
+        if not isinstance(self.label, str):
+            raise TypeError(f"label must be a str, got {self.label!r}")
         object.__setattr__(self, "alpha", check_real("alpha", self.alpha))
         for name, length, positive in (
             ("linear", n, True),
@@ -152,9 +155,16 @@ class FPUTChain:
 
     def bond_stretches(self, x: np.ndarray) -> np.ndarray:
         """Nonlinear bond stretches ``y_{j+1} - y_j`` (``y = m x``, walls at 0), shape (..., N+1)."""
-        y = np.asarray(x) * self.nonlinear
+        y = self._states("x", x) * self.nonlinear
         pad = np.zeros((*y.shape[:-1], 1))
         return np.diff(np.concatenate([pad, y, pad], axis=-1), axis=-1)
+
+    def _states(self, name: str, x) -> np.ndarray:
+        """``x`` as a float array of shape (..., N) for this chain's N, or an error naming ``name``."""
+        x = check_real_array(name, x, min_last=1)
+        if x.shape[-1] != self.n:
+            raise ValueError(f"{name} must have shape (..., N) with N = {self.n} (this chain), got shape {x.shape}")
+        return x
 
     def hamiltonian(self, x: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The conserved energy ``H`` (module docstring) for states of shape (..., N).
@@ -167,8 +177,9 @@ class FPUTChain:
                 f"{self.label or 'this chain'} is not conservative (linear != nonlinear tolerances): "
                 "it has no Hamiltonian; use fpulib.modes.harmonic_energy for its (non-conserved) energy"
             )
-        x = np.asarray(x, dtype=float)
-        v = np.asarray(v, dtype=float)
+        x, v = self._states("x", x), self._states("v", v)
+        if x.shape != v.shape:
+            raise ValueError(f"x and v must have the same shape, got {x.shape} and {v.shape}")
         r = self.bond_stretches(x)
         kinetic = 0.5 * np.sum(self.linear * v * v, axis=-1)
         potential = np.sum(0.5 * r * r + self.alpha * self.bonds * r**3 / 3.0, axis=-1)
@@ -203,7 +214,7 @@ def eq1_homogeneous(n: int, alpha: float = 0.25, *, x0=None, v0=None) -> FPUTCha
     The initial state defaults to the paper's Eq. 3–4 (use
     :func:`mode_initial_state` for energy in another mode).
     """
-    n = check_int("n", n, minimum=2)
+    n = check_n("n", n)
     x0, v0 = _initial(n, x0, v0)
     return FPUTChain(n, alpha, np.ones(n), np.ones(n), np.ones(n + 1), x0, v0, "Eq. 1 (homogeneous)")
 
@@ -216,7 +227,7 @@ def eq2_symmetric(n: int, alpha: float = 0.25, *, linear=None, nonlinear=None, x
     same array to both for the paper's Eq. 2 proper (the mass-disordered
     chain); pass one of them for tolerance in that term only.
     """
-    n = check_int("n", n, minimum=2)
+    n = check_n("n", n)
     lin = np.ones(n) if linear is None else check_array("linear", linear, length=n, positive=True)
     nl = np.ones(n) if nonlinear is None else check_array("nonlinear", nonlinear, length=n, positive=True)
     which = {(True, True): "both terms", (True, False): "linear terms", (False, True): "nonlinear terms"}
@@ -232,7 +243,7 @@ def eq5_asymmetric(n: int, alpha: float = 0.25, *, linear=None, bonds=None, x0=N
     ``t^a_0 .. t^a_N`` (``t^a_j`` multiplies ``(x_{j+1} - x_j)^2``, the wall
     bonds included).  ``None`` means exact ones.
     """
-    n = check_int("n", n, minimum=2)
+    n = check_n("n", n)
     lin = np.ones(n) if linear is None else check_array("linear", linear, length=n, positive=True)
     b = np.ones(n + 1) if bonds is None else check_array("bonds", bonds, length=n + 1, positive=True)
     which = {(True, True): "both terms", (True, False): "linear terms", (False, True): "nonlinear terms"}
@@ -262,11 +273,13 @@ def tolerant_chain(
     Eq. 2 with ``terms="both"`` uses the *same* ``t_i`` in both terms, as the
     paper's Eq. 2 is written.
     """
-    n = check_int("n", n, minimum=2)
+    n = check_n("n", n)
     alpha = check_real("alpha", alpha)
     percent = check_real("percent", percent, minimum=0.0, maximum=MAX_PERCENT, max_inclusive=False)
     terms = check_choice("terms", terms, TERMS)
     coupling = check_choice("coupling", coupling, COUPLINGS)
+    x0 = None if x0 is None else check_array("x0", x0, length=n)
+    v0 = None if v0 is None else check_array("v0", v0, length=n)
     rng = as_generator(seed)
     if coupling == "symmetric":
         t = draw_tolerances(n, percent, rng)

@@ -13,6 +13,10 @@ orthogonal and its own inverse.  The paper's "energy modes" are these ``E_k``;
 for a tolerant chain we keep projecting onto the *homogeneous* modes, because
 those are what an experimenter who designed for identical components would
 excite and measure.
+
+The projection uses the dense ``N x N`` matrix ``S`` (cached per N), which keeps the book's
+numbers bit-identical; it is refused above :data:`MAX_MODE_N` oscillators (``8 N²`` bytes: 134 MB
+at the limit, 12.8 GB at N = 40000), with the size it would need.
 """
 
 from __future__ import annotations
@@ -21,9 +25,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from ._validate import check_int
+from ._validate import check_int, check_n, check_real, check_real_array, format_bytes
 
 __all__ = [
+    "MAX_MODE_N",
     "effective_mode_number",
     "energy_fraction",
     "fundamental_period",
@@ -37,6 +42,20 @@ __all__ = [
 ]
 
 
+#: Largest N whose dense ``N x N`` mode matrix (``8 N²`` bytes, 134 MB here) the projection builds.
+MAX_MODE_N = 4096
+
+
+def _check_dense(name: str, n: int) -> int:
+    """Refuse an N whose dense mode matrix would exceed :data:`MAX_MODE_N`, naming ``name``."""
+    if n > MAX_MODE_N:
+        raise ValueError(
+            f"{name} has N = {n} oscillators: the dense N x N mode matrix would need "
+            f"{format_bytes(8.0 * n * n)}; N must be <= MAX_MODE_N = {MAX_MODE_N} (fpulib.modes.MAX_MODE_N)"
+        )
+    return n
+
+
 @lru_cache(maxsize=32)
 def _mode_matrix(n: int) -> np.ndarray:
     i = np.arange(1, n + 1)
@@ -47,12 +66,12 @@ def _mode_matrix(n: int) -> np.ndarray:
 
 def mode_matrix(n: int) -> np.ndarray:
     """The orthogonal, symmetric sine-transform matrix ``S_{ik} = sqrt(2/(N+1)) sin(π i k/(N+1))``."""
-    return _mode_matrix(check_int("n", n, minimum=2))
+    return _mode_matrix(_check_dense("n", check_int("n", n, minimum=2)))
 
 
 def mode_frequencies(n: int) -> np.ndarray:
     """``ω_k = 2 sin(π k / (2(N+1)))`` for ``k = 1..N``."""
-    n = check_int("n", n, minimum=2)
+    n = check_n("n", n)
     return 2.0 * np.sin(np.pi * np.arange(1, n + 1) / (2 * (n + 1)))
 
 
@@ -62,18 +81,18 @@ def fundamental_period(n: int) -> float:
 
 
 def _as_states(x, v):
-    x = np.asarray(x, dtype=float)
-    v = np.asarray(v, dtype=float)
+    x = check_real_array("x", x, ndim=(1, 2), min_last=2)
+    v = check_real_array("v", v, ndim=(1, 2), min_last=2)
     if x.shape != v.shape:
         raise ValueError(f"x and v must have the same shape, got {x.shape} and {v.shape}")
-    if x.ndim not in (1, 2) or x.shape[-1] < 2:
-        raise ValueError(f"x must have shape (N,) or (samples, N) with N >= 2, got {x.shape}")
+    _check_dense("x", x.shape[-1])
     return x, v
 
 
 def project(x) -> np.ndarray:
-    """Mode amplitudes ``Q_k`` (or ``Q̇_k`` when given velocities) of shape (..., N)."""
-    x = np.asarray(x, dtype=float)
+    """Mode amplitudes ``Q_k`` (or ``Q̇_k`` when given velocities) of shape (..., N), N >= 2."""
+    x = check_real_array("x", x, min_last=2)
+    _check_dense("x", x.shape[-1])
     return x @ mode_matrix(x.shape[-1])
 
 
@@ -97,16 +116,28 @@ def harmonic_energy(x, v) -> np.ndarray:
     return mode_energies(x, v).sum(axis=-1)
 
 
+def _check_series(energies) -> np.ndarray:
+    energies = check_real_array("energies", energies)
+    if energies.ndim != 2 or energies.shape[0] == 0 or energies.shape[1] == 0:
+        raise ValueError(f"energies must have shape (samples, N) with samples, N >= 1, got {energies.shape}")
+    return energies
+
+
+def _check_spectrum(energies) -> np.ndarray:
+    e = check_real_array("energies", energies, min_last=2)
+    if np.any(e < 0):
+        raise ValueError("energies must be >= 0 (mode energies E_k), got negative values")
+    return e
+
+
 def energy_fraction(energies: np.ndarray, mode: int = 1, reference: float | None = None) -> np.ndarray:
     """``E_mode(t) / E_ref`` with ``E_ref = Σ_k E_k(0)`` unless ``reference`` is given.
 
     ``energies`` has shape (samples, N) as returned by :func:`mode_energies`.
     """
-    energies = np.asarray(energies, dtype=float)
-    if energies.ndim != 2:
-        raise ValueError(f"energies must have shape (samples, N), got {energies.shape}")
+    energies = _check_series(energies)
     mode = check_int("mode", mode, minimum=1, maximum=energies.shape[1])
-    ref = float(energies[0].sum()) if reference is None else float(reference)
+    ref = float(energies[0].sum()) if reference is None else check_real("reference", reference)
     if not np.isfinite(ref) or ref <= 0:
         raise ValueError(f"reference energy must be finite and > 0, got {ref}")
     return energies[:, mode - 1] / ref
@@ -119,9 +150,7 @@ def mode_share(energies: np.ndarray, mode: int = 1) -> np.ndarray:
     cannot be inflated by energy that a non-conservative variant (or a loose
     solver) creates.  ``energies`` must hold all N modes, shape (samples, N).
     """
-    energies = np.asarray(energies, dtype=float)
-    if energies.ndim != 2:
-        raise ValueError(f"energies must have shape (samples, N), got {energies.shape}")
+    energies = _check_series(energies)
     mode = check_int("mode", mode, minimum=1, maximum=energies.shape[1])
     return energies[:, mode - 1] / energies.sum(axis=1)
 
@@ -129,9 +158,10 @@ def mode_share(energies: np.ndarray, mode: int = 1) -> np.ndarray:
 def spectral_entropy(energies: np.ndarray) -> np.ndarray:
     """Normalised spectral entropy ``η = S / ln N`` with ``S = -Σ_k e_k ln e_k``, ``e_k = E_k/Σ E``.
 
-    ``η = 0`` when one mode holds all the energy, ``η = 1`` at equipartition.
+    ``η = 0`` when one mode holds all the energy, ``η = 1`` at equipartition.  ``energies`` has
+    shape (..., N) with N >= 2 and no negative values.
     """
-    e = np.asarray(energies, dtype=float)
+    e = _check_spectrum(energies)
     total = e.sum(axis=-1, keepdims=True)
     p = np.divide(e, total, out=np.zeros_like(e), where=total > 0)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -141,5 +171,5 @@ def spectral_entropy(energies: np.ndarray) -> np.ndarray:
 
 def effective_mode_number(energies: np.ndarray) -> np.ndarray:
     """``n_eff = exp(S)``: how many modes share the energy (1 .. N)."""
-    e = np.asarray(energies, dtype=float)
+    e = _check_spectrum(energies)
     return np.exp(spectral_entropy(e) * np.log(e.shape[-1]))

@@ -44,12 +44,13 @@ classes
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
-from ._validate import check_int, check_real
+from ._validate import ParameterTypeError, check_bool, check_int, check_n, check_real, check_real_array
 from .models import eq1_homogeneous, mode_initial_state
 from .modes import fundamental_period, mode_energies, mode_share
 from .simulate import simulate
@@ -84,12 +85,10 @@ CLASSES = ("recurrence", "weak", "broken", "no exchange", "diverged")
 def smoothed_fraction(t: np.ndarray, fraction: np.ndarray, period: float) -> np.ndarray:
     """Centred running mean of ``fraction`` over one ``period`` (``T_1``): the ``f(t)`` of the module docstring.
 
-    ``t`` must be evenly spaced.  Near the ends the series is padded with its end values.
+    ``t`` must be evenly spaced (1-D, finite, increasing; not checked to rounding) and ``period``
+    finite and > 0.  Near the ends the series is padded with its end values.
     """
-    t = np.asarray(t, dtype=float)
-    f = np.asarray(fraction, dtype=float)
-    if f.shape != t.shape:
-        raise ValueError(f"fraction must have the shape of t {t.shape}, got {f.shape}")
+    t, f, period = _check_series(t, fraction, period)
     if len(t) < 2:
         return f
     width = round(period / (t[1] - t[0]))
@@ -98,6 +97,33 @@ def smoothed_fraction(t: np.ndarray, fraction: np.ndarray, period: float) -> np.
     kernel = np.ones(width) / width
     padded = np.pad(f, (width // 2, width - 1 - width // 2), mode="edge")
     return np.convolve(padded, kernel, mode="valid")
+
+
+def _check_series(t, fraction, period):
+    """``(t, f, period)`` checked: ``t`` a non-empty finite increasing 1-D series, ``f`` of its shape."""
+    t = check_real_array("t", t, ndim=1)
+    if t.size == 0 or not np.all(np.isfinite(t)):
+        raise ValueError(f"t must be a non-empty series of finite times, got shape {t.shape}")
+    if t.size > 1 and not np.all(np.diff(t) > 0):
+        raise ValueError("t must be strictly increasing")
+    f = check_real_array("fraction", fraction)
+    if f.shape != t.shape:
+        raise ValueError(f"fraction must have the shape of t {t.shape}, got {f.shape}")
+    period = check_real("period", period, minimum=0.0, min_inclusive=False)
+    return t, f, period
+
+
+def _check_thresholds(recurrence, weak, exchange) -> tuple[float, float, float]:
+    """The class thresholds of :func:`classify`, checked (see there)."""
+    recurrence = check_real("recurrence", recurrence, minimum=0.0, maximum=1.0)
+    if weak is None:
+        weak = min(WEAK_THRESHOLD, recurrence)
+    else:
+        weak = check_real("weak", weak, minimum=0.0, maximum=1.0)
+        if weak >= recurrence:
+            raise ValueError(f"weak must be < recurrence = {recurrence:g} (thresholds inverted), got {weak:g}")
+    exchange = check_real("exchange", exchange, minimum=0.0, maximum=1.0)
+    return recurrence, weak, exchange
 
 
 def _first_return_peak(t, f):
@@ -145,12 +171,14 @@ def recurrence_time(n: int, alpha: float = 0.25, *, mode: int = 1, amplitude: fl
     the module docstring for the definition.  Divide by
     :func:`fpulib.modes.fundamental_period` for units of ``T_1``.
     """
-    n = check_int("n", n, minimum=2)
+    n = check_n("n", n)
     alpha = check_real("alpha", alpha)
     if alpha == 0.0:
         raise ValueError("alpha must be non-zero: the linear chain has no recurrence of energy between modes")
     mode = check_int("mode", mode, minimum=1, maximum=n)
     amplitude = check_real("amplitude", amplitude)
+    if amplitude == 0.0:
+        raise ValueError("amplitude must be non-zero (a chain at rest stays at rest)")
     return _recurrence_time(n, alpha, mode, amplitude)[0]
 
 
@@ -178,11 +206,30 @@ def classify(
     diverged: bool = False,
     *,
     recurrence: float = RECURRENCE_THRESHOLD,
-    weak: float = WEAK_THRESHOLD,
+    weak: float | None = None,
     exchange: float = EXCHANGE_THRESHOLD,
 ) -> str:
-    """Class label of a draw from its R and depth (module docstring)."""
-    if diverged:
+    """Class label of a draw from its R and depth (module docstring).
+
+    Thresholds: ``0 <= recurrence <= 1``; ``weak`` (default ``min(WEAK_THRESHOLD, recurrence)``)
+    ``0 <= weak < recurrence`` when given (inverted thresholds are refused);
+    ``0 <= exchange <= 1``.  ``diverged`` must be a bool.
+
+    ``R`` must be a real number, finite or NaN.  NaN is how :func:`recurrence_metrics` reports
+    a run that never reached its window, so ``R = NaN`` classifies as ``"diverged"`` whatever
+    ``diverged`` says (it used to fall through to ``"broken"``, a measured failure to recur
+    that never happened); :func:`fpulib.design.success` passes missing draws as NaN and counts
+    them as no success, which this keeps.  ``depth`` must be a real number (NaN: unknown, no
+    "no exchange").  Both are ignored when ``diverged`` is True.
+    """
+    recurrence, weak, exchange = _check_thresholds(recurrence, weak, exchange)
+    diverged = check_bool("diverged", diverged)
+    for name, value in (("R", R), ("depth", depth)):
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+            raise ParameterTypeError(f"{name} must be a real number (NaN for a diverged run), got {value!r}")
+        if np.isinf(value):
+            raise ValueError(f"{name} must be finite or NaN, got {value}")
+    if diverged or np.isnan(R):
         return "diverged"
     if depth > exchange:
         return "no exchange"
@@ -202,18 +249,26 @@ def recurrence_metrics(
     window: float = WINDOW,
     t_stop: float | None = None,
     diverged: bool = False,
+    recurrence: float = RECURRENCE_THRESHOLD,
+    weak: float | None = None,
+    exchange: float = EXCHANGE_THRESHOLD,
 ) -> RecurrenceMetrics:
     """R, its time, the depth and the class of one run from its share ``E_k(t)/Σ_j E_j(t)``.
 
     ``period`` is the smoothing period ``T_1`` (:func:`fpulib.modes.fundamental_period`).
     ``diverged`` marks a run that stopped early; it counts as diverged only if
-    it stopped before the end of the window.
+    it stopped before the end of the window.  ``recurrence``, ``weak`` and ``exchange`` are the
+    thresholds of :func:`classify`; every argument is checked before any work.
     """
-    t = np.asarray(t, dtype=float)
+    t, fraction, period = _check_series(t, fraction, period)
     t_recurrence = check_real("t_recurrence", t_recurrence, minimum=0.0, min_inclusive=False)
     window = check_real("window", window, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False)
+    thresholds = dict(
+        zip(("recurrence", "weak", "exchange"), _check_thresholds(recurrence, weak, exchange), strict=True)
+    )
+    diverged = check_bool("diverged", diverged)
     lo, hi = (1.0 - window) * t_recurrence, (1.0 + window) * t_recurrence
-    t_stop = float(t[-1]) if t_stop is None else float(t_stop)
+    t_stop = float(t[-1]) if t_stop is None else check_real("t_stop", t_stop)
     stopped_early = diverged and t_stop < hi
     if t[-1] < hi and not stopped_early:
         raise ValueError(f"the run ends at t={t[-1]:.6g}, before the end of the window (1+window)*T_R={hi:.6g}")
@@ -225,7 +280,7 @@ def recurrence_metrics(
         return RecurrenceMetrics(float("nan"), float("nan"), depth, True, t_stop, "diverged")
     i = np.flatnonzero(inside)[np.argmax(f[inside])]
     R = float(f[i])
-    return RecurrenceMetrics(R, float(t[i]), depth, False, t_stop, classify(R, depth))
+    return RecurrenceMetrics(R, float(t[i]), depth, False, t_stop, classify(R, depth, **thresholds))
 
 
 def binomial_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
@@ -246,13 +301,22 @@ def binomial_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, 
 
 
 def class_fractions(labels, confidence: float = 0.95) -> dict[str, tuple[float, float, float]]:
-    """For each class: ``(fraction, ci_low, ci_high)`` over the draws (Clopper–Pearson interval)."""
-    labels = list(labels)
+    """For each class: ``(fraction, ci_low, ci_high)`` over the draws (Clopper–Pearson interval).
+
+    ``labels`` is an iterable of class labels (not one string).
+    """
+    if isinstance(labels, (str, bytes)):
+        raise ParameterTypeError(f"labels must be an iterable of class labels, not one string: {labels!r}")
+    try:
+        labels = list(labels)
+        unknown = {x for x in labels if not isinstance(x, str)} or set(labels) - set(CLASSES)
+    except TypeError as exc:
+        raise ParameterTypeError(f"labels must be an iterable of class labels among {CLASSES} ({exc})") from exc
     if not labels:
         raise ValueError("labels must contain at least one draw")
-    unknown = set(labels) - set(CLASSES)
+    check_real("confidence", confidence, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False)
     if unknown:
-        raise ValueError(f"labels must be among {CLASSES}; got {sorted(unknown)}")
+        raise ValueError(f"labels must be among {CLASSES}; got {sorted(map(repr, unknown))}")
     n = len(labels)
     out = {}
     for c in CLASSES:

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validate import check_int, check_real
+from ._validate import MAX_N, check_int, check_real
 
 __all__ = ["MAX_PERCENT", "as_generator", "draw_tolerances", "tolerance_sigma"]
 
@@ -59,7 +59,7 @@ def draw_tolerances(n: int, percent: float, rng) -> np.ndarray:
     ----------
     n : int
         How many values (``N`` for the sites of Eq. 2, ``N + 1`` for the bonds
-        of Eq. 5).  Must be >= 1.
+        of Eq. 5), ``1 <= n <= MAX_N + 1`` (:data:`fpulib.models.MAX_N`).
     percent : float
         The tolerance ``τ`` in percent, ``0 <= τ < 100``.  ``τ = 0`` returns
         exact ones without consuming random numbers.
@@ -71,7 +71,7 @@ def draw_tolerances(n: int, percent: float, rng) -> np.ndarray:
     numpy.ndarray
         ``n`` values ``t_i ~ N(1, (τ/300)^2)`` clipped to ``[1 - τ/100, 1 + τ/100]``.
     """
-    n = check_int("n", n, minimum=1)
+    n = check_int("n", n, minimum=1, maximum=MAX_N + 1)  # N + 1 bonds of the largest chain
     sigma = tolerance_sigma(percent)
     gen = as_generator(rng)
     if sigma == 0.0:
