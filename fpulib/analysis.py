@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._validate import ParameterTypeError, check_bool, check_real_array
 from .ensemble import EnsembleResult, draw_seed
 from .models import eq1_homogeneous, mode_initial_state
 
@@ -43,21 +44,21 @@ __all__ = [
 def check_ensemble(ens, name: str = "ens") -> EnsembleResult:
     """``ens`` if it is an :class:`~fpulib.ensemble.EnsembleResult`, else ``ValueError`` naming ``name``."""
     if not isinstance(ens, EnsembleResult):
-        raise ValueError(f"{name} must be an fpulib.ensemble.EnsembleResult, got {type(ens).__name__}")
+        raise ParameterTypeError(f"{name} must be an fpulib.ensemble.EnsembleResult, got {type(ens).__name__}")
     return ens
 
 
-def ranked_R(values) -> np.ndarray:
+def ranked_R(values, name: str = "values") -> np.ndarray:
     """R of every draw, with diverged draws (R = NaN) set to -1: below every finite R.
 
     ``values`` is an ensemble (its ``R``) or an array of R values, e.g. the ``R_0`` of
-    :func:`initial_share_metrics`.
+    :func:`initial_share_metrics`.  ``name`` is the parameter named in errors.
     """
-    r = values.R if isinstance(values, EnsembleResult) else np.asarray(values, dtype=float)
+    r = values.R if isinstance(values, EnsembleResult) else check_real_array(name, values)
     if r.ndim != 1 or r.size == 0:
-        raise ValueError(f"values must be an ensemble or a non-empty 1-D array of R, got shape {r.shape}")
+        raise ValueError(f"{name} must be an ensemble or a non-empty 1-D array of R, got shape {r.shape}")
     if np.isinf(r).any():
-        raise ValueError("values must be finite R or NaN (diverged), not infinite")
+        raise ValueError(f"{name} must be finite R or NaN (diverged), not infinite")
     return np.where(np.isfinite(r), r, -1.0)
 
 
@@ -65,12 +66,13 @@ def mann_whitney(a, b) -> float:
     """Two-sided Mann–Whitney U p-value between two sets of R (ensembles or arrays; NaN ranked lowest)."""
     from scipy.stats import mannwhitneyu  # scipy.stats is slow to import
 
-    return float(mannwhitneyu(ranked_R(a), ranked_R(b), alternative="two-sided").pvalue)
+    ra, rb = ranked_R(a, "a"), ranked_R(b, "b")
+    return float(mannwhitneyu(ra, rb, alternative="two-sided").pvalue)
 
 
 def median_R(ens: EnsembleResult) -> float:
     """Median of :func:`ranked_R`: diverged draws count as the worst (the median can be -1)."""
-    return float(np.median(ranked_R(ens)))
+    return float(np.median(ranked_R(check_ensemble(ens))))
 
 
 @dataclass(frozen=True)
@@ -93,6 +95,8 @@ def compare_ensembles(a: EnsembleResult, b: EnsembleResult, *, paired: bool | No
     from scipy.stats import fisher_exact, wilcoxon  # scipy.stats is slow to import
 
     a, b = check_ensemble(a, "a"), check_ensemble(b, "b")
+    if paired is not None:
+        paired = check_bool("paired", paired)
     can_pair = a.seed == b.seed and a.draws == b.draws and a.setting.n == b.setting.n
     if paired is None:
         paired = can_pair

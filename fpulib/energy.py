@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import check_int, check_real
+from ._validate import ParameterTypeError, check_int, check_real, check_real_array
 from .analysis import check_ensemble
 from .ensemble import EnsembleResult
 from .forces import acceleration
@@ -71,13 +71,13 @@ __all__ = [
 
 def _check_result(result) -> SimulationResult:
     if not isinstance(result, SimulationResult):
-        raise ValueError(f"result must be an fpulib.simulate.SimulationResult, got {type(result).__name__}")
+        raise ParameterTypeError(f"result must be an fpulib.simulate.SimulationResult, got {type(result).__name__}")
     return result
 
 
 def _check_chain(chain) -> FPUTChain:
     if not isinstance(chain, FPUTChain):
-        raise ValueError(f"chain must be an fpulib.models.FPUTChain, got {type(chain).__name__}")
+        raise ParameterTypeError(f"chain must be an fpulib.models.FPUTChain, got {type(chain).__name__}")
     return chain
 
 
@@ -96,7 +96,7 @@ def hamiltonian_series(result: SimulationResult) -> np.ndarray:
 
 def relative_drift(h) -> np.ndarray:
     """``|H(t) - H(0)| / |H(0)|`` for a series ``h`` of one or more samples (``H(0) != 0``)."""
-    h = np.asarray(h, dtype=float)
+    h = check_real_array("h", h)
     if h.ndim != 1 or h.size == 0:
         raise ValueError(f"h must be a non-empty 1-D series, got shape {h.shape}")
     if h[0] == 0.0 or not np.isfinite(h[0]):
@@ -142,12 +142,13 @@ def conserved_energy_run(setting, draw: int, *, seed: int = 0, draws: int = 100,
     from .simulate import simulate
 
     if not isinstance(setting, Setting):
-        raise ValueError(f"setting must be an fpulib.ensemble.Setting, got {type(setting).__name__}")
+        raise ParameterTypeError(f"setting must be an fpulib.ensemble.Setting, got {type(setting).__name__}")
     periods = check_real("periods", periods, minimum=0.0, maximum=100.0, min_inclusive=False)
     chain = setting.chain(np.random.default_rng(draw_seed(seed, draws, draw)))
     if not chain.is_conservative:
-        raise ValueError(f"setting must be a Hamiltonian variant; terms={setting.terms!r}, "
-                         f"coupling={setting.coupling!r} is not")
+        raise ValueError(
+            f"setting must be a Hamiltonian variant; terms={setting.terms!r}, coupling={setting.coupling!r} is not"
+        )
     res = simulate(chain, periods * setting.recurrence_time(), fundamental_period(setting.n) / 8)
     h = hamiltonian_series(res)
     return {
@@ -169,15 +170,16 @@ def mass_weighted_force(chain: FPUTChain, x, masses=None) -> np.ndarray:
     variants.  ``x`` has shape (N,) or (..., N).
     """
     chain = _check_chain(chain)
-    m = chain.linear if masses is None else np.asarray(masses, dtype=float)
+    m = chain.linear if masses is None else check_real_array("masses", masses)
     if m.shape != (chain.n,) or not np.all(np.isfinite(m)) or np.any(m <= 0):
         raise ValueError(f"masses must be {chain.n} positive finite values, got shape {np.shape(masses)}")
-    x = np.asarray(x, dtype=float)
-    if x.shape[-1] != chain.n:
+    x = check_real_array("x", x)
+    if x.ndim == 0 or x.shape[-1] != chain.n:
         raise ValueError(f"x must have last dimension N = {chain.n}, got shape {x.shape}")
     flat = x.reshape(-1, chain.n)
-    a = np.array([acceleration(np.ascontiguousarray(s), chain.linear, chain.nonlinear, chain.bonds, chain.alpha)
-                  for s in flat])
+    a = np.array(
+        [acceleration(np.ascontiguousarray(s), chain.linear, chain.nonlinear, chain.bonds, chain.alpha) for s in flat]
+    )
     return (a * m).reshape(x.shape)
 
 
@@ -221,14 +223,17 @@ def loop_work(
     chain = _check_chain(chain)
     radius = check_real("radius", radius, minimum=0.0, maximum=10.0, min_inclusive=False)
     points = check_int("points", points, minimum=8, maximum=100_000)
-    c = chain.x0 if center is None else np.asarray(center, dtype=float)
+    c = chain.x0 if center is None else check_real_array("center", center)
     if c.shape != (chain.n,) or not np.all(np.isfinite(c)):
         raise ValueError(f"center must be {chain.n} finite values, got shape {c.shape}")
     if plane is None:
         s = mode_matrix(chain.n)
         u, w = s[:, 1], s[:, 2]
     else:
-        u, w = (np.asarray(p, dtype=float) for p in plane)
+        p = check_real_array("plane", plane)
+        if p.shape != (2, chain.n):
+            raise ValueError(f"plane must be two vectors of length N = {chain.n}, got shape {p.shape}")
+        u, w = p
         if u.shape != (chain.n,) or w.shape != (chain.n,):
             raise ValueError(f"plane must be two vectors of length N = {chain.n}")
     # orthonormalise (Gram–Schmidt)
@@ -269,7 +274,8 @@ def growth_quantiles(ens: EnsembleResult, quantiles=(0.1, 0.5, 0.9)) -> np.ndarr
     Uses the inverted-CDF definition (an observed value, no interpolation), so a quantile is
     ``inf`` exactly when more than that share of the draws has diverged by then.
     """
-    q = np.asarray(quantiles, dtype=float)
+    ens = check_ensemble(ens)
+    q = check_real_array("quantiles", quantiles)
     if q.ndim != 1 or q.size == 0 or np.any((q < 0) | (q > 1)):
         raise ValueError(f"quantiles must be a non-empty list of values in [0, 1], got {quantiles!r}")
     return np.quantile(energy_ratio(ens), q, axis=0, method="inverted_cdf")
@@ -325,7 +331,7 @@ def growth_recurrence_correlation(ens: EnsembleResult, growth=None) -> tuple[flo
     ``rho`` is NaN when fewer than 3 draws are left or either variable is constant.
     """
     ens = check_ensemble(ens)
-    g = growth_at_peak(ens) if growth is None else np.asarray(growth, dtype=float)
+    g = growth_at_peak(ens) if growth is None else check_real_array("growth", growth)
     if g.shape != (ens.draws,):
         raise ValueError(f"growth must have one value per draw ({ens.draws}), got shape {g.shape}")
     ok = np.isfinite(ens.R) & np.isfinite(g)

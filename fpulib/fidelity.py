@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._validate import check_choice, check_int, check_real
+from ._validate import ParameterTypeError, check_choice, check_int, check_real
 from .cache import cached_arrays
 from .integrators.scipy_ivp import SCIPY_METHODS
 from .integrators.splitting import SCHEMES
@@ -138,7 +138,14 @@ def run_solver(
     ``seconds`` (wall time), ``nfev``, ``status`` (0: reached ``t_end``) and ``used_dt`` (the
     step actually used by a splitting scheme, NaN for SciPy), ``machine`` (:func:`machine`) and
     ``load`` (the 1-minute load average at the end of the run: other processes sharing the CPU).
+
+    Every argument is checked before the first run (the energy error needs a conservative chain).
     """
+    if not isinstance(chain, FPUTChain):
+        raise ParameterTypeError(f"chain must be an fpulib.models.FPUTChain, got {type(chain).__name__}")
+    chain.hamiltonian(chain.x0, chain.v0)  # ValueError now, not after the runs, for a non-conservative chain
+    t_end = check_real("t_end", t_end, minimum=0.0, min_inclusive=False)
+    sample_every = check_real("sample_every", sample_every, minimum=0.0, maximum=t_end, min_inclusive=False)
     options = _options(method, dt, rtol, atol)
     repeats = check_int("repeats", repeats, minimum=1, maximum=10)
     if method in SCHEMES:  # compile the kernel before the clock starts
@@ -278,7 +285,9 @@ def cached_run(
         modules=("fidelity.py",),
     )
     setting, label = _label(method, options, float(arrays["used_dt"]))
-    return FidelityRun.from_arrays(arrays, chain, method=method, setting=setting, label=label, t_recurrence=t_rec, t1=t1)
+    return FidelityRun.from_arrays(
+        arrays, chain, method=method, setting=setting, label=label, t_recurrence=t_rec, t1=t1
+    )
 
 
 def ek_error(run: FidelityRun, reference: FidelityRun, *, window: float = ERROR_WINDOW) -> float:

@@ -24,14 +24,36 @@ import uuid
 
 import matplotlib.pyplot as plt
 
-from ._validate import check_int
+from ._validate import ParameterTypeError, check_int, check_real
 from .ensemble import Setting
+from .tolerances import MAX_PERCENT
 from .widgets import draw_figure, run_draw, verdict_text
 
 __all__ = ["STATIC_TOLERANCES", "render_frames", "tolerance_slider"]
 
 #: Tolerances (percent) of the static slider's grid.
 STATIC_TOLERANCES = (0.0, 0.1, 0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0)
+#: Most frames along each slider: tolerances, and draws per tolerance (page weight ~40 kB a frame).
+MAX_TOLERANCES, MAX_DRAWS = 20, 10
+
+
+def _check_tolerances(tolerances) -> tuple[float, ...]:
+    """``tolerances`` as a tuple of floats: a non-empty sequence of distinct percents in [0, MAX_PERCENT)."""
+    if isinstance(tolerances, (str, bytes)) or not hasattr(tolerances, "__iter__"):
+        raise ParameterTypeError(f"tolerances must be a sequence of percents (numbers), got {tolerances!r}")
+    values = list(tolerances)
+    if not 1 <= len(values) <= MAX_TOLERANCES:
+        raise ValueError(f"tolerances must hold 1 to {MAX_TOLERANCES} percents, got {len(values)}")
+    out = tuple(check_real("tolerances", p, minimum=0.0, maximum=MAX_PERCENT, max_inclusive=False) for p in values)
+    if len(set(out)) != len(out):
+        raise ValueError(f"tolerances must be distinct, got {out}")
+    return out
+
+
+def _check_common(setting, draws, seed) -> tuple[int, int]:
+    if not isinstance(setting, Setting):
+        raise ParameterTypeError(f"setting must be an fpulib.ensemble.Setting, got {type(setting).__name__}")
+    return check_int("draws", draws, minimum=1, maximum=MAX_DRAWS), check_int("seed", seed, minimum=0)
 
 
 def _png(fig) -> str:
@@ -43,7 +65,9 @@ def _png(fig) -> str:
 
 def render_frames(setting: Setting, tolerances=STATIC_TOLERANCES, draws: int = 3, *, seed: int = 0, ensemble_draws=100):
     """Simulate and draw every (tolerance, draw) frame; returns ``(frames, captions)`` keyed ``"i,d"``."""
-    draws = check_int("draws", draws, minimum=1, maximum=10)
+    draws, seed = _check_common(setting, draws, seed)
+    tolerances = _check_tolerances(tolerances)
+    ensemble_draws = check_int("ensemble_draws", ensemble_draws, minimum=draws)
     frames, captions = {}, {}
     for i, p in enumerate(tolerances):
         s = dataclasses.replace(setting, percent=float(p))
@@ -83,9 +107,14 @@ _SCRIPT = """
 def tolerance_slider(setting: Setting, tolerances=STATIC_TOLERANCES, draws: int = 3, *, seed: int = 0, title: str = ""):
     """A kernel-free slider over tolerance (and draw) for ``setting``; display it with ``IPython.display.HTML``.
 
-    The starting frame is the tolerance closest to ``setting.percent``, draw 0.
+    The starting frame is the tolerance closest to ``setting.percent``, draw 0.  Every argument
+    is checked before the first frame is computed: ``tolerances`` 1 to :data:`MAX_TOLERANCES`
+    distinct percents in ``[0, 100)``, ``1 <= draws <= MAX_DRAWS``, ``seed >= 0``, ``title`` a str.
     """
-    tolerances = tuple(float(p) for p in tolerances)
+    draws, seed = _check_common(setting, draws, seed)
+    tolerances = _check_tolerances(tolerances)
+    if not isinstance(title, str):
+        raise ParameterTypeError(f"title must be a str, got {title!r}")
     frames, captions = render_frames(setting, tolerances, draws, seed=seed)
     start = min(range(len(tolerances)), key=lambda i: abs(tolerances[i] - setting.percent))
     uid = "fss-" + uuid.uuid5(uuid.NAMESPACE_URL, repr((setting, tolerances, draws, seed))).hex[:12]

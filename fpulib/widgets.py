@@ -13,23 +13,49 @@ import time
 
 import numpy as np
 
-from ._validate import check_choice, check_int
+from ._validate import ParameterTypeError, check_choice, check_int, check_real
 from .ensemble import Setting, draw_seed
 from .models import COUPLINGS, TERMS
 from .modes import fundamental_period
 from .plot import plot_mode_energies
-from .recurrence import recurrence_metrics
+from .recurrence import WINDOW, recurrence_metrics
 from .simulate import simulate_mode_energies
 
-__all__ = ["TOLERANCE_STEPS", "explorer", "run_draw"]
+__all__ = ["ALPHA_RANGE", "CONTROLS", "MAX_DRAWS", "SIZES", "TOLERANCE_STEPS", "explorer", "run_draw"]
 
 #: Tolerance values (percent) offered by the sliders.
 TOLERANCE_STEPS = (0.0, 0.1, 0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0)
+#: Chain sizes N offered by the explorer's N slider.
 SIZES = (8, 16, 32, 64, 128)
+#: (min, max, step) of the explorer's α slider.
+ALPHA_RANGE = (0.05, 0.5, 0.05)
+#: Largest ensemble size ``draws`` the explorer accepts (its draw slider runs 0 .. draws - 1).
+MAX_DRAWS = 1000
+#: The explorer's controls, in display order.
+CONTROLS = ("percent", "draw", "terms", "coupling", "n", "alpha")
+
+
+def _check_member(name: str, value, allowed) -> object:
+    """``value`` if it equals one of ``allowed`` (numbers), else an error listing them."""
+    listing = ", ".join(f"{a:g}" for a in allowed)
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ParameterTypeError(f"{name} must be one of the slider's values {listing}; got {value!r}")
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of the slider's values {listing}; got {value!r}")
+    return next(a for a in allowed if a == value)
 
 
 def run_draw(setting: Setting, draw: int = 0, *, seed: int = 0, draws: int = 100, modes: int = 4, t_end_factor=1.5):
-    """Simulate draw ``draw`` of the ensemble ``(setting, draws, seed)``; returns ``(run, metrics, seconds)``."""
+    """Simulate draw ``draw`` of the ensemble ``(setting, draws, seed)``; returns ``(run, metrics, seconds)``.
+
+    ``modes``: how many mode energies to keep (1..N); ``t_end_factor``: run length in T_R,
+    ``1 + WINDOW < t_end_factor <= 100`` (the R window must be covered).
+    """
+    if not isinstance(setting, Setting):
+        raise ParameterTypeError(f"setting must be an fpulib.ensemble.Setting, got {type(setting).__name__}")
+    modes = check_int("modes", modes, minimum=1, maximum=setting.n)
+    t_end_factor = check_real("t_end_factor", t_end_factor, minimum=1.0 + WINDOW, maximum=100.0, min_inclusive=False)
+    seed = check_int("seed", seed, minimum=0)
     draws = check_int("draws", draws, minimum=1)
     draw = check_int("draw", draw, minimum=0, maximum=draws - 1)
     chain = setting.chain(np.random.default_rng(draw_seed(seed, draws, draw)))
@@ -85,18 +111,35 @@ def explorer(
     tolerance in both terms).  ``controls`` picks which controls are shown.  The
     returned box has a ``state`` dict with what is on screen (``setting``,
     ``draw``, ``run``, ``metrics``, ``seconds``).
+
+    Every argument must be a value its control can show, checked before anything is built:
+    ``n`` in :data:`SIZES`, ``percent`` in :data:`TOLERANCE_STEPS`, ``alpha`` within
+    :data:`ALPHA_RANGE`, ``terms`` and ``coupling`` among the model's choices,
+    ``1 <= draws <= MAX_DRAWS``, ``0 <= draw < draws``, ``seed >= 0`` and ``controls``
+    a sequence of names from :data:`CONTROLS`.
     """
+    n = _check_member("n", n, SIZES)
+    percent = _check_member("percent", percent, TOLERANCE_STEPS)
+    alpha = check_real("alpha", alpha, minimum=ALPHA_RANGE[0], maximum=ALPHA_RANGE[1])
+    terms = check_choice("terms", terms, TERMS)
+    coupling = check_choice("coupling", coupling, COUPLINGS)
+    draws = check_int("draws", draws, minimum=1, maximum=MAX_DRAWS)
+    draw = check_int("draw", draw, minimum=0, maximum=draws - 1)
+    seed = check_int("seed", seed, minimum=0)
+    if isinstance(controls, (str, bytes)) or not isinstance(controls, (tuple, list)):
+        raise ParameterTypeError(f"controls must be a tuple of names from {CONTROLS}, got {controls!r}")
+    for c in controls:
+        check_choice("controls", c, CONTROLS)
+
     import ipywidgets as W
     import matplotlib.pyplot as plt
     from IPython.display import display
 
-    for c in controls:
-        check_choice("controls", c, ("percent", "draw", "terms", "coupling", "n", "alpha"))
     style = {"description_width": "initial"}
     widgets = {
         "percent": W.SelectionSlider(
             options=[(f"±{p:g} %", p) for p in TOLERANCE_STEPS],
-            value=min(TOLERANCE_STEPS, key=lambda p: abs(p - percent)),
+            value=percent,
             description="tolerance",
             style=style,
         ),
@@ -104,12 +147,14 @@ def explorer(
         "terms": W.Dropdown(options=list(TERMS), value=terms, description="terms", style=style),
         "coupling": W.Dropdown(
             options=[("symmetric (Eq. 2)", "symmetric"), ("asymmetric (Eq. 5)", "asymmetric")],
-            value=check_choice("coupling", coupling, COUPLINGS),
+            value=coupling,
             description="coupling",
             style=style,
         ),
         "n": W.SelectionSlider(options=list(SIZES), value=n, description="N", style=style),
-        "alpha": W.FloatSlider(value=alpha, min=0.05, max=0.5, step=0.05, description="α", style=style),
+        "alpha": W.FloatSlider(
+            value=alpha, min=ALPHA_RANGE[0], max=ALPHA_RANGE[1], step=ALPHA_RANGE[2], description="α", style=style
+        ),
     }
     out = W.Output()
     status = W.HTML()
