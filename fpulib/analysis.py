@@ -64,9 +64,9 @@ def ranked_R(values, name: str = "values") -> np.ndarray:
 
 def mann_whitney(a, b) -> float:
     """Two-sided Mann–Whitney U p-value between two sets of R (ensembles or arrays; NaN ranked lowest)."""
+    ra, rb = ranked_R(a, "a"), ranked_R(b, "b")
     from scipy.stats import mannwhitneyu  # scipy.stats is slow to import
 
-    ra, rb = ranked_R(a, "a"), ranked_R(b, "b")
     return float(mannwhitneyu(ra, rb, alternative="two-sided").pvalue)
 
 
@@ -92,11 +92,11 @@ def compare_ensembles(a: EnsembleResult, b: EnsembleResult, *, paired: bool | No
     the same N (draw ``d`` then has the same deviates in both); asking for a paired test of
     ensembles that are not paired is a ``ValueError``.
     """
-    from scipy.stats import fisher_exact, wilcoxon  # scipy.stats is slow to import
-
     a, b = check_ensemble(a, "a"), check_ensemble(b, "b")
     if paired is not None:
         paired = check_bool("paired", paired)
+    from scipy.stats import fisher_exact, wilcoxon  # scipy.stats is slow to import
+
     can_pair = a.seed == b.seed and a.draws == b.draws and a.setting.n == b.setting.n
     if paired is None:
         paired = can_pair
