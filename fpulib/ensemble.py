@@ -5,21 +5,34 @@ The paper studies "100 different sets of tolerance values" per setting.
 kernel releases the GIL) and returns the tolerance arrays, the downsampled
 mode-energy series and the per-draw recurrence metrics.
 
-Reproducibility: draw ``d`` of ``ensemble(setting, seed=s)`` uses the
-generator ``default_rng(SeedSequence(s).spawn(draws)[d])``; that depends on
-neither the worker count nor the order in which threads finish, so the result
-is bit-identical for any ``workers``.  :meth:`Setting.chain` rebuilds any
-single draw on its own.
+Reproducibility: draw ``d`` of ``ensemble(setting, draws=D, seed=s)`` is
+:meth:`Setting.draw` ``(s, D, d)``, the chain of the generator
+``default_rng(SeedSequence(s).spawn(D)[d])`` (built in O(1) by :func:`draw_seed`).
+That depends on neither the worker count nor the order in which threads
+finish, so the result is bit-identical for any ``workers``.
+
+Interruption: Ctrl-C (``KeyboardInterrupt``) reaches the caller within about
+a second: the calling thread waits on the draws with short timeouts, sets a
+shared :class:`fpulib._interrupt.StopToken` that the workers check between
+draws, waits at most :data:`JOIN_SECONDS` for the running ones and re-raises.
+The workers are daemon threads, so a script that dies of the interrupt exits
+at once.  A draw that is running keeps its core until it ends unless
+:func:`fpulib.simulate.simulate_mode_energies` takes ``stop=`` (the compiled
+kernel then polls the token once per sample); ensemble passes it whenever it does.
 """
 
 from __future__ import annotations
 
+import inspect
 import os
-from concurrent.futures import ThreadPoolExecutor, as_completed
+import queue
+import threading
+import time
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ._interrupt import StopToken
 from ._validate import check_choice, check_int, check_real
 from .models import COUPLINGS, TERMS, FPUTChain, mode_initial_state, tolerant_chain
 from .modes import fundamental_period
@@ -27,7 +40,23 @@ from .recurrence import CLASSES, WINDOW, class_fractions, classify, recurrence_m
 from .simulate import DEFAULT_METHOD, METHODS, sample_times, simulate_mode_energies
 from .tolerances import MAX_PERCENT
 
-__all__ = ["EnsembleResult", "Setting", "draw_seed", "ensemble"]
+__all__ = ["MAX_DRAWS", "MAX_ENSEMBLE_BYTES", "MAX_N", "EnsembleResult", "Setting", "draw_seed", "ensemble"]
+
+#: Largest chain of a :class:`Setting`.  ``T_R`` is searched up to ~5e4 ``T_1`` = 1e5 (N + 1) time
+#: units, which must stay within :func:`fpulib.simulate`'s ``t_end <= 1e9``; 4096 keeps a wide
+#: margin and is far beyond what an ensemble of such chains could run.
+MAX_N = 4096
+#: Largest ``draws`` of one ensemble.
+MAX_DRAWS = 100_000
+#: Largest estimated memory of one ensemble (its arrays plus one run per worker), in bytes: 2 GiB.
+MAX_ENSEMBLE_BYTES = 2 * 1024**3
+#: How long the calling thread waits on the draws before it looks again (it can be interrupted meanwhile).
+POLL_SECONDS = 0.1
+#: After an interrupt or a failed draw, how long to wait for the running draws before re-raising.
+JOIN_SECONDS = 1.0
+
+#: Whether the kernel can stop within a draw (``simulate_mode_energies(..., stop=)``, kernel branch).
+_KERNEL_TAKES_STOP = "stop" in inspect.signature(simulate_mode_energies).parameters
 
 
 @dataclass(frozen=True)
@@ -37,7 +66,11 @@ class Setting:
     ``coupling`` is ``"symmetric"`` (Eq. 2) or ``"asymmetric"`` (Eq. 5);
     ``terms`` is ``"both"``, ``"linear"`` or ``"nonlinear"``; the initial state
     puts amplitude ``amplitude`` in homogeneous mode ``mode`` (the paper:
-    mode 1, amplitude 1).
+    mode 1, amplitude 1).  ``n`` is 2..:data:`MAX_N`.  ``alpha`` and
+    ``amplitude`` must be non-zero: the linear chain (α = 0) and the chain at
+    rest (A = 0) exchange no energy between modes, so their recurrence time is
+    undefined.  A negative α (or A) is the mirrored potential (x → −x) and is
+    allowed: :func:`fpulib.recurrence.recurrence_time` simulates it as it is.
     """
 
     n: int = 64
@@ -49,22 +82,32 @@ class Setting:
     amplitude: float = 1.0
 
     def __post_init__(self):
-        object.__setattr__(self, "n", check_int("n", self.n, minimum=2))
-        object.__setattr__(self, "alpha", check_real("alpha", self.alpha))
+        object.__setattr__(self, "n", check_int("n", self.n, minimum=2, maximum=MAX_N))
+        alpha = check_real("alpha", self.alpha)
+        if alpha == 0.0:
+            raise ValueError("alpha must be != 0 (either sign): the linear chain exchanges no energy, T_R is undefined")
+        object.__setattr__(self, "alpha", alpha)
         object.__setattr__(
             self, "percent", check_real("percent", self.percent, minimum=0.0, maximum=MAX_PERCENT, max_inclusive=False)
         )
-        check_choice("terms", self.terms, TERMS)
-        check_choice("coupling", self.coupling, COUPLINGS)
+        object.__setattr__(self, "terms", str(check_choice("terms", self.terms, TERMS)))
+        object.__setattr__(self, "coupling", str(check_choice("coupling", self.coupling, COUPLINGS)))
         object.__setattr__(self, "mode", check_int("mode", self.mode, minimum=1, maximum=self.n))
-        object.__setattr__(self, "amplitude", check_real("amplitude", self.amplitude))
+        amplitude = check_real("amplitude", self.amplitude)
+        if amplitude == 0.0:
+            raise ValueError("amplitude must be != 0 (either sign): a chain at rest stays at rest, T_R is undefined")
+        object.__setattr__(self, "amplitude", amplitude)
 
     def chain(self, seed) -> FPUTChain:
-        """The chain of one draw (``seed``: int, SeedSequence or Generator; see :func:`draw_seed`)."""
+        """The chain of one tolerance draw from ``seed`` (int, SeedSequence or Generator)."""
         x0, v0 = mode_initial_state(self.n, self.mode, self.amplitude)
         return tolerant_chain(
             self.n, self.alpha, self.percent, terms=self.terms, coupling=self.coupling, seed=seed, x0=x0, v0=v0
         )
+
+    def draw(self, seed: int, draws: int, d: int) -> FPUTChain:
+        """Draw ``d`` of the ensemble ``(seed, draws)``: the one way :func:`ensemble` builds its chains."""
+        return self.chain(np.random.default_rng(draw_seed(seed, draws, d)))
 
     def recurrence_time(self) -> float:
         """``T_R`` of the homogeneous chain with this setting's N, α and initial state."""
@@ -75,11 +118,14 @@ class Setting:
 
 
 def draw_seed(seed: int, draws: int, draw: int) -> np.random.SeedSequence:
-    """The seed of draw ``draw`` of an ensemble ``(seed, draws)``: ``SeedSequence(seed).spawn(draws)[draw]``."""
+    """The seed of draw ``draw`` of an ensemble ``(seed, draws)``, equal to ``SeedSequence(seed).spawn(draws)[draw]``.
+
+    Built directly as ``SeedSequence(seed, spawn_key=(draw,))``: O(1) in ``draws``.
+    """
     seed = check_int("seed", seed, minimum=0)
     draws = check_int("draws", draws, minimum=1)
     draw = check_int("draw", draw, minimum=0, maximum=draws - 1)
-    return np.random.SeedSequence(seed).spawn(draws)[draw]
+    return np.random.SeedSequence(seed, spawn_key=(draw,))
 
 
 @dataclass(frozen=True, eq=False)
@@ -133,7 +179,9 @@ class EnsembleResult:
         r = self.R[idx]
         return int(idx[np.argmin(np.abs(r - np.median(r)))])
 
-    def remeasure(self, *, relative_to: str = "current", **options) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def remeasure(
+        self, *, relative_to: str = "current", **options
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Re-derive ``(R, t_peak, depth, labels)`` from the stored series with other metric options.
 
         ``options`` go to :func:`fpulib.recurrence.recurrence_metrics` (``window``) and
@@ -169,20 +217,229 @@ class EnsembleResult:
         return self.t[:k], energy / (self.total[draw, :k] if relative_to == "current" else self.reference[draw])
 
 
-def _run_draw(setting, seed_seq, t_end, sample_every, keep_modes, method, dt, t_rec, window):
-    chain = setting.chain(np.random.default_rng(seed_seq))
-    res = simulate_mode_energies(chain, t_end, sample_every, max(keep_modes, setting.mode), method=method, dt=dt)
+@dataclass(frozen=True)
+class _Plan:
+    """Everything one ensemble run needs, checked and resolved (T_R, defaults, sample times)."""
+
+    setting: Setting
+    draws: int
+    seed: int
+    t_end: float
+    sample_every: float
+    keep_modes: int
+    window: float
+    method: str
+    dt: float | None
+    workers: int
+    progress: bool
+    t_recurrence: float
+    times: np.ndarray
+
+
+def _check_arguments(
+    setting, draws, seed, *, t_end, sample_every, keep_modes, window, method, dt, workers, progress
+) -> dict:
+    """The arguments of :func:`ensemble` checked and normalised (plain ints, floats, str), without T_R.
+
+    :func:`fpulib.cache.cached_ensemble` keys its entries on this, so ``np.int64(4)`` and ``4`` draws
+    share one entry.
+    """
+    if not isinstance(setting, Setting):
+        raise ValueError(f"setting must be an fpulib.ensemble.Setting, got {type(setting).__name__}")
+    sample_every = (
+        None if sample_every is None else check_real("sample_every", sample_every, minimum=0.0, min_inclusive=False)
+    )
+    args = {
+        "setting": setting,
+        "draws": check_int("draws", draws, minimum=1, maximum=MAX_DRAWS),
+        "seed": check_int("seed", seed, minimum=0),
+        "t_end": None if t_end is None else check_real("t_end", t_end, minimum=0.0, maximum=1e9, min_inclusive=False),
+        "sample_every": sample_every,
+        "keep_modes": check_int("keep_modes", keep_modes, minimum=1, maximum=setting.n),
+        "window": check_real("window", window, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False),
+        "method": str(check_choice("method", method, METHODS)),
+        "dt": None if dt is None else check_real("dt", dt, minimum=0.0, min_inclusive=False),
+        "workers": check_int("workers", (os.cpu_count() or 1) if workers is None else workers, minimum=1, maximum=256),
+        "progress": bool(progress),
+    }
+    return args
+
+
+def _plan(args: dict) -> _Plan:
+    """Resolve the defaults (``t_end = 1.5 T_R``, ``sample_every = T_1/8``) and refuse a run that cannot fit."""
+    setting, draws, keep_modes, window = args["setting"], args["draws"], args["keep_modes"], args["window"]
+    sample_every = fundamental_period(setting.n) / 8 if args["sample_every"] is None else args["sample_every"]
+    if args["dt"] is not None:
+        check_real("dt", args["dt"], minimum=0.0, maximum=min(sample_every, 2.0), min_inclusive=False)
+    t_rec = setting.recurrence_time()
+    t_end = 1.5 * t_rec if args["t_end"] is None else args["t_end"]
+    if t_end < (1.0 + window) * t_rec:
+        raise ValueError(
+            f"t_end must be >= (1 + window) * T_R = {(1 + window) * t_rec:.6g} so that the recurrence window is covered"
+        )
+    if sample_every > t_end:
+        raise ValueError(f"sample_every must be <= t_end = {t_end:.6g}, got {sample_every}")
+    samples = t_end / sample_every + 1  # estimate, before sample_times allocates them
+    series = draws * (keep_modes + 1) + args["workers"] * (max(keep_modes, setting.mode) + 1)
+    size = 8.0 * samples * series
+    if size > MAX_ENSEMBLE_BYTES:
+        raise ValueError(
+            f"this ensemble would need ~{size / 1e9:.3g} GB ({draws} draws x {samples:.3g} samples x "
+            f"{keep_modes + 1} series of float64), above the limit MAX_ENSEMBLE_BYTES = {MAX_ENSEMBLE_BYTES / 1e9:.3g} GB: "
+            f"raise sample_every (now {sample_every:.6g}) or lower draws, keep_modes or t_end"
+        )
+    return _Plan(
+        **{**args, "sample_every": sample_every, "t_end": t_end},
+        t_recurrence=t_rec,
+        times=sample_times(t_end, sample_every),
+    )
+
+
+class _Stopped(Exception):
+    """A draw saw the stop request (its result, if any, is incomplete and is dropped)."""
+
+
+def _run_draw(plan: _Plan, d: int, stop: StopToken):
+    """Simulate and measure draw ``d``: ``(chain, E_1..E_keep, run, metrics)``."""
+    if stop.is_set():
+        raise _Stopped
+    setting = plan.setting
+    chain = setting.draw(plan.seed, plan.draws, d)
+    kernel_stop = {"stop": stop} if _KERNEL_TAKES_STOP else {}
+    modes = max(plan.keep_modes, setting.mode)
+    res = simulate_mode_energies(
+        chain, plan.t_end, plan.sample_every, modes, method=plan.method, dt=plan.dt, **kernel_stop
+    )
+    if stop.is_set():
+        raise _Stopped
     e = res.energies
     metrics = recurrence_metrics(
         res.t,
         e[:, setting.mode - 1] / res.total,
-        t_rec,
+        plan.t_recurrence,
         fundamental_period(setting.n),
-        window=window,
+        window=plan.window,
         t_stop=res.t_stop,
         diverged=res.diverged,
     )
-    return chain, e[:, :keep_modes], res, metrics
+    return chain, e[:, : plan.keep_modes], res, metrics
+
+
+def _run_parallel(job, count: int, workers: int, stop: StopToken, on_result) -> None:
+    """``job(d)`` for ``d = 0..count-1`` on ``workers`` daemon threads; ``on_result(d, out)`` in this thread.
+
+    This thread only waits (in slices of :data:`POLL_SECONDS`), so Ctrl-C reaches it at once.  On
+    any exception (the interrupt, or a draw that raised) it sets ``stop`` (no new draw starts;
+    a kernel that polls the token ends the running ones), waits at most :data:`JOIN_SECONDS`
+    for the workers and re-raises.  Not ``ThreadPoolExecutor``: its threads are not daemons,
+    so the interpreter's exit would wait for every running draw.
+    """
+    todo = iter(range(count))
+    lock = threading.Lock()
+    done: queue.SimpleQueue = queue.SimpleQueue()
+
+    def worker():
+        while not stop.is_set():
+            with lock:
+                d = next(todo, None)
+            if d is None:
+                return
+            try:
+                done.put((d, job(d), None))
+            except BaseException as exc:  # handed to the calling thread, which re-raises it
+                done.put((d, None, exc))
+                return
+
+    threads = [
+        threading.Thread(target=worker, name=f"fpulib-draw-{i}", daemon=True) for i in range(min(workers, count))
+    ]
+    try:
+        for thread in threads:
+            thread.start()
+        for _ in range(count):
+            while True:
+                try:
+                    d, out, exc = done.get(timeout=POLL_SECONDS)
+                    break
+                except queue.Empty:
+                    continue
+            if exc is not None:
+                raise exc
+            on_result(d, out)
+    except BaseException:
+        stop.set()
+        deadline = time.monotonic() + JOIN_SECONDS
+        for thread in threads:
+            if thread.is_alive():
+                thread.join(max(0.0, deadline - time.monotonic()))
+        raise
+    for thread in threads:
+        thread.join()
+
+
+class _Collector:
+    """The ensemble's arrays, filled draw by draw (in any order)."""
+
+    def __init__(self, plan: _Plan):
+        draws, k, n = plan.draws, plan.times.size, plan.setting.n
+        self.energies = np.full((draws, k, plan.keep_modes), np.nan)
+        self.total = np.full((draws, k), np.nan)
+        self.reference = np.empty(draws)
+        self.linear = np.empty((draws, n))
+        self.nonlinear = np.empty((draws, n))
+        self.bonds = np.empty((draws, n + 1))
+        self.n_valid = np.empty(draws, dtype=np.int64)
+        self.t_stop = np.empty(draws)
+        self.R = np.empty(draws)
+        self.t_peak = np.empty(draws)
+        self.depth = np.empty(draws)
+        self.labels = np.empty(draws, dtype=object)
+
+    def store(self, d: int, out) -> None:
+        chain, e, res, m = out
+        self.energies[d, : e.shape[0]] = e
+        self.total[d, : e.shape[0]] = res.total
+        self.reference[d] = res.reference
+        self.linear[d], self.nonlinear[d], self.bonds[d] = chain.linear, chain.nonlinear, chain.bonds
+        self.n_valid[d] = e.shape[0]
+        self.t_stop[d] = res.t_stop
+        self.R[d], self.t_peak[d], self.depth[d], self.labels[d] = m.R, m.t_peak, m.depth, m.label
+
+    def result(self, plan: _Plan) -> EnsembleResult:
+        arrays = {name: value for name, value in vars(self).items() if name != "labels"}
+        return EnsembleResult(
+            setting=plan.setting,
+            seed=plan.seed,
+            t=plan.times,
+            labels=self.labels.astype(str),
+            t_recurrence=plan.t_recurrence,
+            window=plan.window,
+            method=plan.method,
+            **arrays,
+        )
+
+
+def _run_draws(plan: _Plan) -> EnsembleResult:
+    stop = StopToken()
+    collected = _Collector(plan)
+    bar = None
+    if plan.progress:
+        from tqdm.auto import tqdm
+
+        s = plan.setting
+        bar = tqdm(total=plan.draws, desc=f"{s.coupling} {s.terms} ±{s.percent:g}% N={s.n}", leave=False)
+
+    def on_result(d, out):
+        collected.store(d, out)
+        if bar is not None:
+            bar.update()
+
+    try:
+        _run_parallel(lambda d: _run_draw(plan, d, stop), plan.draws, plan.workers, stop, on_result)
+    finally:
+        if bar is not None:
+            bar.close()
+    return collected.result(plan)
 
 
 def ensemble(
@@ -205,9 +462,9 @@ def ensemble(
     ----------
     setting : Setting
     draws : int
-        Number of draws, 1..100000 (the paper: 100).
+        Number of draws, 1..:data:`MAX_DRAWS` (the paper: 100).
     seed : int
-        Master seed (>= 0); draw ``d`` uses :func:`draw_seed` ``(seed, draws, d)``.
+        Master seed (>= 0); draw ``d`` is :meth:`Setting.draw` ``(seed, draws, d)``.
     t_end : float, optional
         Length of each run; default ``1.5 T_R`` (``T_R`` of the homogeneous
         chain), which must cover the window ``(1 + window) T_R``.
@@ -223,98 +480,22 @@ def ensemble(
         Threads; default ``os.cpu_count()``.  Results do not depend on it.
     progress : bool
         Show a ``tqdm.auto`` progress bar.
+
+    A run whose arrays would exceed :data:`MAX_ENSEMBLE_BYTES` is refused before anything is
+    allocated.  Integers and reals may be NumPy scalars.  Ctrl-C stops it within about a second
+    (module docstring).
     """
-    if not isinstance(setting, Setting):
-        raise ValueError(f"setting must be an fpulib.ensemble.Setting, got {type(setting).__name__}")
-    draws = check_int("draws", draws, minimum=1, maximum=100_000)
-    seed = check_int("seed", seed, minimum=0)
-    keep_modes = check_int("keep_modes", keep_modes, minimum=1, maximum=setting.n)
-    window = check_real("window", window, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False)
-    method = check_choice("method", method, METHODS)
-    if workers is None:
-        workers = os.cpu_count() or 1
-    workers = check_int("workers", workers, minimum=1, maximum=256)
-    t1 = fundamental_period(setting.n)
-    sample_every = (
-        t1 / 8 if sample_every is None else check_real("sample_every", sample_every, minimum=0.0, min_inclusive=False)
-    )
-    if dt is not None:
-        check_real("dt", dt, minimum=0.0, maximum=min(sample_every, 2.0), min_inclusive=False)
-    t_rec = setting.recurrence_time()
-    t_end = 1.5 * t_rec if t_end is None else check_real("t_end", t_end, minimum=0.0, maximum=1e9, min_inclusive=False)
-    if t_end < (1.0 + window) * t_rec:
-        raise ValueError(
-            f"t_end must be >= (1 + window) * T_R = {(1 + window) * t_rec:.6g} so that the recurrence window is covered"
-        )
-    if sample_every > t_end:
-        raise ValueError(f"sample_every must be <= t_end = {t_end:.6g}, got {sample_every}")
-
-    times = sample_times(t_end, sample_every)
-    k_samples = len(times)
-    n = setting.n
-    seeds = np.random.SeedSequence(seed).spawn(draws)
-    energies = np.full((draws, k_samples, keep_modes), np.nan)
-    total = np.full((draws, k_samples), np.nan)
-    reference = np.empty(draws)
-    linear = np.empty((draws, n))
-    nonlinear = np.empty((draws, n))
-    bonds = np.empty((draws, n + 1))
-    n_valid = np.empty(draws, dtype=np.int64)
-    t_stop = np.empty(draws)
-    R = np.empty(draws)
-    t_peak = np.empty(draws)
-    depth = np.empty(draws)
-    labels = np.empty(draws, dtype=object)
-
-    def store(d, out):
-        chain, e, res, m = out
-        energies[d, : e.shape[0]] = e
-        total[d, : e.shape[0]] = res.total
-        reference[d] = res.reference
-        linear[d], nonlinear[d], bonds[d] = chain.linear, chain.nonlinear, chain.bonds
-        n_valid[d] = e.shape[0]
-        t_stop[d] = res.t_stop
-        R[d], t_peak[d], depth[d], labels[d] = m.R, m.t_peak, m.depth, m.label
-
-    args = (t_end, sample_every, keep_modes, method, dt, t_rec, window)
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=draws, desc=f"{setting.coupling} {setting.terms} ±{setting.percent:g}% N={n}", leave=False)
-    try:
-        if workers == 1:
-            for d in range(draws):
-                store(d, _run_draw(setting, seeds[d], *args))
-                if bar is not None:
-                    bar.update()
-        else:
-            with ThreadPoolExecutor(max_workers=workers) as pool:
-                futures = {pool.submit(_run_draw, setting, seeds[d], *args): d for d in range(draws)}
-                for fut in as_completed(futures):
-                    store(futures[fut], fut.result())
-                    if bar is not None:
-                        bar.update()
-    finally:
-        if bar is not None:
-            bar.close()
-    return EnsembleResult(
-        setting=setting,
-        seed=seed,
-        t=times,
-        energies=energies,
-        total=total,
-        reference=reference,
-        linear=linear,
-        nonlinear=nonlinear,
-        bonds=bonds,
-        n_valid=n_valid,
-        t_stop=t_stop,
-        R=R,
-        t_peak=t_peak,
-        depth=depth,
-        labels=labels.astype(str),
-        t_recurrence=t_rec,
+    args = _check_arguments(
+        setting,
+        draws,
+        seed,
+        t_end=t_end,
+        sample_every=sample_every,
+        keep_modes=keep_modes,
         window=window,
         method=method,
+        dt=dt,
+        workers=workers,
+        progress=progress,
     )
+    return _run_draws(_plan(args))
