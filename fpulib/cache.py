@@ -1,31 +1,53 @@
 """A results cache for expensive ensembles, shared by the book build and the notebook tests.
 
 An entry is keyed on everything that determines the result: the setting, the
-number of draws, the seed, every option of :func:`fpulib.ensemble.ensemble`,
-and a fingerprint of the fpulib source files that compute results
-(:data:`RESULT_MODULES`) and of the NumPy/SciPy/numba versions.  Change any of them and the key changes, so a stale entry is never
-read.  Entries are written atomically (a temporary file renamed into place)
-and checked when read (the stored key must match and the arrays must load); a
-corrupt or truncated file is recomputed and replaced, not trusted.
+number of draws, the seed, every option of :func:`fpulib.ensemble.ensemble`
+(checked and normalised, defaults filled in, so ``np.int64(4)`` and ``4`` share
+an entry), and a fingerprint of the engine: every ``.py`` file under
+``fpulib/`` except the presentation code (:data:`PRESENTATION`), and the
+NumPy/SciPy/numba versions.  Change any of them and the key changes, so a stale
+entry is never read.  Parameters are encoded canonically *with their types*
+(:func:`canonical_params`): ``{1: "x"}`` and ``{"1": "x"}``, or ``(1, 2)`` and
+``[1, 2]``, are different keys.
 
-The folder is ``$FPULIB_CACHE_DIR`` if set, else ``~/.cache/fpulib``.
+Entries are written atomically (a hidden temporary file, created with the
+permissions the umask allows, renamed into place only after the computation
+has returned), so an interrupt or an exception leaves no partial entry.  They
+are checked when read (the stored key must equal the requested key and the
+arrays must load); a corrupt, unreadable or truncated file is recomputed and
+replaced, not trusted.  A folder that cannot be written does not lose the
+result: it is returned and a warning is issued (once per folder and process).
+
+The folder is ``$FPULIB_CACHE_DIR`` if set (it must not be empty), else ``~/.cache/fpulib``.
 """
 
 from __future__ import annotations
 
 import hashlib
+import inspect
 import json
 import os
-import tempfile
+import secrets
+import warnings
 from functools import lru_cache
 from pathlib import Path
 
 import numba
 import numpy as np
 
-from .ensemble import EnsembleResult, Setting, ensemble
+from .ensemble import EnsembleResult, Setting, _check_arguments, ensemble
 
-__all__ = ["cache_dir", "cached_arrays", "cached_ensemble", "load_ensemble", "save_ensemble", "source_fingerprint"]
+__all__ = [
+    "PRESENTATION",
+    "cache_dir",
+    "cached_arrays",
+    "cached_ensemble",
+    "canonical_params",
+    "engine_files",
+    "load_ensemble",
+    "save_ensemble",
+    "source_fingerprint",
+]
 
 _ARRAYS = (
     "t",
@@ -42,50 +64,141 @@ _ARRAYS = (
     "depth",
 )
 
+#: Paths under ``fpulib/`` whose code only presents results (figures, widgets, the book's helpers):
+#: editing them keeps the cache.  An entry naming a folder (``"viz"``) excludes that whole subpackage.
+PRESENTATION = ("plot.py", "widgets.py", "static_slider.py", "book.py", "viz")
+
+#: ``ensemble`` options that change how it runs, not what it returns: not part of the key.
+_RUN_ONLY = ("workers", "progress")
+
+_warned_folders: set[str] = set()
+#: ``ensemble``'s parameters and defaults (read once, so a wrapped ``ensemble`` cannot change the key).
+_ENSEMBLE_SIGNATURE = inspect.signature(ensemble)
+
 
 def cache_dir() -> Path:
-    """The cache folder (created on first use)."""
-    path = Path(os.environ.get("FPULIB_CACHE_DIR", Path.home() / ".cache" / "fpulib"))
-    path.mkdir(parents=True, exist_ok=True)
+    """The cache folder (created on first use); ``ValueError`` if ``$FPULIB_CACHE_DIR`` is empty or a file."""
+    value = os.environ.get("FPULIB_CACHE_DIR")
+    if value is not None and not value.strip():
+        raise ValueError("FPULIB_CACHE_DIR must name a folder; it is set but empty (unset it for ~/.cache/fpulib)")
+    path = Path(value).expanduser() if value is not None else Path.home() / ".cache" / "fpulib"
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"the cache folder (FPULIB_CACHE_DIR) must be a folder, but {path} is a file")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:  # cannot create it: results are still computed, just not kept
+        _warn_unwritable(path, exc)
     return path
 
 
-#: The modules whose code determines an ensemble's numbers (plotting, widgets and the book
-#: helpers do not, so editing them keeps the cache).
-RESULT_MODULES = (
-    "_validate.py",
-    "tolerances.py",
-    "models.py",
-    "forces.py",
-    "modes.py",
-    "integrators/__init__.py",
-    "integrators/splitting.py",
-    "integrators/scipy_ivp.py",
-    "simulate.py",
-    "recurrence.py",
-    "ensemble.py",
-    "cache.py",
-)
+def _warn_unwritable(folder: Path, exc: OSError) -> None:
+    if str(folder) in _warned_folders:
+        return
+    _warned_folders.add(str(folder))
+    warnings.warn(
+        f"the results cache {folder} cannot be written ({exc}); results are computed but not kept", stacklevel=4
+    )
 
 
-@lru_cache(maxsize=1)
-def source_fingerprint() -> str:
-    """SHA-256 of the fpulib sources that determine results and of the numerical libraries' versions."""
+def engine_files(root: Path | None = None) -> list[str]:
+    """The ``.py`` files under ``root`` (default: fpulib) that determine results, as sorted relative paths."""
+    root = Path(__file__).resolve().parent if root is None else Path(root)
+    files = []
+    for path in root.rglob("*.py"):
+        rel = path.relative_to(root).as_posix()
+        if not any(rel == p or rel.startswith(p.rstrip("/") + "/") for p in PRESENTATION):
+            files.append(rel)
+    return sorted(files)
+
+
+def _fingerprint(root: Path) -> str:
     h = hashlib.sha256()
-    root = Path(__file__).resolve().parent
-    for path in (root / name for name in RESULT_MODULES):
-        h.update(str(path.relative_to(root)).encode())
-        h.update(path.read_bytes())
+    for rel in engine_files(root):
+        data = (root / rel).read_bytes()
+        h.update(f"{rel}\0{len(data)}\0".encode())
+        h.update(data)
     from importlib.metadata import version
 
     h.update(f"numpy {np.__version__} scipy {version('scipy')} numba {numba.__version__}".encode())
     return h.hexdigest()
 
 
-def _key(setting: Setting, draws: int, seed: int, options: dict) -> str:
-    payload = {"setting": setting.as_dict(), "draws": draws, "seed": seed, "options": options}
-    text = json.dumps(payload, sort_keys=True) + source_fingerprint()
+@lru_cache(maxsize=1)
+def source_fingerprint() -> str:
+    """SHA-256 of fpulib's engine sources (:func:`engine_files`) and of the numerical libraries' versions."""
+    return _fingerprint(Path(__file__).resolve().parent)
+
+
+def canonical_params(params, path: str = "params"):
+    """A JSON-able, type-tagged, order-independent encoding of ``params`` (the cache key's input).
+
+    Accepted: ``None``, bools, ints, floats (NumPy scalars included: a NumPy integer encodes as
+    the same int), str, tuples and lists (told apart), dicts (keys of any accepted hashable type,
+    tagged, so ``1`` and ``"1"`` differ), NumPy arrays (dtype, shape and bytes).  Anything else
+    raises ``TypeError`` naming its path inside ``params``.
+    """
+    if params is None:
+        return ["none"]
+    if isinstance(params, bool | np.bool_):
+        return ["bool", bool(params)]
+    if isinstance(params, int | np.integer):
+        return ["int", str(int(params))]
+    if isinstance(params, float | np.floating):
+        return ["float", float(params).hex()]
+    if isinstance(params, str):
+        return ["str", str(params)]
+    if isinstance(params, tuple | list):
+        tag = "tuple" if isinstance(params, tuple) else "list"
+        return [tag, [canonical_params(v, f"{path}[{i}]") for i, v in enumerate(params)]]
+    if isinstance(params, dict):
+        items = [(canonical_params(k, f"{path} key {k!r}"), v, k) for k, v in params.items()]
+        encoded = [[k_enc, canonical_params(v, f"{path}[{k!r}]")] for k_enc, v, k in items]
+        return ["dict", sorted(encoded, key=lambda kv: json.dumps(kv[0]))]
+    if isinstance(params, np.ndarray):
+        if params.dtype.hasobject or params.dtype.kind == "V":
+            raise TypeError(f"params: {path} is an array of dtype {params.dtype}; use numbers, bools or strings")
+        data = np.ascontiguousarray(params)
+        return ["ndarray", data.dtype.str, list(data.shape), hashlib.sha256(data.tobytes()).hexdigest()]
+    raise TypeError(
+        f"params: {path} is a {type(params).__name__}; use None, bool, int, float, str, tuple, list, dict or a NumPy array"
+    )
+
+
+def _digest(*parts) -> str:
+    text = json.dumps(canonical_params(parts), separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _ensemble_key(setting: Setting, draws, seed, options: dict) -> str:
+    """The key of ``ensemble(setting, draws, seed, **options)``: its checked arguments, defaults filled in."""
+    bound = _ENSEMBLE_SIGNATURE.bind(setting, draws, seed, **options)
+    bound.apply_defaults()
+    args = _check_arguments(**bound.arguments)
+    for name in ("setting", *_RUN_ONLY):
+        del args[name]
+    return _digest("ensemble", setting.as_dict(), args, source_fingerprint())
+
+
+def _entry(name: str, key: str) -> Path:
+    path = cache_dir() / f"{name}-{key[:24]}.npz"
+    if path.is_dir():
+        raise ValueError(f"the cache entry {path} is a folder; remove it (FPULIB_CACHE_DIR holds only .npz files)")
+    return path
+
+
+def _cached(path: Path, key: str, load, compute, save, refresh: bool):
+    """``load(path, key)`` if that works, else ``compute()`` and ``save(result, path, key)`` (never loses the result)."""
+    if path.exists() and not refresh:
+        try:
+            return load(path, key)
+        except ValueError:
+            pass  # corrupt, unreadable or stale: recompute below and replace it
+    result = compute()
+    try:
+        save(result, path, key)
+    except OSError as exc:
+        _warn_unwritable(path.parent, exc)
+    return result
 
 
 def save_ensemble(result: EnsembleResult, path: Path, key: str = "") -> None:
@@ -105,14 +218,18 @@ def save_ensemble(result: EnsembleResult, path: Path, key: str = "") -> None:
 
 
 def _savez_atomic(path: Path, **arrays) -> None:
-    """``np.savez`` into a temporary file renamed onto ``path``: a reader never sees half a file."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp.npz")
-    os.close(fd)
+    """``np.savez`` into a hidden temporary file renamed onto ``path``: a reader never sees half a file.
+
+    The file is created with mode 0666 less the umask (as ``open`` would), so the other users of a
+    shared cache can read it; the temporary file is removed whatever happens.
+    """
+    tmp = path.with_name(f".{path.name}.{os.getpid()}-{secrets.token_hex(4)}.tmp")
     try:
-        np.savez(tmp, **arrays)
+        with os.fdopen(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), "wb") as f:
+            np.savez(f, **arrays)
         os.replace(tmp, path)
     finally:
-        if os.path.exists(tmp):
+        if os.path.lexists(tmp):
             os.remove(tmp)
 
 
@@ -141,22 +258,14 @@ def load_ensemble(path: Path, key: str | None = None) -> EnsembleResult:
 
 
 def cached_ensemble(setting: Setting, draws: int = 100, seed: int = 0, *, refresh: bool = False, **options):
-    """:func:`fpulib.ensemble.ensemble` through the on-disk cache (same arguments).
+    """:func:`fpulib.ensemble.ensemble` through the on-disk cache (same arguments, checked before any work).
 
     ``workers`` and ``progress`` do not change the result and are not part of the key.
     ``refresh=True`` recomputes and overwrites the entry.
     """
-    run_only = {k: options.pop(k) for k in ("workers", "progress") if k in options}
-    key = _key(setting, draws, seed, options)
-    path = cache_dir() / f"ensemble-{key[:24]}.npz"
-    if path.exists() and not refresh:
-        try:
-            return load_ensemble(path, key)
-        except ValueError:
-            pass  # corrupt or stale: recompute below and replace it
-    result = ensemble(setting, draws, seed, **options, **run_only)
-    save_ensemble(result, path, key)
-    return result
+    key = _ensemble_key(setting, draws, seed, options)
+    path = _entry("ensemble", key)
+    return _cached(path, key, load_ensemble, lambda: ensemble(setting, draws, seed, **options), save_ensemble, refresh)
 
 
 def _module_digest(modules) -> str:
@@ -171,35 +280,45 @@ def _module_digest(modules) -> str:
     return h.hexdigest()
 
 
-def cached_arrays(name: str, params: dict, compute, *, modules=(), refresh: bool = False) -> dict[str, np.ndarray]:
+def _load_arrays(path: Path, key: str) -> dict[str, np.ndarray]:
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            stored = str(data["__key__"])
+            arrays = {k: np.array(data[k]) for k in data.files if k != "__key__"}
+    except Exception as exc:  # unreadable or truncated
+        raise ValueError(f"cannot read cache entry {path}: {exc}") from exc
+    if stored != key:
+        raise ValueError(f"cache entry {path} has another key (stale entry)")
+    return arrays
+
+
+def _save_arrays(arrays: dict[str, np.ndarray], path: Path, key: str) -> None:
+    _savez_atomic(path, __key__=np.array(key), **arrays)
+
+
+def cached_arrays(name: str, params, compute, *, modules=(), refresh: bool = False) -> dict[str, np.ndarray]:
     """Any expensive computation that returns named arrays, through the same on-disk cache as the ensembles.
 
     ``compute()`` must return a ``dict`` of NumPy arrays (numbers or fixed-width strings; no
-    objects).  The key covers ``name``, ``params`` (JSON-serialisable: the inputs of the
-    computation), the result-determining fpulib sources (:data:`RESULT_MODULES`), any further
-    fpulib ``modules`` the computation's own code lives in (e.g. ``("design.py",)``), and the
-    numerical libraries' versions.  A stale or corrupt entry is recomputed and replaced.
+    objects).  The key covers ``name``, ``params`` (the inputs of the computation, encoded by
+    :func:`canonical_params`: a ``TypeError`` names anything it cannot encode), fpulib's engine
+    sources (:func:`source_fingerprint`), any further fpulib ``modules`` the computation's code
+    lives in (e.g. a presentation module such as ``("book.py",)``), and the numerical libraries'
+    versions.  A stale or corrupt entry is recomputed and replaced.
     """
     if not isinstance(name, str) or not name.isidentifier():
         raise ValueError(f"name must be a short identifier such as 'solver_fidelity', got {name!r}")
-    try:
-        text = json.dumps({"name": name, "params": params}, sort_keys=True)
-    except TypeError as exc:
-        raise ValueError(f"params must be JSON-serialisable (numbers, strings, lists, dicts): {exc}") from exc
-    key = hashlib.sha256((text + source_fingerprint() + _module_digest(modules)).encode()).hexdigest()
-    path = cache_dir() / f"{name}-{key[:24]}.npz"
-    if path.exists() and not refresh:
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                if str(data["__key__"]) == key:
-                    return {k: np.array(data[k]) for k in data.files if k != "__key__"}
-        except Exception:  # unreadable or truncated: recompute below and replace it
-            pass
-    result = compute()
-    if not isinstance(result, dict) or not all(isinstance(k, str) and k != "__key__" for k in result):
-        raise ValueError("compute() must return a dict of named NumPy arrays")
-    arrays = {k: np.asarray(v) for k, v in result.items()}
-    if any(a.dtype == object for a in arrays.values()):
-        raise ValueError("compute() returned an object array; use numbers or fixed-width strings")
-    _savez_atomic(path, __key__=np.array(key), **arrays)
-    return arrays
+    encoded = canonical_params(params)
+    key = _digest(name, encoded, source_fingerprint(), _module_digest(modules))
+    path = _entry(name, key)
+
+    def run():
+        result = compute()
+        if not isinstance(result, dict) or not all(isinstance(k, str) and k != "__key__" for k in result):
+            raise ValueError("compute() must return a dict of named NumPy arrays")
+        arrays = {k: np.asarray(v) for k, v in result.items()}
+        if any(a.dtype == object for a in arrays.values()):
+            raise ValueError("compute() returned an object array; use numbers or fixed-width strings")
+        return arrays
+
+    return _cached(path, key, _load_arrays, run, _save_arrays, refresh)

@@ -1,9 +1,15 @@
-"""fpulib.cache.cached_arrays: hit, miss on other params, corrupt entries, bad input."""
+"""fpulib.cache: hit, miss on other params, typed keys, corrupt entries, the engine fingerprint, bad input.
+
+Faults injected into the folder and the write (umask, read-only, interrupts) are in test_cache_faults.py.
+"""
+
+import shutil
 
 import numpy as np
 import pytest
 
 from fpulib import cache
+from fpulib.ensemble import Setting
 
 
 @pytest.fixture
@@ -52,7 +58,6 @@ def test_a_stale_key_inside_the_file_is_not_trusted(isolated):
     ("name", "params", "result", "modules", "match"),
     [
         ("bad name", {}, {"x": np.ones(1)}, (), "name"),
-        ("demo", {"f": object()}, {"x": np.ones(1)}, (), "params"),
         ("demo", {}, [1, 2], (), "dict"),
         ("demo", {}, {"x": np.array([object()])}, (), "object"),
         ("demo", {}, {"x": np.ones(1)}, ("../README.md",), "modules"),
@@ -61,3 +66,136 @@ def test_a_stale_key_inside_the_file_is_not_trusted(isolated):
 def test_bad_input_is_refused(isolated, name, params, result, modules, match):
     with pytest.raises(ValueError, match=match):
         cache.cached_arrays(name, params, lambda: result, modules=modules)
+
+
+def _counted(calls, value):
+    def compute():
+        calls.append(1)
+        return {"x": np.asarray(value)}
+
+    return compute
+
+
+@pytest.mark.parametrize(
+    ("a", "b"),
+    [
+        ({1: "x"}, {"1": "x"}),  # key type
+        ((1, 2), [1, 2]),  # tuple vs list
+        ({"v": (1, 2)}, {"v": [1, 2]}),
+        (1, 1.0),  # int vs float
+        (1, True),  # int vs bool
+        (0.0, -0.0),
+        (None, "None"),
+        (np.arange(3), np.arange(3.0)),  # array dtype
+        (np.zeros((2, 3)), np.zeros((3, 2))),  # array shape
+        (np.array([1.0, 2.0]), np.array([1.0, 2.5])),  # array bytes
+    ],
+)
+def test_params_that_differ_in_type_or_value_are_different_entries(isolated, a, b):
+    calls = []
+    first = cache.cached_arrays("demo", {"p": a}, _counted(calls, 1.0))
+    second = cache.cached_arrays("demo", {"p": b}, _counted(calls, 2.0))
+    assert len(calls) == 2, "the second computation never ran: its params collided with the first's"
+    assert first["x"] == 1.0 and second["x"] == 2.0
+    assert cache.canonical_params(a) != cache.canonical_params(b)
+
+
+@pytest.mark.parametrize(
+    ("a", "b"),
+    [
+        ({"a": 1, "b": 2}, {"b": 2, "a": 1}),  # dict order does not matter
+        ({"n": np.int64(4), "x": np.float64(0.5)}, {"n": 4, "x": 0.5}),  # NumPy scalars are their values
+        ({2: "x", "2": "y"}, {"2": "y", 2: "x"}),
+        (np.arange(6).reshape(2, 3)[:, ::2], np.array([[0, 2], [3, 5]])),  # a view encodes as its values
+    ],
+)
+def test_equal_params_share_one_entry(isolated, a, b):
+    calls = []
+    cache.cached_arrays("demo", {"p": a}, _counted(calls, 1.0))
+    out = cache.cached_arrays("demo", {"p": b}, _counted(calls, 2.0))
+    assert len(calls) == 1 and out["x"] == 1.0
+
+
+@pytest.mark.parametrize(
+    ("params", "where"),
+    [
+        ({"f": object()}, "params['f']"),
+        ({"a": [1, {"b": {1, 2}}]}, "params['a'][1]['b']"),
+        ({(1, object()): 2}, "params key"),
+        ({"arr": np.array([None])}, "params['arr']"),
+        (Setting(), "params"),
+    ],
+)
+def test_unencodable_params_are_refused_with_their_path(isolated, params, where):
+    ran = []
+    with pytest.raises(TypeError, match="params") as info:
+        cache.cached_arrays("demo", params, lambda: ran.append(1) or {"x": np.ones(1)})
+    assert where in str(info.value)
+    assert not ran and not list(isolated.iterdir())
+
+
+def _copy_package(tmp_path):
+    root = tmp_path / "fpulib"
+    src = cache.Path(cache.__file__).resolve().parent
+    shutil.copytree(src, root, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    return root
+
+
+def test_the_fingerprint_follows_every_engine_module_and_ignores_presentation(tmp_path):
+    root = _copy_package(tmp_path)
+    base = cache._fingerprint(root)
+    assert cache._fingerprint(root) == base  # deterministic
+    files = cache.engine_files(root)
+    assert files == sorted(files) and {"design.py", "claims.py", "integrators/splitting.py"} <= set(files)
+    assert not {"plot.py", "widgets.py", "static_slider.py", "book.py"} & set(files)
+
+    (root / "plot.py").write_text("# a figure tweak\n", encoding="utf-8")  # presentation: same key
+    (root / "viz").mkdir()
+    (root / "viz" / "figures.py").write_text("X = 1\n", encoding="utf-8")  # a presentation subpackage, whole
+    assert cache._fingerprint(root) == base
+
+    (root / "new_engine.py").write_text("X = 1\n", encoding="utf-8")  # a new engine module: new key
+    with_new = cache._fingerprint(root)
+    assert with_new != base
+    (root / "integrators" / "extra.py").write_text("X = 1\n", encoding="utf-8")  # also in a subpackage
+    assert cache._fingerprint(root) != with_new
+
+
+def test_the_installed_fingerprint_is_that_of_the_package_folder():
+    assert cache.source_fingerprint() == cache._fingerprint(cache.Path(cache.__file__).resolve().parent)
+
+
+def test_cached_ensemble_accepts_numpy_scalars_and_shares_the_entry(isolated, monkeypatch):
+    small = Setting(n=np.int64(16), percent=np.float64(5.0))
+    first = cache.cached_ensemble(small, draws=np.int64(2), seed=np.int64(1), keep_modes=np.int64(2), progress=False)
+    calls = []
+    real = cache.ensemble
+    monkeypatch.setattr(cache, "ensemble", lambda *a, **k: calls.append(1) or real(*a, **k))
+    again = cache.cached_ensemble(Setting(n=16, percent=5.0), draws=2, seed=1, keep_modes=2, workers=1, progress=False)
+    assert not calls, "the same ensemble with plain ints missed the entry written with NumPy scalars"
+    np.testing.assert_array_equal(again.energies, first.energies)
+    explicit = cache.cached_ensemble(  # the defaults written out: the same key
+        Setting(n=16, percent=5.0), draws=2, seed=1, keep_modes=2, window=0.25, method="bm6", progress=False
+    )
+    assert not calls and np.array_equal(explicit.R, first.R)
+
+
+def test_cached_ensemble_never_returns_another_entrys_result(isolated):
+    small = Setting(n=16, percent=5.0)
+    mine = cache.cached_ensemble(small, draws=2, seed=1, progress=False)
+    (mine_path,) = isolated.glob("ensemble-*.npz")
+    other = cache.cached_ensemble(small, draws=2, seed=2, progress=False)
+    (other_path,) = set(isolated.glob("ensemble-*.npz")) - {mine_path}
+    shutil.copyfile(other_path, mine_path)  # a file swapped in under my name
+    again = cache.cached_ensemble(small, draws=2, seed=1, progress=False)
+    np.testing.assert_array_equal(again.linear, mine.linear)
+    assert not np.array_equal(again.linear, other.linear)
+
+
+def test_cached_ensemble_refuses_bad_options_before_any_work(isolated, monkeypatch):
+    monkeypatch.setattr(cache, "ensemble", lambda *a, **k: pytest.fail("ensemble ran"))
+    with pytest.raises(TypeError, match="colour"):
+        cache.cached_ensemble(Setting(n=16), draws=2, colour="red")
+    with pytest.raises(ValueError, match="draws"):
+        cache.cached_ensemble(Setting(n=16), draws=0)
+    assert not list(isolated.iterdir())
