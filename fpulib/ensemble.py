@@ -52,7 +52,8 @@ MAX_DRAWS = 100_000
 MAX_ENSEMBLE_BYTES = 2 * 1024**3
 #: How long the calling thread waits on the draws before it looks again (it can be interrupted meanwhile).
 POLL_SECONDS = 0.1
-#: After an interrupt or a failed draw, how long to wait for the running draws before re-raising.
+#: After an interrupt or a failed draw, how long to wait for the running draws to stop before re-raising
+#: (only when the kernel takes ``stop=``).
 JOIN_SECONDS = 1.0
 
 #: Whether the kernel can stop within a draw (``simulate_mode_energies(..., stop=)``, kernel branch).
@@ -330,7 +331,7 @@ def _run_parallel(job, count: int, workers: int, stop: StopToken, on_result) -> 
 
     This thread only waits (in slices of :data:`POLL_SECONDS`), so Ctrl-C reaches it at once.  On
     any exception (the interrupt, or a draw that raised) it sets ``stop`` (no new draw starts;
-    a kernel that polls the token ends the running ones), waits at most :data:`JOIN_SECONDS`
+    a kernel that polls the token ends the running ones, and then it waits at most :data:`JOIN_SECONDS`
     for the workers and re-raises.  Not ``ThreadPoolExecutor``: its threads are not daemons,
     so the interpreter's exit would wait for every running draw.
     """
@@ -368,9 +369,9 @@ def _run_parallel(job, count: int, workers: int, stop: StopToken, on_result) -> 
             on_result(d, out)
     except BaseException:
         stop.set()
-        deadline = time.monotonic() + JOIN_SECONDS
-        for thread in threads:
-            if thread.is_alive():
+        if _KERNEL_TAKES_STOP:  # else a running draw cannot end early: waiting would only delay the caller
+            deadline = time.monotonic() + JOIN_SECONDS
+            for thread in threads:
                 thread.join(max(0.0, deadline - time.monotonic()))
         raise
     for thread in threads:

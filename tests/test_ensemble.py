@@ -133,7 +133,11 @@ def test_remeasure_with_a_wider_window_sees_a_divergence_after_the_stored_window
     energies, total = ens.energies.copy(), ens.total.copy()
     energies[0, k:], total[0, k:] = np.nan, np.nan
     cut = replace(
-        ens, energies=energies, total=total, n_valid=np.array([k, *ens.n_valid[1:]]), t_stop=np.array([t_stop, *ens.t_stop[1:]])
+        ens,
+        energies=energies,
+        total=total,
+        n_valid=np.array([k, *ens.n_valid[1:]]),
+        t_stop=np.array([t_stop, *ens.t_stop[1:]]),
     )
     assert cut.labels[0] != "diverged"
     R, _, _, labels = cut.remeasure(window=0.35)
@@ -141,3 +145,114 @@ def test_remeasure_with_a_wider_window_sees_a_divergence_after_the_stored_window
     assert list(labels[1:]) == list(ens.remeasure(window=0.35)[3][1:])
     R25, _, _, labels25 = cut.remeasure()  # at the stored window the stop is after its end: same R as stored
     assert R25[0] == ens.R[0] and labels25[0] == ens.labels[0]
+
+
+@pytest.mark.parametrize("seed", [0, 7, 2**40 + 3])
+def test_draw_seed_is_the_spawned_child_bit_for_bit(seed):
+    draws = 50
+    children = np.random.SeedSequence(seed).spawn(draws)
+    for d in (0, 1, 17, draws - 1):
+        mine = draw_seed(seed, draws, d)
+        assert np.array_equal(mine.generate_state(8), children[d].generate_state(8))
+        assert np.array_equal(mine.generate_state(4, np.uint64), children[d].generate_state(4, np.uint64))
+        a = np.random.default_rng(mine).standard_normal(5)
+        b = np.random.default_rng(children[d]).standard_normal(5)
+        assert np.array_equal(a, b)
+
+
+@pytest.mark.timeout(10)
+def test_draw_seed_does_not_spawn_every_draw():
+    """explorer(draws=10**9) used to spawn 10**9 children (226 s, 5.5 GB)."""
+    import time
+
+    start = time.perf_counter()
+    far = draw_seed(3, 10**12, 10**12 - 1)
+    assert time.perf_counter() - start < 0.5
+    assert far.spawn_key == (10**12 - 1,) and far.entropy == 3
+
+
+def test_setting_draw_is_the_chain_of_each_ensemble_draw(small):
+    ens = ensemble(small, draws=3, seed=11, progress=False)
+    for d in range(3):
+        chain = small.draw(11, 3, d)
+        spawned = small.chain(np.random.default_rng(np.random.SeedSequence(11).spawn(3)[d]))
+        assert np.array_equal(chain.linear, spawned.linear) and np.array_equal(chain.bonds, spawned.bonds)
+        assert np.array_equal(chain.linear, ens.linear[d]) and np.array_equal(chain.bonds, ens.bonds[d])
+        assert np.array_equal(chain.nonlinear, ens.nonlinear[d])
+
+
+def test_numpy_scalars_give_the_same_ensemble_as_python_numbers():
+    plain = ensemble(Setting(n=16, percent=5.0, alpha=0.25), draws=2, seed=1, keep_modes=2, progress=False)
+    numpy = ensemble(
+        Setting(
+            n=np.int64(16), percent=np.float64(5.0), alpha=np.float64(0.25), mode=np.int32(1), terms=np.str_("both")
+        ),
+        draws=np.int64(2),
+        seed=np.uint32(1),
+        keep_modes=np.int16(2),
+        window=np.float32(0.25),
+        workers=np.int64(2),
+        progress=False,
+    )
+    assert np.array_equal(plain.energies, numpy.energies, equal_nan=True) and np.array_equal(plain.R, numpy.R)
+    assert type(numpy.setting.n) is int and type(numpy.setting.terms) is str
+
+
+def test_an_oversized_ensemble_is_refused_before_allocating(small):
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        with pytest.raises(ValueError, match=r"GB.*MAX_ENSEMBLE_BYTES.*raise sample_every") as info:
+            ensemble(small, sample_every=1e-6, progress=False)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert "100 draws" in str(info.value)
+    assert peak < 50e6
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "words"),
+    [
+        ({"n": 10**7}, ("n must be <= 4096",)),
+        ({"n": 1}, ("n must be >= 2",)),
+        ({"alpha": 0.0}, ("alpha must be != 0", "T_R is undefined")),
+        ({"amplitude": 0.0}, ("amplitude must be != 0", "T_R is undefined")),
+        ({"mode": 17, "n": 16}, ("mode must be <= 16",)),
+        ({"alpha": float("nan")}, ("alpha must be finite",)),
+    ],
+)
+def test_a_setting_that_can_never_run_is_refused_at_construction(kwargs, words):
+    with pytest.raises(ValueError) as info:
+        Setting(**kwargs)
+    for word in words:
+        assert word in str(info.value)
+
+
+def test_a_negative_alpha_is_the_mirrored_potential():
+    """x -> -x maps alpha to -alpha, and x_i -> -x_{N+1-i} maps mode 1 with amplitude A to -A on the
+    homogeneous chain: so T_R(-alpha) = T_R(alpha), and the negative-alpha ensemble runs."""
+    t_plus = Setting(n=16, alpha=0.25).recurrence_time()
+    t_minus = Setting(n=16, alpha=-0.25).recurrence_time()
+    assert t_minus == pytest.approx(t_plus, rel=1e-9)
+    ens = ensemble(Setting(n=16, alpha=-0.25, percent=1.0), draws=2, seed=0, progress=False)
+    assert set(ens.labels) <= {"recurrence", "weak", "broken", "no exchange"} and np.all(ens.R > 0.5)
+
+
+def test_a_failing_draw_stops_the_ensemble_and_raises(small, monkeypatch):
+    from fpulib import ensemble as ens_mod
+
+    real = ens_mod.simulate_mode_energies
+    calls = []
+
+    def failing(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 3:
+            raise RuntimeError("draw failed (injected)")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(ens_mod, "simulate_mode_energies", failing)
+    with pytest.raises(RuntimeError, match="injected"):
+        ensemble(small, draws=40, seed=0, workers=2, progress=False)
+    assert len(calls) < 10, "the other draws kept starting after one failed"
