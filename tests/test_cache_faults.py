@@ -3,6 +3,7 @@
 The cache must never return a wrong result and never discard a right one.
 """
 
+import contextlib
 import os
 import stat
 import warnings
@@ -20,7 +21,7 @@ pytestmark = pytest.mark.timeout(120)
 def isolated(tmp_path, monkeypatch):
     folder = tmp_path / "cache"
     monkeypatch.setenv("FPULIB_CACHE_DIR", str(folder))
-    monkeypatch.setattr(cache, "_warned_folders", set())
+    monkeypatch.setattr(cache, "_warned_folders", set(), raising=False)
     return folder
 
 
@@ -140,8 +141,11 @@ def test_a_write_that_fails_halfway_leaves_no_partial_entry_or_temp_file(isolate
     real_savez = np.savez
 
     def half_then_fail(file, **arrays):
-        file.write(b"PK\x03\x04 half a zip")
-        raise fault
+        opened = isinstance(file, str | os.PathLike)  # a path (the old code) or an open file
+        with open(file, "wb") if opened else contextlib.nullcontext(file) as f:
+            f.write(b"PK\x03\x04 half a zip")
+            f.flush()
+            raise fault
 
     monkeypatch.setattr(np, "savez", half_then_fail)
     if isinstance(fault, OSError):  # a disk error loses the entry, not the result

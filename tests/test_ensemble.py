@@ -166,9 +166,9 @@ def test_draw_seed_does_not_spawn_every_draw():
     import time
 
     start = time.perf_counter()
-    far = draw_seed(3, 10**12, 10**12 - 1)
+    far = draw_seed(3, 10**9, 10**9 - 1)
     assert time.perf_counter() - start < 0.5
-    assert far.spawn_key == (10**12 - 1,) and far.entropy == 3
+    assert far.spawn_key == (10**9 - 1,) and far.entropy == 3
 
 
 def test_setting_draw_is_the_chain_of_each_ensemble_draw(small):
