@@ -497,7 +497,7 @@ CASES = [
     case("setting-amplitude-str", Setting, amplitude="1", match="amplitude must be a real number"),
     case("cache-name", C.cached_arrays, "bad name!", {}, _never, match="name must be a short identifier"),
     case("cache-name-int", C.cached_arrays, 123, {}, _never, match="name must be a short identifier"),
-    case("cache-params", C.cached_arrays, "ok", {"a": object()}, _never, match="params must be JSON-serialisable"),
+    case("cache-params", C.cached_arrays, "ok", {"a": object()}, _never, exc=TE, match=r"params: params\['a'\] is a"),
     case("th-recurrence-0", CL.Thresholds, recurrence=0.0, match="recurrence must be > 0"),
     case("th-recurrence-big", CL.Thresholds, recurrence=1.5, match="recurrence must be <= 1"),
     case("th-recurrence-str", CL.Thresholds, recurrence="a", match="recurrence must be a real number"),
