@@ -2,9 +2,13 @@
 
 Nothing here simulates; every function reads an :class:`~fpulib.ensemble.EnsembleResult`.
 
-* :func:`ranked_R`, :func:`median_R` — R of every draw with a diverged draw ranked below any
-  finite R (a chain that blew up recurred less than one that did not), as
-  :func:`fpulib.book.median_draw` does.
+* :func:`ranked_R`, :func:`median_R`, :func:`R_quantiles` — **the one definition of the
+  ensemble statistics of R**: a diverged draw (R = NaN) is ranked below every finite R, as
+  R = -1 (a chain that blew up recurred less than one that did not).  The median and the
+  quantiles therefore use every draw, never drop a diverged one, and are never NaN; a median
+  of -1 means that at least half of the draws diverged.  Every median or quantile of R in
+  fpulib and in the book is one of these two functions (``tests/test_verdicts.py`` greps for
+  others); :func:`fpulib.book.median_draw` picks the draw nearest to :func:`median_R`.
 * :func:`mann_whitney` — the two-sided rank test between two sets of R.
 * :func:`compare_ensembles` — two-sided tests between two settings: Fisher's exact test on
   the number of draws that recur, the Mann–Whitney U test on the ranked R and, when the two
@@ -30,6 +34,7 @@ from .models import eq1_homogeneous, mode_initial_state
 
 __all__ = [
     "Comparison",
+    "R_quantiles",
     "check_ensemble",
     "compare_ensembles",
     "initial_energy_ratio",
@@ -68,9 +73,21 @@ def mann_whitney(a, b) -> float:
     return float(mannwhitneyu(ranked_R(a), ranked_R(b), alternative="two-sided").pvalue)
 
 
-def median_R(ens: EnsembleResult) -> float:
-    """Median of :func:`ranked_R`: diverged draws count as the worst (the median can be -1)."""
-    return float(np.median(ranked_R(ens)))
+def median_R(values) -> float:
+    """Median of :func:`ranked_R` (an ensemble or an array of R): diverged draws rank lowest (module docstring)."""
+    return float(np.median(ranked_R(values)))
+
+
+def R_quantiles(values, quantiles) -> np.ndarray:
+    """Quantiles of :func:`ranked_R` (an ensemble or an array of R) at ``quantiles`` in [0, 1].
+
+    Linear interpolation (NumPy's default); diverged draws rank lowest as R = -1, as in
+    :func:`median_R` (module docstring).  Returns an array shaped like ``quantiles``.
+    """
+    q = np.asarray(quantiles, dtype=float)
+    if q.size == 0 or not np.all(np.isfinite(q)) or np.any((q < 0) | (q > 1)):
+        raise ValueError(f"quantiles must be values in [0, 1], got {quantiles!r}")
+    return np.quantile(ranked_R(values), q)
 
 
 @dataclass(frozen=True)

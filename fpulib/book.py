@@ -7,8 +7,12 @@
 * :func:`panel_figure` — a grid of panels, one setting each, showing each
   ensemble's median draw (the draw whose R is the median of its 100 draws: the
   paper's "typical result").
-* :func:`class_summary`, :func:`glue_ensemble` — the statistics quoted in the prose.
-* :func:`verdict_table` — the "what the numbers say" table that ends each chapter.
+* :func:`class_summary`, :func:`glue_ensemble` — the statistics quoted in the prose (median R:
+  :func:`fpulib.analysis.median_R`, the book's one definition).
+* :func:`chapter_verdicts` — the "what the numbers say" table that ends each chapter: a view of the
+  claims ledger (:meth:`fpulib.claims.Ledger.table`), with every verdict glued as ``{id}_verdict``
+  for the prose.
+* :func:`verdict_table` — the older hand-filled table (chapters not yet moved to the ledger).
 * :func:`glue` — myst-nb's ``glue`` for numbers: NumPy scalars are glued as Python numbers, whose
   ``repr`` the ``{glue:text}`key:.2f``` format can read (NumPy 2 writes ``np.float64(0.27)``).
 """
@@ -17,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .analysis import ranked_R
+from .analysis import median_R, ranked_R
 from .cache import cached_ensemble
 from .ensemble import EnsembleResult, Setting
 from .plot import panel_grid, plot_draw
@@ -25,6 +29,7 @@ from .plot import panel_grid, plot_draw
 __all__ = [
     "BOOK_DRAWS",
     "BOOK_SEED",
+    "chapter_verdicts",
     "class_summary",
     "glue",
     "glue_ensemble",
@@ -51,8 +56,7 @@ def paper_ensemble(setting: Setting | None = None, **fields) -> EnsembleResult:
 
 def median_draw(ens: EnsembleResult) -> int:
     """The draw whose R is the median over the ensemble (diverged draws count as R = -1)."""
-    r = ranked_R(ens)
-    return int(np.argmin(np.abs(r - np.median(r))))
+    return int(np.argmin(np.abs(ranked_R(ens) - median_R(ens))))
 
 
 def panel_figure(ensembles, titles, *, ncols: int = 3, draws=None, modes: int = 4):
@@ -96,13 +100,29 @@ def class_summary(ens: EnsembleResult) -> dict[str, str]:
 def glue_ensemble(prefix: str, ens: EnsembleResult) -> None:
     """Glue an ensemble's key statistics for the prose: ``{prefix}_recurrence``, ``_weak``, ``_broken``,
     ``_no_exchange``, ``_diverged`` (fractions), ``{prefix}_ci_<class>`` (interval text) and
-    ``{prefix}_median_R``."""
+    ``{prefix}_median_R`` (:func:`fpulib.analysis.median_R`: a diverged draw ranks lowest, as R = -1)."""
     for c, (f, lo, hi) in ens.fractions().items():
         key = c.replace(" ", "_")
         glue(f"{prefix}_{key}", f, display=False)
         glue(f"{prefix}_ci_{key}", f"[{lo:.0%}, {hi:.0%}]", display=False)
-    finite = ens.R[np.isfinite(ens.R)]
-    glue(f"{prefix}_median_R", float(np.median(finite)) if finite.size else float("nan"), display=False)
+    glue(f"{prefix}_median_R", median_R(ens), display=False)
+
+
+def chapter_verdicts(chapter: str, ledger=None):
+    """The verdict table of ``chapter`` from the claims ledger, as ``IPython.display.Markdown``.
+
+    Glues ``{id}_verdict`` (e.g. ``C2_verdict``) for every claim of the chapter, so that prose states a
+    verdict only through ``{glue:text}`C2_verdict```.  ``ledger`` defaults to a new
+    :class:`fpulib.claims.Ledger` (the book's ensembles, through the results cache).
+    """
+    from IPython.display import Markdown
+
+    from .claims import Ledger
+
+    ledger = Ledger() if ledger is None else ledger
+    for claim in ledger.chapter(chapter):
+        glue(f"{claim.id}_verdict", ledger.verdict(claim.id), display=False)
+    return Markdown(ledger.table(chapter))
 
 
 def verdict_table(rows, *, statistic: str = "Our statistic (100 draws, 95 % CI)") -> str:

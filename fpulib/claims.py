@@ -31,11 +31,12 @@ from __future__ import annotations
 import textwrap
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
+from itertools import pairwise
 
 import numpy as np
 
 from ._validate import check_real
-from .analysis import check_ensemble, compare_ensembles, mann_whitney, median_R
+from .analysis import check_ensemble, compare_ensembles, mann_whitney, median_R, ranked_R
 from .ensemble import EnsembleResult, Setting
 from .recurrence import (
     RECURRENCE_THRESHOLD,
@@ -46,11 +47,14 @@ from .recurrence import (
 )
 
 __all__ = [
+    "CHAPTERS",
     "CLAIMS",
     "LITTLE",
+    "MAIN_CLAIMS",
     "MAJORITY",
     "R_CLOSE",
     "SIGNIFICANCE",
+    "SLIGHT_SHIFT",
     "STRONG",
     "VERDICTS",
     "VERDICT_COLOURS",
@@ -72,6 +76,8 @@ LITTLE = 0.1
 MAJORITY = 0.5
 SIGNIFICANCE = 0.05
 R_CLOSE = 0.05
+#: a shift of the return time is "slight" if 95 % of the draws return within this fraction of T_R.
+SLIGHT_SHIFT = 0.05
 VERDICTS = ("agrees", "partly", "disagrees")
 #: Okabe–Ito colours of the verdicts (the class colours of recurrence / weak / broken).
 VERDICT_COLOURS = {"agrees": "#009E73", "partly": "#E69F00", "disagrees": "#D55E00"}
@@ -381,20 +387,261 @@ def verdict_asym_nonlinear(v) -> str:
     return all_some_none(r[0] >= STRONG and abs(m - ideal) <= R_CLOSE for r, m, ideal in v["rows"].values())
 
 
+# --------------------------------------------------------------------------- chapter claims beyond the headline ones
+
+
+def return_shift(ens: EnsembleResult) -> np.ndarray:
+    """Time of each draw's return (``t_peak``) minus the ideal chain's ``T_R``, in periods ``T_1``."""
+    from .modes import fundamental_period
+
+    return (ens.t_peak - ens.t_recurrence) / fundamental_period(ens.setting.n)
+
+
+def stat_timescale(inputs):
+    """±0.1 %: the 5–95 % range of the return-time shift (in T_1) and the 95th percentile of its size (in T_R)."""
+    ens = inputs["0.1"]
+    shift = return_shift(ens)
+    lo, hi = float(np.percentile(shift, 5)), float(np.percentile(shift, 95))
+    from .modes import fundamental_period
+
+    rel = float(np.percentile(np.abs(shift), 95) * fundamental_period(ens.setting.n) / ens.t_recurrence)
+    text = f"return within [{lo:.1f}, {hi:+.1f}] $T_1$ of $T_R$ in 90 % of draws ({rel:.1%} of $T_R$ in 95 %)"
+    return {"shift_lo": lo, "shift_hi": hi, "shift_rel": rel, "text": text}
+
+
+def verdict_timescale(v) -> str:
+    """ "A slight change in the recurrence timescale": "agrees" if the return moves (the 95th percentile of
+    the size of the shift is above 0) by at most SLIGHT_SHIFT of T_R; "partly" if it does not move at all;
+    "disagrees" if it moves by more (or the shift is undefined)."""
+    rel = v["shift_rel"]
+    if not np.isfinite(rel) or rel > SLIGHT_SHIFT:
+        return "disagrees"
+    return "agrees" if rel > 0 else "partly"
+
+
+def stat_differs(inputs):
+    """±1 %: the median R against the ideal chain's return, and the weak and broken fractions."""
+    ens = inputs["1"]
+    med, ideal = median_R(ens), homogeneous_return(ens.setting.n, ens.setting.alpha)
+    rec, weak, broken = (_frac(ens, c) for c in ("recurrence", "weak", "broken"))
+    text = f"median R {med:.2f} (ideal {ideal:.2f}); weak {_ci_text(weak)}, broken {_ci_text(broken)}"
+    return {"recurrence": rec, "median_R": med, "ideal_R": ideal, "text": text}
+
+
+def verdict_differs(v) -> str:
+    """ "Differs considerably from the ideal": "agrees" if most draws do not recur (recurrence fraction below
+    MAJORITY: the typical draw differs); "partly" if most do, but the draws that do not recur are more than
+    LITTLE (the upper CI end of the recurrence fraction is below 1 − LITTLE: the ensemble differs, its
+    typical draw does not); "disagrees" otherwise."""
+    f, _, hi = v["recurrence"]
+    if f < MAJORITY:
+        return "agrees"
+    return "partly" if hi < 1 - LITTLE else "disagrees"
+
+
+DECLINE_LEVELS = ("0.1", "1", "5", "10")
+
+
+def stat_decline(inputs):
+    """Median R at ±0.1/1/5/10 % (both terms) and the broken fraction at ±10 %."""
+    meds = [median_R(inputs[k]) for k in DECLINE_LEVELS]
+    broken = _frac(inputs["10"], "broken")
+    text = f"broken {_ci_text(broken)}; median R " + " → ".join(f"{m:.2f}" for m in meds) + " from ±0.1 % to ±10 %"
+    return {"median_R": meds, "broken_10": broken, "text": text}
+
+
+def verdict_decline(v) -> str:
+    """ "A steady decline, even more prominent at ±10 %": two halves, the median R falls at every step from
+    ±0.1 % to ±10 %, and at ±10 % most draws have broken down (broken fraction above MAJORITY);
+    all / some / none."""
+    meds = v["median_R"]
+    return all_some_none([all(b < a for a, b in pairwise(meds)), v["broken_10"][0] > MAJORITY])
+
+
+def low_mode_peak(ens: EnsembleResult) -> float:
+    """Median over draws of the largest share of the energy that modes 2–4 hold together at any time."""
+    return float(np.median(np.nanmax(ens.energies[:, :, 1:4].sum(-1) / ens.total, axis=1)))
+
+
+def high_mode_mean(ens: EnsembleResult) -> float:
+    """Median over draws of the mean share of the energy in the modes above 4."""
+    return float(np.median(np.nanmean(1 - ens.energies.sum(-1) / ens.total, axis=1)))
+
+
+def stat_higher_modes(inputs):
+    """±1 % vs ±5 %: the peak share of modes 2–4 and the mean share of the modes above 4."""
+    low = {k: low_mode_peak(inputs[k]) for k in ("1", "5")}
+    high = {k: high_mode_mean(inputs[k]) for k in ("1", "5")}
+    text = (
+        f"peak share of modes 2–4: {low['1']:.0%} (±1 %), {low['5']:.0%} (±5 %); "
+        f"mean share above mode 4: {high['1']:.0%}, {high['5']:.0%}"
+    )
+    return {"low_peak": low, "high_mean": high, "text": text}
+
+
+def verdict_higher_modes(v) -> str:
+    """ "Even less energy transfer to the higher modes" at ±5 % than at ±1 %, read two ways: less in the modes
+    2–4 the figures show (their peak share) and less in the modes above 4 (their mean share); all / some / none."""
+    low, high = v["low_peak"], v["high_mean"]
+    return all_some_none([low["5"] < low["1"], high["5"] < high["1"]])
+
+
+TERMS = ("both", "linear", "nonlinear")
+
+
+def stat_nonlinear_not_worse(inputs):
+    """At ±1/5/10 %: the median R of each term choice, and the one with the highest."""
+    meds = {p: {t: median_R(inputs[f"{t} {p}"]) for t in TERMS} for p in PERCENTS}
+    text = "term choice with the highest median R: " + ", ".join(
+        f"{max((m[t], t) for t in TERMS)[1]} (±{p} %)" for p, m in meds.items()
+    )
+    return {"median_R": meds, "text": text}
+
+
+def verdict_nonlinear_not_worse(v) -> str:
+    """ "Tolerance in the nonlinear coupling does not break recurrence more severely than in the linear terms"
+    holds at a tolerance if the median R of the nonlinear-only chain is at least that of the linear-only
+    chain; all / some / none of ±1/5/10 %."""
+    return all_some_none(m["nonlinear"] >= m["linear"] for m in v["median_R"].values())
+
+
+def stat_lower_modes(inputs):
+    """At ±1/5/10 %: the peak share of modes 2–4 (median over draws) of each term choice."""
+    low = {p: {t: low_mode_peak(inputs[f"{t} {p}"]) for t in TERMS} for p in PERCENTS}
+    text = "peak share of modes 2–4, both / linear / nonlinear: " + ", ".join(
+        f"{m['both']:.0%} / {m['linear']:.0%} / {m['nonlinear']:.0%} (±{p} %)" for p, m in low.items()
+    )
+    return {"low_peak": low, "text": text}
+
+
+def verdict_lower_modes(v) -> str:
+    """ "More energy transfer into the lower modes (2–4) with both terms, particularly at larger tolerance":
+    the margin at a tolerance is the both-terms peak share of modes 2–4 minus the larger one-term share.
+    "agrees" if the margin is positive at the largest tolerance and largest there; "partly" if it is
+    positive at some tolerance; "disagrees" if at none."""
+    margins = [m["both"] - max(m["linear"], m["nonlinear"]) for m in v["low_peak"].values()]
+    if margins[-1] > 0 and margins[-1] == max(margins):
+        return "agrees"
+    return "partly" if any(x > 0 for x in margins) else "disagrees"
+
+
+def stat_size_trend(inputs):
+    """At ±5 %, N = 8…128: Spearman ρ between N and R over all draws, the median R and median R_0 per size."""
+    from scipy.stats import spearmanr
+
+    from .analysis import initial_share_metrics
+
+    ens = [inputs[f"N {n}"] for n in SIZES]
+    n_all = np.concatenate([np.full(e.draws, e.setting.n) for e in ens])
+    rho, p = spearmanr(n_all, np.concatenate([ranked_R(e) for e in ens]))
+    meds = [median_R(e) for e in ens]
+    med0 = [median_R(initial_share_metrics(e)[0]) for e in ens]
+    text = (
+        f"Spearman ρ(R, N) = {rho:.2f} over {n_all.size} draws (p = {p:.0e}); median R "
+        + " → ".join(f"{m:.2f}" for m in meds)
+        + f" for N = {SIZES[0]} … {SIZES[-1]} (median $R_0$ {' → '.join(f'{m:.2f}' for m in med0)})"
+    )
+    return {"rho": float(rho), "p": float(p), "median_R": meds, "median_R0": med0, "text": text}
+
+
+def verdict_size_trend(v) -> str:
+    """ "Larger arrays experience a larger impact": two halves, R falls with N (Spearman ρ < 0 with
+    p < SIGNIFICANCE) and the median R falls at every step in N; all / some / none."""
+    meds = v["median_R"]
+    return all_some_none([v["rho"] < 0 and v["p"] < SIGNIFICANCE, all(b < a for a, b in pairwise(meds))])
+
+
+SCAN_LEVELS = (0.5, 1.0, 2.0, 5.0)
+SCAN_SIZES = (8, 16, 32, 64)
+
+
+def stat_size_edges(inputs):
+    """Eq. 2, both terms, N = 8…64 at ±0.5/1/2/5 %: per size, the smallest tolerance whose recurrence
+    fraction is below MAJORITY (its breakdown level)."""
+    rec = {(n, x): _frac(inputs[f"N {n} {x:g}"], "recurrence")[0] for n in SCAN_SIZES for x in SCAN_LEVELS}
+    edges = {n: _breakdown(inputs, f"N {n}", SCAN_LEVELS) for n in SCAN_SIZES}
+
+    def edge(n):
+        ok = [x for x in SCAN_LEVELS if rec[n, x] >= MAJORITY]
+        bad = [x for x in SCAN_LEVELS if rec[n, x] < MAJORITY]
+        if not bad:
+            return f"above ±{max(ok):g} %"
+        return f"between ±{max(ok):g} % and ±{min(bad):g} %" if ok else f"at or below ±{min(bad):g} %"
+
+    text = (
+        "tolerance at which the recurrence fraction drops below 1/2: "
+        + "; ".join(f"N = {n}: {edge(n)}" for n in SCAN_SIZES)
+        + f" (scan ±{SCAN_LEVELS[0]:g}–{SCAN_LEVELS[-1]:g} %; N = 128 not scanned)"
+    )
+    return {"breakdown": edges, "recurrence": rec, "text": text}
+
+
+def verdict_size_edges(v) -> str:
+    """ "As the size increases, the recurrence stops occurring at even smaller tolerances": the breakdown
+    level (smallest scanned tolerance with recurrence below MAJORITY) of each size.  "agrees" if it never
+    rises with N and is lower at the largest size than at the smallest; "partly" if it is lower at the
+    largest size but rises somewhere; "disagrees" otherwise."""
+    b = list(v["breakdown"].values())
+    if not b[-1] < b[0]:
+        return "disagrees"
+    return "agrees" if all(y <= x for x, y in pairwise(b)) else "partly"
+
+
+def stat_asym_comparable(inputs):
+    """Eq. 5 vs Eq. 2 (both terms, N = 64) at ±0.5/1/2/5/10 %: median R of each and the Mann–Whitney p-value."""
+    rows = {}
+    for x in TOLERANCE_LEVELS:
+        s, a = inputs[f"sym {x:g}"], inputs[f"asym {x:g}"]
+        rows[x] = (median_R(s), median_R(a), compare_ensembles(a, s).mann_whitney)
+    text = "median R sym / asym: " + "; ".join(
+        f"±{x:g} %: {ms:.2f} / {ma:.2f} (MW p = {pv:.1g})" for x, (ms, ma, pv) in rows.items()
+    )
+    return {"rows": rows, "text": text}
+
+
+def verdict_asym_comparable(v) -> str:
+    """ "Comparable impact of tolerance in the two systems" holds at a tolerance if the Mann–Whitney test does
+    not tell the two R distributions apart (p ≥ SIGNIFICANCE); all / some / none of ±0.5/1/2/5/10 %."""
+    return all_some_none(row[2] >= SIGNIFICANCE for row in v["rows"].values())
+
+
 # --------------------------------------------------------------------------- the ledger
+
+
+#: The chapters whose verdict tables are views of the ledger (:meth:`Ledger.table`).
+CHAPTERS = ("02", "03", "04", "05", "07", "08", "09")
 
 
 @dataclass(frozen=True)
 class Claim:
-    """One claim of the paper: its words, where they are, the settings behind it, a statistic and a verdict rule."""
+    """One claim of the paper: its words, where they are, the evidence behind it, a statistic and a verdict rule.
+
+    The statistic reads a mapping of named inputs: one :class:`~fpulib.ensemble.EnsembleResult` per
+    ``settings`` key (measured at the ledger's :class:`Thresholds`) and one value per ``evidence`` name,
+    ``loader()`` called once per ledger (a cached fpulib computation, not re-measured at other thresholds).
+    ``chapter`` is the chapter whose verdict table shows the claim (:data:`CHAPTERS`).
+    """
 
     id: str
     claim: str  # a short paraphrase for the table
     quote: str  # the paper's words, verbatim
     source: str  # section / figure
     settings: tuple[tuple[str, Setting], ...]  # (key, setting) pairs the statistic reads
-    statistic: Callable[[Mapping[str, EnsembleResult]], dict]
+    statistic: Callable[[Mapping[str, object]], dict]
     verdict: Callable[[dict], str]
+    chapter: str = ""
+    evidence: tuple[tuple[str, Callable[[], object]], ...] = ()
+
+    def __post_init__(self):
+        if self.chapter not in CHAPTERS:
+            raise ValueError(f"chapter of claim {self.id!r} must be one of {CHAPTERS}, got {self.chapter!r}")
+        if not self.settings and not self.evidence:
+            raise ValueError(f"claim {self.id!r} needs settings or evidence to rest on")
+
+    @property
+    def inputs(self) -> list[str]:
+        """The names the statistic reads: the settings' keys, then the evidence names."""
+        return [k for k, _ in self.settings] + [k for k, _ in self.evidence]
 
     @property
     def rule(self) -> str:
@@ -402,6 +649,7 @@ class Claim:
         text = " ".join((self.verdict.__doc__ or "").split())
         text = text.replace(" (:func:`all_some_none`)", "")
         for name, value in (
+            ("SLIGHT_SHIFT", SLIGHT_SHIFT),
             ("STRONG", STRONG),
             ("LITTLE", LITTLE),
             ("MAJORITY", MAJORITY),
@@ -411,12 +659,12 @@ class Claim:
             text = text.replace(name, f"{value:g}")
         return text
 
-    def evaluate(self, ensembles: Mapping[str, EnsembleResult]) -> Evaluation:
-        """Statistic and verdict on given (already measured) ensembles, keyed as in :attr:`settings`."""
-        missing = [k for k, _ in self.settings if k not in ensembles]
+    def evaluate(self, inputs: Mapping[str, object]) -> Evaluation:
+        """Statistic and verdict on given inputs (measured ensembles and evidence), keyed as in :attr:`inputs`."""
+        missing = [k for k in self.inputs if k not in inputs]
         if missing:
-            raise ValueError(f"ensembles must contain the keys {[k for k, _ in self.settings]}; missing {missing}")
-        values = self.statistic(ensembles)
+            raise ValueError(f"inputs must contain the keys {self.inputs}; missing {missing}")
+        values = self.statistic(inputs)
         verdict = self.verdict(values)
         if verdict not in VERDICTS:
             raise ValueError(f"verdict rule of claim {self.id!r} returned {verdict!r}, not one of {VERDICTS}")
@@ -445,6 +693,17 @@ CLAIMS: tuple[Claim, ...] = (
         (("0.1", _s(percent=0.1)),),
         stat_ideal_like,
         verdict_ideal_like,
+        chapter="02",
+    ),
+    Claim(
+        "C1b",
+        "±0.1 %: a slight change in the recurrence timescale",
+        "the addition of tolerance does introduce a slight change in the recurrence timescale",
+        "Effect of tolerance on recurrence; Fig. S1",
+        (("0.1", _s(percent=0.1)),),
+        stat_timescale,
+        verdict_timescale,
+        chapter="02",
     ),
     Claim(
         "C2",
@@ -454,6 +713,18 @@ CLAIMS: tuple[Claim, ...] = (
         (("1", _s(percent=1.0)),),
         stat_representative,
         verdict_representative,
+        chapter="02",
+    ),
+    Claim(
+        "C2b",
+        "±1 %: recurrence differs considerably from the ideal chain",
+        "On increasing the tolerance to ±1%, the recurrence phenomenon starts to differ considerably from the "
+        "ideal scenario of homogeneous system components",
+        "Effect of tolerance on recurrence; Fig. 3A",
+        (("1", _s(percent=1.0)),),
+        stat_differs,
+        verdict_differs,
+        chapter="02",
     ),
     Claim(
         "C3",
@@ -465,6 +736,27 @@ CLAIMS: tuple[Claim, ...] = (
         (("5", _s(percent=5.0)), ("10", _s(percent=10.0))),
         stat_little,
         verdict_little,
+        chapter="02",
+    ),
+    Claim(
+        "C3b",
+        "±0.1 % to ±10 %: a steady decline of the recurrence, most prominent at ±10 %",
+        "At ±10% (see Fig. 3C), this steady decline in the quality of the recurrence is even more prominent.",
+        "Effect of tolerance on recurrence; Fig. 3C",
+        tuple((k, _s(percent=float(k))) for k in DECLINE_LEVELS),
+        stat_decline,
+        verdict_decline,
+        chapter="02",
+    ),
+    Claim(
+        "C3c",
+        "±5 %: even less energy transfer to the higher modes than at ±1 %",
+        "Increasing the tolerance further to ±5% (see Fig. 3B), we see even less energy transfer to the higher modes",
+        "Effect of tolerance on recurrence; Fig. 3B",
+        (("1", _s(percent=1.0)), ("5", _s(percent=5.0))),
+        stat_higher_modes,
+        verdict_higher_modes,
+        chapter="02",
     ),
     Claim(
         "C4",
@@ -475,6 +767,7 @@ CLAIMS: tuple[Claim, ...] = (
         tuple((p, _s(percent=float(p), terms="linear")) for p in PERCENTS),
         stat_partial,
         verdict_partial,
+        chapter="03",
     ),
     Claim(
         "C5",
@@ -485,10 +778,23 @@ CLAIMS: tuple[Claim, ...] = (
         tuple((f"{t} {p}", _s(percent=float(p), terms=t)) for t in ("nonlinear", "linear") for p in PERCENTS),
         stat_comparable,
         verdict_comparable,
+        chapter="03",
+    ),
+    Claim(
+        "C5b",
+        "Nonlinear terms only: recurrence breaks down no more than with linear terms only (median R)",
+        "our initial expectation was that any tolerance in nonlinear coupling parameters should lead to a more "
+        "severe breakdown of recurrence than incorporating tolerance in the linear parts. However, our "
+        "observations suggest that this is not the case.",
+        "Linear versus nonlinear terms",
+        tuple((f"{t} {p}", _s(percent=float(p), terms=t)) for t in TERMS for p in PERCENTS),
+        stat_nonlinear_not_worse,
+        verdict_nonlinear_not_worse,
+        chapter="03",
     ),
     Claim(
         "C6",
-        "Both terms: worse than either term alone",
+        "Both terms: lower R than either term alone (how much energy comes back)",
         "When we incorporate tolerance in both the linear and nonlinear terms ..., we observe more energy "
         "transfer into the lower modes than in the above two scenarios ... This is particularly evident at "
         "larger tolerance values.",
@@ -496,6 +802,19 @@ CLAIMS: tuple[Claim, ...] = (
         tuple((f"{t} {p}", _s(percent=float(p), terms=t)) for t in ("both", "linear", "nonlinear") for p in PERCENTS),
         stat_both_worse,
         verdict_both_worse,
+        chapter="03",
+    ),
+    Claim(
+        "C6b",
+        "Both terms: more energy into modes 2–4 than either term alone, most at larger tolerance (where the energy goes)",
+        "When we incorporate tolerance in both the linear and nonlinear terms ..., we observe more energy "
+        "transfer into the lower modes than in the above two scenarios ... This is particularly evident at "
+        "larger tolerance values.",
+        "Linear versus nonlinear terms; Fig. 3A–C vs 3D–I",
+        tuple((f"{t} {p}", _s(percent=float(p), terms=t)) for t in TERMS for p in PERCENTS),
+        stat_lower_modes,
+        verdict_lower_modes,
+        chapter="03",
     ),
     Claim(
         "C7",
@@ -506,6 +825,42 @@ CLAIMS: tuple[Claim, ...] = (
         (("N 8", _s(n=8, percent=5.0)), ("N 128", _s(n=128, percent=5.0))),
         stat_size,
         verdict_size,
+        chapter="04",
+    ),
+    Claim(
+        "C7b",
+        "±5 %: the larger the array, the larger the impact of tolerance (R against N)",
+        "1D arrays with a larger number of oscillators experience a larger impact from incorporating tolerances",
+        "Different numbers of oscillators; Fig. 4",
+        tuple((f"N {n}", _s(n=n, percent=5.0)) for n in SIZES),
+        stat_size_trend,
+        verdict_size_trend,
+        chapter="04",
+    ),
+    Claim(
+        "C7c",
+        "Larger arrays lose recurrence at smaller tolerances",
+        "As the size increasers, the recurrence stops occurring at even smaller tolerances",
+        "Different numbers of oscillators",
+        tuple((f"N {n} {x:g}", _s(n=n, percent=x)) for n in SCAN_SIZES for x in SCAN_LEVELS),
+        stat_size_edges,
+        verdict_size_edges,
+        chapter="04",
+    ),
+    Claim(
+        "C8",
+        "Both terms: the impact of tolerance is comparable in Eq. 5 and Eq. 2 (R distributions)",
+        "we observe that the impact of tolerance is comparable in the two systems when we incorporate "
+        "tolerance in both the linear and nonlinear terms",
+        "Asymmetric coupling; Fig. 5A–C",
+        tuple(
+            (f"{c} {p:g}", _s(percent=p, coupling=coupling))
+            for p in TOLERANCE_LEVELS
+            for c, coupling in (("sym", "symmetric"), ("asym", "asymmetric"))
+        ),
+        stat_asym_comparable,
+        verdict_asym_comparable,
+        chapter="05",
     ),
     Claim(
         "C8a",
@@ -520,6 +875,7 @@ CLAIMS: tuple[Claim, ...] = (
         ),
         stat_asym_tolerance,
         verdict_breakdown,
+        chapter="05",
     ),
     Claim(
         "C8b",
@@ -534,6 +890,7 @@ CLAIMS: tuple[Claim, ...] = (
         ),
         stat_asym_size,
         verdict_breakdown,
+        chapter="05",
     ),
     Claim(
         "C9",
@@ -545,8 +902,14 @@ CLAIMS: tuple[Claim, ...] = (
         tuple((p, _s(percent=float(p), terms="nonlinear", coupling="asymmetric")) for p in PERCENTS),
         stat_asym_nonlinear,
         verdict_asym_nonlinear,
+        chapter="05",
     ),
 )
+
+#: The claims the ledger began with, one per headline statement of the paper's results sections: chapter 06
+#: plots their R distributions and studies their sensitivity to the thresholds.  The other claims are the
+#: chapters' further readings of the same paragraphs.
+MAIN_CLAIMS = ("C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8a", "C8b", "C9")
 
 
 class Ledger:
@@ -574,6 +937,24 @@ class Ledger:
         self._raw: dict[Setting, EnsembleResult] = {}
         self._windowed: dict[tuple[Setting, float], EnsembleResult] = {}
         self._measured: dict[tuple[Setting, Thresholds], EnsembleResult] = {}
+        self._evidence: dict[tuple[str, Callable], object] = {}
+
+    def subset(self, claim_ids) -> Ledger:
+        """A ledger of the claims ``claim_ids`` (in that order) sharing this one's loader and memory."""
+        sub = Ledger([self.claim(i) for i in claim_ids], self._loader, cache=self._cache)
+        sub._raw, sub._windowed, sub._measured, sub._evidence = (
+            self._raw,
+            self._windowed,
+            self._measured,
+            self._evidence,
+        )
+        return sub
+
+    def chapter(self, chapter: str) -> list[Claim]:
+        """The claims whose verdicts chapter ``chapter`` ("02" … "09") shows, in ledger order."""
+        if chapter not in CHAPTERS:
+            raise ValueError(f"chapter must be one of {CHAPTERS}, got {chapter!r}")
+        return [c for c in self.claims if c.chapter == chapter]
 
     def _at_window(self, setting: Setting, window: float) -> EnsembleResult:
         if setting not in self._raw:
@@ -627,6 +1008,15 @@ class Ledger:
     def ensembles(self, claim: Claim, thresholds: Thresholds | None = None) -> dict[str, EnsembleResult]:
         return {k: self.ensemble(s, thresholds) for k, s in claim.settings}
 
+    def evidence(self, claim: Claim) -> dict[str, object]:
+        """The claim's evidence by name, each ``loader()`` called once per ledger (thresholds do not apply)."""
+        out = {}
+        for name, loader in claim.evidence:
+            if (name, loader) not in self._evidence:
+                self._evidence[name, loader] = loader()
+            out[name] = self._evidence[name, loader]
+        return out
+
     def evaluate(self, claim: Claim | str, thresholds: Thresholds | None = None, **fields) -> Evaluation:
         """One claim's statistic and verdict; ``fields`` (recurrence, weak, window) build the :class:`Thresholds`."""
         if fields:
@@ -634,7 +1024,7 @@ class Ledger:
                 raise ValueError("give either thresholds or its fields, not both")
             thresholds = Thresholds(**fields)
         claim = self.claim(claim) if isinstance(claim, str) else claim
-        return claim.evaluate(self.ensembles(claim, thresholds))
+        return claim.evaluate(self.ensembles(claim, thresholds) | self.evidence(claim))
 
     def evaluate_all(self, thresholds: Thresholds | None = None, **fields) -> list[Evaluation]:
         if fields:
@@ -642,6 +1032,15 @@ class Ledger:
                 raise ValueError("give either thresholds or its fields, not both")
             thresholds = Thresholds(**fields)
         return [self.evaluate(c, thresholds) for c in self.claims]
+
+    def verdict(self, claim_id: str) -> str:
+        """The verdict of one claim at the book's thresholds (for prose: ``glue(f"{id}_verdict", ...)``)."""
+        return self.evaluate(claim_id).verdict
+
+    def table(self, chapter: str | None = None, *, quotes: bool = True) -> str:
+        """Markdown verdict table (:func:`claims_table`) of one chapter's claims, or of all (``chapter=None``)."""
+        claims = self.claims if chapter is None else self.chapter(chapter)
+        return claims_table([self.evaluate(c) for c in claims], quotes=quotes)
 
     def sensitivity(self, recurrences=(0.7, 0.8, 0.9), windows=(0.15, 0.25, 0.35), weak: float = WEAK_THRESHOLD):
         """Verdict of every claim on the grid ``recurrences × windows``.

@@ -58,6 +58,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._validate import check_choice, check_int, check_real
+from .analysis import R_quantiles, median_R
 from .ensemble import EnsembleResult, Setting
 from .recurrence import EXCHANGE_THRESHOLD, RECURRENCE_THRESHOLD, binomial_interval, classify
 
@@ -173,15 +174,15 @@ class DesignGrid:
         return self.success(threshold).sum(axis=2), self.draws.copy()
 
     def r_quantiles(self, quantiles=(0.1, 0.5, 0.9)) -> np.ndarray:
-        """``(len(quantiles), S, P)`` quantiles of R per cell; a diverged draw counts as R = 0; NaN for empty cells."""
+        """``(len(quantiles), S, P)`` quantiles of R per cell (:func:`fpulib.analysis.R_quantiles`: a diverged
+        draw ranks lowest, as R = -1); NaN for empty cells."""
         q = np.asarray(quantiles, dtype=float)
-        if np.any((q < 0) | (q > 1)):
-            raise ValueError(f"quantiles must lie in [0, 1], got {quantiles}")
-        r = np.where(self.diverged, 0.0, self.R)
-        r = np.where(self.present, r, np.nan)
+        if q.ndim != 1 or q.size == 0 or not np.all(np.isfinite(q)) or np.any((q < 0) | (q > 1)):
+            raise ValueError(f"quantiles must be a non-empty sequence of values in [0, 1], got {quantiles}")
+        r = np.where(self.diverged, np.nan, self.R)
         out = np.full((q.size, *self.draws.shape), np.nan)
         for s, p in zip(*np.nonzero(self.draws), strict=True):
-            out[:, s, p] = np.quantile(r[s, p, : self.draws[s, p]], q)
+            out[:, s, p] = R_quantiles(r[s, p, : self.draws[s, p]], q)
         return out
 
     def index(self, n: int, percent: float) -> tuple[int, int] | None:
@@ -781,10 +782,10 @@ def plot_fraction_curves(ax, grid: DesignGrid, levels: LevelResult, *, title: st
 
 def recurrence_summary(ens: EnsembleResult, threshold: float = RECURRENCE_THRESHOLD, confidence: float = 0.95):
     """``(fraction, low, high, median R)`` of one ensemble: the fraction keeping recurrence at ``threshold``
-    (:func:`success`) with a Clopper–Pearson interval, and the median R with diverged draws as R = 0."""
+    (:func:`success`) with a Clopper–Pearson interval, and :func:`fpulib.analysis.median_R`."""
     ok = success(ens.R, ens.depth, ens.labels == "diverged", threshold)
     lo, hi = binomial_interval(int(ok.sum()), ens.draws, confidence)
-    return float(ok.mean()), lo, hi, float(np.median(np.where(ens.labels == "diverged", 0.0, ens.R)))
+    return float(ok.mean()), lo, hi, median_R(np.where(ens.labels == "diverged", np.nan, ens.R))
 
 
 def fit_coverage(grid: DesignGrid, levels: LevelResult, confidence: float = 0.95) -> tuple[int, int]:
