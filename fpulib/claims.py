@@ -605,6 +605,135 @@ def verdict_asym_comparable(v) -> str:
     return all_some_none(row[2] >= SIGNIFICANCE for row in v["rows"].values())
 
 
+# --------------------------------------------------------------------------- chapter 07: energy bookkeeping
+
+#: The paper's five model variants, ``(terms, coupling)``, with short names (Eq. 5 linear-only is Eq. 2 linear-only).
+VARIANTS = {
+    ("both", "symmetric"): "Eq. 2 both terms",
+    ("nonlinear", "asymmetric"): "Eq. 5 nonlinear only",
+    ("linear", "symmetric"): "Eq. 2 linear only",
+    ("nonlinear", "symmetric"): "Eq. 2 nonlinear only",
+    ("both", "asymmetric"): "Eq. 5 both terms",
+}
+#: The variants without a conserved energy, and the tolerances chapter 07 scans them at.
+NONCONSERVATIVE = (("linear", "symmetric"), ("nonlinear", "symmetric"), ("both", "asymmetric"))
+DIVERGENCE_LEVELS = (1.0, 2.0, 3.0, 5.0, 7.0, 10.0)
+#: A relative loop work (work of the forces round a closed loop / the loop's absolute work) at or below this
+#: is zero to rounding: the forces have a potential.
+LOOP_WORK_ZERO = 1e-9
+
+
+def loop_work_evidence() -> dict[tuple[str, str], float]:
+    """Relative loop work (:func:`fpulib.energy.loop_work`) of draw 0 at ±10 % of every variant."""
+    from .book import BOOK_DRAWS, BOOK_SEED
+    from .energy import loop_work
+    from .ensemble import draw_seed
+
+    rng = draw_seed(BOOK_SEED, BOOK_DRAWS, 0)
+    return {
+        v: float(loop_work(Setting(percent=10.0, terms=v[0], coupling=v[1]).chain(np.random.default_rng(rng))).relative)
+        for v in VARIANTS
+    }
+
+
+def stat_conservative(inputs):
+    """Which variants have forces with a potential: the relative loop work of each."""
+    work = {v: abs(w) for v, w in inputs["loop work"].items()}
+    ham = [v for v, w in work.items() if w <= LOOP_WORK_ZERO]
+    non = [v for v in work if v not in ham]
+    text = f"Hamiltonian: {', '.join(VARIANTS[v] for v in ham) or 'none'}"
+    if ham:
+        text += f" (loop work ≤ {max(work[v] for v in ham):.0e})"
+    text += f"; not: {', '.join(VARIANTS[v] for v in non) or 'none'}"
+    if non:
+        text += f" (loop work ≥ {min(work[v] for v in non):.0e})"
+    return {"hamiltonian": ham, "not_hamiltonian": non, "text": text}
+
+
+def verdict_conservative(v) -> str:
+    """A statement about every variant: "agrees" if each one's relative loop work is at most LOOP_WORK_ZERO
+    (its forces have a potential, so it conserves an energy); "disagrees" if any one's is larger."""
+    return "disagrees" if v["not_hamiltonian"] else "agrees"
+
+
+def stat_bounded(inputs):
+    """Diverged fraction (95 % CI) of each non-conservative variant at ±1…10 %."""
+    from .energy import divergence_fraction
+
+    div = {
+        (v, x): divergence_fraction(inputs[f"{v[0]} {v[1]} {x:g}"]) for v in NONCONSERVATIVE for x in DIVERGENCE_LEVELS
+    }
+    clean = [x for x in DIVERGENCE_LEVELS if all(div[v, x][3] == 0 for v in NONCONSERVATIVE)]
+    top = DIVERGENCE_LEVELS[-1]
+    text = f"diverged before 1.5 T_R at ±{top:g} %: " + ", ".join(
+        f"{VARIANTS[v]} {div[v, top][0]:.0%} [{div[v, top][1]:.0%}, {div[v, top][2]:.0%}]" for v in NONCONSERVATIVE
+    )
+    text += f"; none up to ±{max(clean):g} %" if clean else "; some at every tolerance"
+    return {"diverged": div, "clean_levels": clean, "text": text}
+
+
+def verdict_bounded(v) -> str:
+    """ "The simulated arrays stay bounded" holds at a tolerance if no draw of any non-conservative variant
+    diverges there; all / some / none of ±1/2/3/5/7/10 %."""
+    div = v["diverged"]
+    return all_some_none(all(div[u, x][3] == 0 for u in NONCONSERVATIVE) for x in DIVERGENCE_LEVELS)
+
+
+def stat_growth_effect(inputs):
+    """At ±5 %: Spearman ρ between R and energy growth (:func:`fpulib.energy.growth_recurrence_correlation`)."""
+    from .energy import growth_recurrence_correlation
+
+    rho = {v: growth_recurrence_correlation(inputs[f"{v[0]} {v[1]} 5"]) for v in NONCONSERVATIVE}
+    text = (
+        "Spearman ρ(R, energy growth) at ±5 %: "
+        + ", ".join(f"{VARIANTS[v]} {rho[v][0]:+.2f}" for v in NONCONSERVATIVE)
+        + " (positive: more growth, better return)"
+    )
+    return {"rho": rho, "text": text}
+
+
+def verdict_growth_effect(v) -> str:
+    """ "The loss of recurrence is an effect of the tolerance", not of the energy the variant pumps in: holds
+    for a variant if R does not fall significantly with the energy growth (not both ρ < 0 and
+    p < SIGNIFICANCE); all / some / none of the three non-conservative variants."""
+    return all_some_none(not (rho < 0 and p < SIGNIFICANCE) for rho, p, _ in v["rho"].values())
+
+
+# --------------------------------------------------------------------------- chapter 08: solver fidelity
+
+
+def solver_evidence() -> dict[str, object]:
+    """The ideal chain through SciPy's RK45 and LSODA at their default ``rtol`` and the DOP853 reference
+    (:func:`fpulib.fidelity.cached_run`)."""
+    from .fidelity import REFERENCE, cached_run
+
+    return {
+        "RK45": cached_run("RK45", rtol=1e-3),
+        "LSODA": cached_run("LSODA", rtol=1e-3),
+        "reference": cached_run(**REFERENCE),
+    }
+
+
+def stat_software(inputs):
+    """R of the ideal chain (N = 64) with RK45 (ode45's method) and LSODA at default tolerances, and the reference."""
+    runs = inputs["runs"]
+    r = {k: float(run.metrics.R) for k, run in runs.items()}
+    text = (
+        f"ideal chain, N = 64: at SciPy's defaults RK45 (ode45's method) gives R = {r['RK45']:.2f} and "
+        f"×{runs['RK45'].growth:.1f} energy, LSODA R = {r['LSODA']:.2f}; reference R = {r['reference']:.2f}. "
+        "Two solvers at default tolerances can disagree; the paper gives no tolerances"
+    )
+    return {"R": r, "text": text}
+
+
+def verdict_software(v) -> str:
+    """ "Two solvers ensure the results are not the product of the software": a solver at its default tolerance
+    reproduces the result if its R is within R_CLOSE of the reference's; "agrees" if both do, "partly" if one
+    does, "disagrees" if neither."""
+    r = v["R"]
+    return all_some_none(abs(r[k] - r["reference"]) <= R_CLOSE for k in ("RK45", "LSODA"))
+
+
 # --------------------------------------------------------------------------- the ledger
 
 
@@ -903,6 +1032,56 @@ CLAIMS: tuple[Claim, ...] = (
         stat_asym_nonlinear,
         verdict_asym_nonlinear,
         chapter="05",
+    ),
+    Claim(
+        "C10",
+        "(Implicit) every variant of the model is an FPUT array, i.e. conserves an energy",
+        "We focus on a 1D FPUT-$\\alpha$ array with an initial condition in which all of the energy is in the first mode.",
+        "Method; Eq. 2 and Eq. 5",
+        (),
+        stat_conservative,
+        verdict_conservative,
+        chapter="07",
+        evidence=(("loop work", loop_work_evidence),),
+    ),
+    Claim(
+        "C11",
+        "(Implicit) the simulated one-term and Eq. 5 arrays stay bounded",
+        "We show our results of incorporating tolerance only in the linear parts of an FPUT-$\\alpha$ array in "
+        "Figs. 3D–F.",
+        "Linear versus nonlinear terms; Figs. 3D–I, 5",
+        tuple(
+            (f"{v[0]} {v[1]} {x:g}", _s(percent=x, terms=v[0], coupling=v[1]))
+            for v in NONCONSERVATIVE
+            for x in DIVERGENCE_LEVELS
+        ),
+        stat_bounded,
+        verdict_bounded,
+        chapter="07",
+    ),
+    Claim(
+        "C12",
+        "(Implicit) the loss of recurrence in the one-term and Eq. 5 variants is an effect of the tolerance",
+        "To identify whether tolerances in the linear or nonlinear terms contribute more to the breakdown of "
+        "recurrence, we independently apply tolerances to the linear and nonlinear terms.",
+        "Linear versus nonlinear terms; Fig. 3D–I",
+        tuple((f"{v[0]} {v[1]} 5", _s(percent=5.0, terms=v[0], coupling=v[1])) for v in NONCONSERVATIVE),
+        stat_growth_effect,
+        verdict_growth_effect,
+        chapter="07",
+    ),
+    Claim(
+        "C13",
+        "Two ODE solvers ensure that the results are not the product of the software",
+        "To ensure that our results are not the product of the chosen software, we use both MATLAB (with a "
+        "standard Runge–Kutta algorithm in its ODE45 solver) and Python (with the SCIPY ODE solver that implements "
+        "a standard LSODA algorithm).",
+        "Method",
+        (),
+        stat_software,
+        verdict_software,
+        chapter="08",
+        evidence=(("runs", solver_evidence),),
     ),
 )
 

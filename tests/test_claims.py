@@ -248,7 +248,7 @@ def test_ledger_on_injected_ensembles(base):
         loaded.append(setting)
         return synth(base, {"recurrence": 95}, R=np.linspace(0.5, 0.99, D))
 
-    ledger = C.Ledger(loader=loader)
+    ledger = C.Ledger(loader=loader).subset(C.MAIN_CLAIMS)
     ev = ledger.evaluate("C2")
     assert ev.verdict == "agrees" and loaded == [Setting(percent=1.0)]
     # at threshold 0.9 the fraction of R >= 0.9 in linspace(0.5, 0.99, 100) is counted from R
@@ -256,9 +256,9 @@ def test_ledger_on_injected_ensembles(base):
     assert ev.values["recurrence"][0] == pytest.approx(np.mean(np.linspace(0.5, 0.99, D) >= 0.9))
     assert loaded == [Setting(percent=1.0)]  # kept in memory
     _, verdicts = ledger.sensitivity(recurrences=(0.7, 0.9), windows=(0.25,))
-    assert verdicts.shape == (len(C.CLAIMS), 2)
+    assert verdicts.shape == (len(C.MAIN_CLAIMS), 2)
     assert set(loaded) == set(ledger.settings)
-    assert len(ledger.settings) == 28  # the distinct settings of the chapters' ensembles
+    assert len(ledger.settings) == 28  # the distinct settings of the headline claims' ensembles
 
 
 def test_claims_table_and_rules(base):
@@ -266,7 +266,7 @@ def test_claims_table_and_rules(base):
     table = C.claims_table(ev)
     assert table.count("\n") == 2 and "C3" in table and "**agrees**" in table
     for c in C.CLAIMS:
-        assert c.rule and "MAJORITY" not in c.rule and len(c.settings) >= 1
+        assert c.rule and "MAJORITY" not in c.rule and len(c.settings) + len(c.evidence) >= 1
 
 
 @pytest.mark.skipif(not PAPER.exists(), reason="the paper's text is not on this machine")

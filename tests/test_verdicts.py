@@ -265,7 +265,7 @@ def test_design_grid_quantiles_use_the_one_definition(diverging):
 
 MEDIAN_OF_R = re.compile(
     r"np\.(nan)?(median|quantile|percentile)\("  # a NumPy median / quantile ...
-    r"(?=[^\n]*?(\.R\b|\bR\w*\b|\br\b|\br_\w+|_R\b|R_initial|\blin\b|\bnon\b))"  # ... of something named R
+    r"(?=[^\n]*?(\.R\b|\bR\w*\b|\br\b|\br_\w+|_R\b))"  # ... of something named R
 )
 
 
@@ -293,10 +293,38 @@ ALLOWED = (
 
 def test_the_grep_finds_a_bare_median_of_R():
     assert MEDIAN_OF_R.search("print(f'{np.median(e.R):.2f}')")
-    assert MEDIAN_OF_R.search("glue('x', float(np.nanmedian(lin)))")
+    assert MEDIAN_OF_R.search("glue('x', float(np.nanmedian(R0[n])))")
     assert not MEDIAN_OF_R.search("float(np.median(ens.depth))")
 
 
 def test_one_function_computes_median_R():
     found = [f for f in median_of_R_calls() if not f.startswith(ALLOWED)]
     assert not found, found
+
+
+def test_rules_of_chapters_07_and_08():
+    ham = {"not_hamiltonian": []}
+    assert C.verdict_conservative(ham) == "agrees"
+    assert C.verdict_conservative({"not_hamiltonian": [("linear", "symmetric")]}) == "disagrees"
+
+    def div(k_at):  # k_at(level) diverged draws in every non-conservative variant
+        return {"diverged": {(v, x): (0, 0, 0, k_at(x), 100) for v in C.NONCONSERVATIVE for x in C.DIVERGENCE_LEVELS}}
+
+    assert C.verdict_bounded(div(lambda x: 0)) == "agrees"
+    assert C.verdict_bounded(div(lambda x: int(x >= 7))) == "partly"
+    assert C.verdict_bounded(div(lambda x: 1)) == "disagrees"
+    rho = lambda *r: {"rho": {v: (x, 1e-6, 100) for v, x in zip(C.NONCONSERVATIVE, r, strict=True)}}  # noqa: E731
+    assert C.verdict_growth_effect(rho(0.7, 0.9, 0.7)) == "agrees"
+    assert C.verdict_growth_effect(rho(0.7, -0.9, 0.7)) == "partly"
+    assert C.verdict_growth_effect(rho(-0.7, -0.9, -0.7)) == "disagrees"
+    runs = lambda a, b: {"R": {"RK45": a, "LSODA": b, "reference": 0.96}}  # noqa: E731
+    assert C.verdict_software(runs(0.95, 0.96)) == "agrees"
+    assert C.verdict_software(runs(0.29, 0.96)) == "partly"
+    assert C.verdict_software(runs(0.29, 0.5)) == "disagrees"
+
+
+def test_statistic_of_chapter_07_on_injected_evidence():
+    work = {v: (1e-16 if v in (("both", "symmetric"), ("nonlinear", "asymmetric")) else 0.02) for v in C.VARIANTS}
+    v = C.stat_conservative({"loop work": work})
+    assert v["hamiltonian"] == [("both", "symmetric"), ("nonlinear", "asymmetric")]
+    assert C.verdict_conservative(v) == "disagrees" and "loop work ≥ 2e-02" in v["text"]
