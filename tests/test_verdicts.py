@@ -81,12 +81,13 @@ def test_every_claim_is_in_exactly_one_chapter_table_and_in_the_ledger_chapter()
 
 
 def test_ledger_table_is_a_view_of_the_chapter(base):
-    ledger = C.Ledger(loader=lambda s: base)
+    no_evidence = [c for c in C.CLAIMS if not c.evidence]  # evidence loaders run real computations
+    ledger = C.Ledger(no_evidence, loader=lambda s: base)
     t = ledger.table("05")
     ids = [c.id for c in C.CLAIMS if c.chapter == "05"]
     rows = t.splitlines()[2:]
     assert [r.split(" | ")[0].lstrip("| ") for r in rows] == ids
-    assert len(ledger.table().splitlines()) == len(C.CLAIMS) + 2
+    assert len(ledger.table().splitlines()) == len(no_evidence) + 2
     with pytest.raises(ValueError, match="chapter must be one of"):
         ledger.table("06")
     sub = ledger.subset(C.MAIN_CLAIMS)
@@ -328,3 +329,25 @@ def test_statistic_of_chapter_07_on_injected_evidence():
     v = C.stat_conservative({"loop work": work})
     assert v["hamiltonian"] == [("both", "symmetric"), ("nonlinear", "asymmetric")]
     assert C.verdict_conservative(v) == "disagrees" and "loop work ≥ 2e-02" in v["text"]
+
+
+def test_rules_of_chapter_09():
+    r = C.REASONABLE_TOLERANCE
+    assert C.verdict_small_arrays({"tau": {8: (11.0, 9.6, 12.0)}}) == "agrees"
+    assert C.verdict_small_arrays({"tau": {8: (r, 0.9 * r, 2 * r)}}) == "partly"
+    assert C.verdict_small_arrays({"tau": {8: (0.5 * r, 0.4 * r, 0.6 * r)}}) == "disagrees"
+    assert C.verdict_large_arrays({"tau": (0.05, 0.04, 0.06), "recurrence": {0.1: C.LITTLE}}) == "agrees"
+    assert C.verdict_large_arrays({"tau": (0.16, 0.14, 0.19), "recurrence": {0.1: 0.9}}) == "partly"
+    assert C.verdict_large_arrays({"tau": (2 * r, r, 3 * r), "recurrence": {0.1: 0.9}}) == "disagrees"
+    q = lambda *lows: {"q": {c: (1.5, low, 2.0) for c, low in zip(("symmetric", "asymmetric"), lows, strict=True)}}  # noqa: E731
+    assert C.verdict_scaling(q(1.4, 1.4)) == "agrees"
+    assert C.verdict_scaling(q(1.4, -0.1)) == "partly"
+    assert C.verdict_scaling(q(-0.1, -0.1)) == "disagrees"
+    rows = lambda a, share: {8: ((a, 0, 0), (1.0, 0, 0), share), 16: ((a, 0, 0), (1.0, 0, 0), share)}  # noqa: E731
+    assert C.verdict_asym_tau({"rows": rows(0.9, 0.99)}) == "agrees"
+    assert C.verdict_asym_tau({"rows": rows(0.9, 0.7)}) == "partly"
+    assert C.verdict_asym_tau({"rows": rows(1.1, 0.2)}) == "disagrees"
+    starts = lambda r2, r3, p: {"recurrence": {1: 0.45, 2: r2, 3: r3}, "fisher": {2: p, 3: p}}  # noqa: E731
+    assert C.verdict_other_starts(starts(0.95, 1.0, 1e-9)) == "disagrees"
+    assert C.verdict_other_starts(starts(0.40, 0.45, 1.0)) == "agrees"
+    assert C.verdict_other_starts(starts(0.50, 0.45, 0.5)) == "partly"
