@@ -174,6 +174,31 @@ def _levels(ensembles: Mapping[str, EnsembleResult], prefix: str) -> list[str]:
     return [k for k in ensembles if k.startswith(prefix)]
 
 
+# --------------------------------------------------------------------------- chapter 01: the ideal chain
+
+
+def ideal_evidence() -> dict[str, float]:
+    """The ideal chain (N = 64, α = 0.25): its return ``f(T_R)`` and ``T_R`` in periods ``T_1``."""
+    from .modes import fundamental_period
+    from .recurrence import recurrence_time
+
+    return {"R": homogeneous_return(64, 0.25), "periods": recurrence_time(64, 0.25) / fundamental_period(64)}
+
+
+def stat_ideal_recurs(inputs):
+    """The ideal chain's return to mode 1 at T_R."""
+    v = inputs["ideal"]
+    return {"R": v["R"], "text": f"$E_1$ returns to {v['R']:.1%} at {v['periods']:.1f} $T_1$"}
+
+
+def verdict_ideal_recurs(v) -> str:
+    """ "The ideal chain of Fig. 1B shows FPUT recurrence": "agrees" if its return is a recurrence (at least the
+    recurrence threshold, 0.8), "partly" if it is weak (at least 0.5), "disagrees" otherwise."""
+    if v["R"] >= RECURRENCE_THRESHOLD:
+        return "agrees"
+    return "partly" if v["R"] >= WEAK_THRESHOLD else "disagrees"
+
+
 # --------------------------------------------------------------------------- claims 1-3: tolerance levels
 
 
@@ -886,7 +911,7 @@ def verdict_other_starts(v) -> str:
 
 
 #: The chapters whose verdict tables are views of the ledger (:meth:`Ledger.table`).
-CHAPTERS = ("02", "03", "04", "05", "07", "08", "09")
+CHAPTERS = ("01", "02", "03", "04", "05", "07", "08", "09")
 
 
 @dataclass(frozen=True)
@@ -963,6 +988,18 @@ def _s(**fields) -> Setting:
 
 
 CLAIMS: tuple[Claim, ...] = (
+    Claim(
+        "C0",
+        "(Implicit) Fig. 1B: the 64-oscillator chain with α = 0.25 shows FPUT recurrence",
+        "In Fig. 1B, we show the first four energy modes for a 1D array of $N = 64$ oscillators with a nonlinear "
+        "coupling strength $\\alpha$ of 0.25, which is similar to the original report from FPUT.",
+        "Introduction; Fig. 1B",
+        (),
+        stat_ideal_recurs,
+        verdict_ideal_recurs,
+        chapter="01",
+        evidence=(("ideal", ideal_evidence),),
+    ),
     Claim(
         "C1",
         "±0.1 %: hard to tell from the ideal chain",
@@ -1446,9 +1483,9 @@ class Ledger:
 
 def claims_table(evaluations, *, quotes: bool = True) -> str:
     """Markdown table (claim, the paper's words, our statistic, verdict) of :meth:`Ledger.evaluate_all`."""
-    head = "| | Claim | Paper's words | Our statistic (100 draws, 95 % CI) | Verdict |"
+    head = "| | Claim | Paper's words | Our statistic (ensembles: 100 draws, 95 % CI) | Verdict |"
     if not quotes:
-        head = "| | Claim | Our statistic (100 draws, 95 % CI) | Verdict |"
+        head = "| | Claim | Our statistic (ensembles: 100 draws, 95 % CI) | Verdict |"
     lines = [head, "|---" * head.count(" |") + "|"]
     for e in evaluations:
         c = e.claim

@@ -351,3 +351,17 @@ def test_rules_of_chapter_09():
     assert C.verdict_other_starts(starts(0.95, 1.0, 1e-9)) == "disagrees"
     assert C.verdict_other_starts(starts(0.40, 0.45, 1.0)) == "agrees"
     assert C.verdict_other_starts(starts(0.50, 0.45, 0.5)) == "partly"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+def test_no_markdown_table_holds_a_typed_verdict(path):
+    """A verdict column typed into a markdown table is a hand-made result too."""
+    nb = json.loads(path.read_text())
+    rows = [
+        line
+        for cell in nb["cells"]
+        if cell["cell_type"] == "markdown"
+        for line in "".join(cell["source"]).splitlines()
+        if re.search(r"\|\s*\**(agrees|partly|disagrees)\**\s*\|", line)
+    ]
+    assert not rows, rows
