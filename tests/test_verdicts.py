@@ -95,7 +95,7 @@ def test_ledger_table_is_a_view_of_the_chapter(base):
 
 
 def test_claims_need_a_chapter_and_something_to_rest_on():
-    c = C.CLAIMS[0]
+    c = next(c for c in C.CLAIMS if c.settings and not c.evidence)
     with pytest.raises(ValueError, match="chapter of claim"):
         replace(c, chapter="06")
     with pytest.raises(ValueError, match="needs settings or evidence"):
