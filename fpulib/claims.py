@@ -1,13 +1,20 @@
-r"""The paper's claims as data: its words, the settings they rest on, a statistic and a verdict rule.
+r"""The paper's claims as data: its words, the evidence they rest on, a statistic and a verdict rule.
 
-Each :class:`Claim` quotes the paper (with its section or figure), names the
-:class:`~fpulib.ensemble.Setting`\ s it rests on (the book's 100-draw, seed-0 ensembles of
-:func:`fpulib.book.paper_ensemble`, so the ledger reads the same cache as the chapters), and
-carries two functions:
+This is the one place where a verdict of the book lives.  Each :class:`Claim` quotes the paper
+(with its section or figure), names the chapter whose verdict table shows it (``chapter``; the
+table is :meth:`Ledger.table`, shown by :func:`fpulib.book.chapter_verdicts`; chapter 06 shows
+them all), and names what it rests on: :class:`~fpulib.ensemble.Setting`\ s (the book's 100-draw,
+seed-0 ensembles of :func:`fpulib.book.paper_ensemble`, so the ledger reads the same cache as the
+chapters) and/or named ``evidence`` loaders (cached fpulib computations: loop work, solver runs,
+the design chart).  It carries two functions:
 
-* ``statistic(ensembles) -> dict``: numbers measured on those ensembles (class fractions with
-  95 % Clopper–Pearson intervals, median R, test p-values) plus a ``"text"`` entry for the table;
+* ``statistic(inputs) -> dict``: numbers measured on those inputs (class fractions with 95 %
+  Clopper–Pearson intervals, median R from :func:`fpulib.analysis.median_R`, test p-values, ...)
+  plus a ``"text"`` entry for the table;
 * ``verdict(values) -> "agrees" | "partly" | "disagrees"``: the rule, stated in its docstring.
+
+Where one sentence of the paper can be read two ways, there are two named claims (C6 / C6b,
+C7c / C16, C8a / C17), each with its own rule.
 
 A :class:`Ledger` evaluates the claims at any :class:`Thresholds` (recurrence threshold on R,
 weak threshold, window half-width around ``T_R``).  It re-derives R and the classes from the
