@@ -12,7 +12,6 @@
 * :func:`chapter_verdicts` — the "what the numbers say" table that ends each chapter: a view of the
   claims ledger (:meth:`fpulib.claims.Ledger.table`), with every verdict glued as ``{id}_verdict``
   for the prose.
-* :func:`verdict_table` — the older hand-filled table (chapters not yet moved to the ledger).
 * :func:`glue` — myst-nb's ``glue`` for numbers: NumPy scalars are glued as Python numbers, whose
   ``repr`` the ``{glue:text}`key:.2f``` format can read (NumPy 2 writes ``np.float64(0.27)``).
 """
@@ -36,7 +35,6 @@ __all__ = [
     "median_draw",
     "panel_figure",
     "paper_ensemble",
-    "verdict_table",
 ]
 
 #: Master seed of every ensemble in the book.
@@ -123,16 +121,3 @@ def chapter_verdicts(chapter: str, ledger=None):
     for claim in ledger.chapter(chapter):
         glue(f"{claim.id}_verdict", ledger.verdict(claim.id), display=False)
     return Markdown(ledger.table(chapter))
-
-
-def verdict_table(rows, *, statistic: str = "Our statistic (100 draws, 95 % CI)") -> str:
-    """Markdown table from ``(claim, statistic, verdict)`` rows; display it with ``IPython.display.Markdown``.
-
-    ``statistic`` is the header of the middle column (say what the statistics rest on).
-    """
-    lines = [f"| Claim of the paper | {statistic} | Verdict |", "|---|---|---|"]
-    for claim, statistic, verdict in rows:
-        if verdict not in ("agrees", "partly", "disagrees"):
-            raise ValueError(f"verdict must be 'agrees', 'partly' or 'disagrees', got {verdict!r}")
-        lines.append(f"| {claim} | {statistic} | {verdict} |")
-    return "\n".join(lines)

@@ -19,9 +19,3 @@ def test_glue_hands_python_numbers_to_myst_nb(monkeypatch):
     assert seen == {"a": (0.27, False), "b": (3, False), "c": (1.5, False), "d": ("[1%, 2%]", True)}
     assert all(type(v) in (float, int, str) for v, _ in seen.values())
     assert float(repr(seen["a"][0])) == pytest.approx(0.27)
-
-
-def test_verdict_table_refuses_an_unknown_verdict():
-    assert "| c | s | agrees |" in book.verdict_table([("c", "s", "agrees")])
-    with pytest.raises(ValueError, match="verdict"):
-        book.verdict_table([("c", "s", "maybe")])

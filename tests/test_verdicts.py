@@ -365,3 +365,13 @@ def test_no_markdown_table_holds_a_typed_verdict(path):
         if re.search(r"\|\s*\**(agrees|partly|disagrees)\**\s*\|", line)
     ]
     assert not rows, rows
+
+
+def test_chapter_verdicts_glues_every_verdict_of_the_chapter(base, monkeypatch):
+    glued = {}
+    monkeypatch.setattr(book, "glue", lambda name, value, display=False: glued.__setitem__(name, value))
+    ledger = C.Ledger([c for c in C.CLAIMS if c.chapter == "02"], loader=lambda s: base)
+    md = book.chapter_verdicts("02", ledger)
+    assert set(glued) == {f"{c.id}_verdict" for c in ledger.claims}
+    assert all(glued[f"{c.id}_verdict"] == ledger.verdict(c.id) for c in ledger.claims)
+    assert md.data == ledger.table("02")
