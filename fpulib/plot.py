@@ -5,9 +5,18 @@ Conventions (the same in every figure of the book):
 * the vertical axis is ``E_k(t) / E(0)``, the energy of homogeneous mode k as a
   fraction of the initial harmonic energy (the paper plots the "energy modes";
   dividing by ``E(0)`` makes panels of different N comparable);
-* the horizontal axis is the model time ``t`` (the time unit of Eq. 1, one
-  radian of a single uncoupled oscillator), with the homogeneous recurrence
-  time ``T_R`` marked;
+* the horizontal axis is time, with the homogeneous recurrence time ``T_R``
+  marked by a dotted line.  The panels of an ensemble's draws (:func:`plot_draw`,
+  and so every panel figure of the chapters) give it in units of ``T_R``
+  (label "time t / T_R", ticks 0, 0.5, 1, 1.5): every run lasts 1.5 ``T_R``, and
+  ``T_R`` runs from ~4·10² (N = 8) to ~3·10⁵ (N = 128) time units, so panels of
+  different N read alike.  A single run (:func:`plot_mode_energies` by default,
+  chapter 1 and the sliders) keeps the model time ``t`` (the time unit of Eq. 1,
+  one radian of a single uncoupled oscillator), written from 10⁴ on as a short
+  mantissa with a "×10⁴" offset at the end of the axis.  Either way the data stay
+  in model time (an overlay drawn at ``t`` lands where it should) and the number
+  of ticks follows the panel width (:func:`set_time_axis`): five-digit labels
+  such as "20000" ran into each other in a panel a third of the page wide;
 * modes 1–4 always have the same colours, from the Okabe–Ito palette, which
   stays distinguishable with the common colour-vision deficiencies;
 * a run that diverged is drawn up to its stop, with a marked line and a label,
@@ -18,18 +27,22 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib import ticker
 
+from ._validate import check_choice, check_real
 from .recurrence import RECURRENCE_THRESHOLD, WEAK_THRESHOLD
 
 __all__ = [
     "CLASS_COLOURS",
     "MODE_COLOURS",
+    "TIME_SCALES",
     "panel_grid",
     "plot_R_by_setting",
     "plot_R_histogram",
     "plot_class_fractions",
     "plot_draw",
     "plot_mode_energies",
+    "set_time_axis",
     "size_colours",
     "use_book_style",
 ]
@@ -44,6 +57,61 @@ CLASS_COLOURS = {
     "no exchange": "#56B4E9",
     "diverged": "#000000",
 }
+
+
+#: Time axes: ``"t"``, the model time (a "×10ⁿ" offset from 10⁴ on); ``"T_R"``, in units of ``T_R``.
+TIME_SCALES = ("t", "T_R")
+#: Tick steps of a time axis (times a power of ten); as many ticks as the axis length holds.
+TIME_TICK_STEPS = (1, 2, 2.5, 5, 10)
+#: Model time is written with an offset from 10⁴ on: labels keep at most four digits, within the
+#: three font sizes per tick that Matplotlib's automatic tick count allows a label.
+TIME_POWER_LIMITS = (-3, 4)
+
+
+class _UnitLocator(ticker.MaxNLocator):
+    """:class:`~matplotlib.ticker.MaxNLocator` on ``value / unit``: ticks at round multiples of ``unit``."""
+
+    def __init__(self, unit: float, **kwargs):
+        super().__init__(**kwargs)
+        self.unit = unit
+
+    def tick_values(self, vmin, vmax):
+        return super().tick_values(vmin / self.unit, vmax / self.unit) * self.unit
+
+
+def _unit_formatter(unit: float) -> ticker.FuncFormatter:
+    # + 0.0 turns -0.0 into 0.0; rounding hides the last-bit error of (k * step * unit) / unit
+    return ticker.FuncFormatter(lambda x, pos=None: f"{round(x / unit, 9) + 0.0:g}")
+
+
+def _check_time_scale(scale: str, t_recurrence) -> tuple[str, float | None]:
+    scale = check_choice("time_scale", scale, TIME_SCALES)
+    if scale == "T_R" and t_recurrence is None:
+        raise ValueError("t_recurrence must be given (a positive time) when time_scale is 'T_R'")
+    if t_recurrence is not None:
+        t_recurrence = check_real("t_recurrence", t_recurrence, minimum=0.0, min_inclusive=False)
+    return scale, t_recurrence
+
+
+def set_time_axis(ax, t_recurrence: float | None = None, *, time_scale: str = "t", label: bool = True):
+    """Give ``ax``'s horizontal axis the book's time scale (module docstring); the data stay in model time.
+
+    ``time_scale="T_R"`` writes ``t / t_recurrence`` (ticks at round fractions of ``T_R``);
+    ``time_scale="t"`` the model time with a "×10ⁿ" offset from 10⁴ on.  Both let the tick count follow
+    the axis length.  ``label``: set the axis label ("time $t / T_R$" or "time $t$").
+    """
+    scale, t_recurrence = _check_time_scale(time_scale, t_recurrence)
+    if scale == "T_R":
+        ax.xaxis.set_major_locator(_UnitLocator(t_recurrence, nbins="auto", steps=TIME_TICK_STEPS))
+        ax.xaxis.set_major_formatter(_unit_formatter(t_recurrence))
+    else:
+        formatter = ticker.ScalarFormatter(useMathText=True)
+        formatter.set_powerlimits(TIME_POWER_LIMITS)
+        ax.xaxis.set_major_locator(ticker.MaxNLocator(nbins="auto", steps=TIME_TICK_STEPS))
+        ax.xaxis.set_major_formatter(formatter)
+    if label:
+        ax.set_xlabel("time $t / T_R$" if scale == "T_R" else "time $t$")
+    return ax
 
 
 def size_colours(sizes) -> np.ndarray:
@@ -83,12 +151,16 @@ def plot_mode_energies(
     diverged: bool = False,
     title: str | None = None,
     legend: bool = True,
+    time_scale: str = "t",
 ):
     """Draw ``E_1..E_modes`` divided by ``reference`` against ``t`` on ``ax``.
 
     ``energies`` has shape (K, M >= modes).  Non-finite samples are refused:
     cut a diverged run at its stop and pass ``diverged=True, t_stop=...``.
+    ``time_scale``: ``"t"`` (model time) or ``"T_R"`` (in units of ``t_recurrence``, which it needs);
+    see :func:`set_time_axis`.
     """
+    time_scale, t_recurrence = _check_time_scale(time_scale, t_recurrence)
     t = np.asarray(t, dtype=float)
     e = np.asarray(energies, dtype=float)[:, :modes]
     if e.shape[0] != t.shape[0]:
@@ -101,17 +173,18 @@ def plot_mode_energies(
         ax.axvline(t_recurrence, color="0.4", ls=":", lw=1)
     if diverged and t_stop is not None:
         ax.axvline(t_stop, color=CLASS_COLOURS["diverged"], ls="--", lw=1)
+        when = f"{t_stop / t_recurrence:.2f} $T_R$" if time_scale == "T_R" else f"t ≈ {t_stop:.3g}"
         ax.text(
             t_stop,
             0.95,
-            f" diverged at t ≈ {t_stop:.3g}",
+            f" diverged at {when}",
             ha="left",
             va="top",
             fontsize=8,
             transform=ax.get_xaxis_transform(),
         )
     ax.set_ylim(-0.02, 1.02)
-    ax.set_xlabel("time $t$")
+    set_time_axis(ax, t_recurrence, time_scale=time_scale)
     ax.set_ylabel("$E_k / E(0)$")
     if title:
         ax.set_title(title)
@@ -120,8 +193,13 @@ def plot_mode_energies(
     return ax
 
 
-def plot_draw(ax, ens, draw: int, *, modes: int = 4, title: str | None = None, legend: bool = True):
-    """Draw one draw of an :class:`~fpulib.ensemble.EnsembleResult`, with its R and class in the title."""
+def plot_draw(
+    ax, ens, draw: int, *, modes: int = 4, title: str | None = None, legend: bool = True, time_scale: str = "T_R"
+):
+    """Draw one draw of an :class:`~fpulib.ensemble.EnsembleResult`, with its R and class in the title.
+
+    Time in units of the ensemble's ``T_R`` unless ``time_scale="t"`` (:func:`set_time_axis`).
+    """
     k = int(ens.n_valid[draw])
     label = ens.labels[draw]
     if title is None:
@@ -139,6 +217,7 @@ def plot_draw(ax, ens, draw: int, *, modes: int = 4, title: str | None = None, l
         diverged=label == "diverged",
         title=title,
         legend=legend,
+        time_scale=time_scale,
     )
 
 

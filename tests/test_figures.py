@@ -1,0 +1,462 @@
+"""Every figure helper, rendered at the book's sizes and style: no two tick labels may overlap.
+
+The data are synthetic but shaped like the book's (runs to 1.5 T_R with T_R ~ 5.6e4 and 3.1e5 model
+time units, the chapters' panel grids and tick labels); nothing is simulated.  The check draws the
+figure with the Agg backend and compares the window extents of every drawn, non-empty tick label
+of every axes (x and y, major and minor) with every other one in the figure, so labels of
+neighbouring panels count too.  Two labels overlap when their boxes share more than 1 px in both
+directions.
+"""
+
+import itertools
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+
+from fpulib import claims as C
+from fpulib import design as D
+from fpulib import plot as P
+from fpulib.book import panel_figure
+from fpulib.ensemble import EnsembleResult, Setting
+from fpulib.plot import (
+    plot_class_fractions,
+    plot_draw,
+    plot_mode_energies,
+    plot_R_by_setting,
+    plot_R_histogram,
+    use_book_style,
+)
+from fpulib.recurrence import CLASSES, WINDOW
+
+pytestmark = pytest.mark.timeout(60)
+
+#: Homogeneous recurrence times T_R(N) at α = 0.25 (fpulib.recurrence.recurrence_time, rounded).
+T_R = {8: 377.66, 16: 1898.2, 32: 10130.7, 64: 55580.41, 128: 309575.4}
+MARGIN = 1.0  # px
+
+
+@pytest.fixture(autouse=True)
+def book_style():
+    with plt.rc_context():
+        use_book_style()
+        yield
+    plt.close("all")
+
+
+# --------------------------------------------------------------------------- the check
+
+
+def _drawn(axis):
+    """The tick labels ``axis`` drew: visible, non-empty, at a tick inside the axes."""
+    ax = axis.axes
+    box = ax.bbox
+    horizontal = axis.axis_name == "x"
+    out = []
+    for locs, ticks in (
+        (axis.get_majorticklocs(), axis.get_major_ticks),
+        (axis.get_minorticklocs(), axis.get_minor_ticks),
+    ):
+        for loc, tick in zip(locs, ticks(len(locs)), strict=True):
+            point = ax.transData.transform((loc, 1.0) if horizontal else (1.0, loc))
+            pos = point[0] if horizontal else point[1]
+            lo, hi = (box.x0, box.x1) if horizontal else (box.y0, box.y1)
+            if not np.isfinite(pos) or not lo - MARGIN <= pos <= hi + MARGIN:
+                continue
+            out += [t for t in (tick.label1, tick.label2) if t.get_visible() and t.get_text().strip()]
+    return out
+
+
+def tick_labels(fig):
+    """``[(name, Text)]`` of every drawn tick label in ``fig`` after a full draw."""
+    fig.canvas.draw()
+    out = []
+    for i, ax in enumerate(fig.axes):
+        if not ax.get_visible():
+            continue
+        for axis in (ax.xaxis, ax.yaxis):
+            out += [(f"axes {i} {axis.axis_name}", t) for t in _drawn(axis)]
+    return out
+
+
+def other_texts(fig):
+    """``[(name, artist)]``: axis labels, offset texts ("×10⁴"), titles and legends (call after a draw)."""
+    out = []
+    for i, ax in enumerate(fig.axes):
+        if not ax.get_visible():
+            continue
+        texts = {
+            "xlabel": ax.xaxis.label,
+            "ylabel": ax.yaxis.label,
+            "x offset": ax.xaxis.get_offset_text(),
+            "y offset": ax.yaxis.get_offset_text(),
+            "title": ax.title,
+            "left title": ax._left_title,
+            "right title": ax._right_title,
+        }
+        out += [(f"axes {i} {k}", t) for k, t in texts.items() if t.get_visible() and t.get_text().strip()]
+        legend = ax.get_legend()
+        if legend is not None and legend.get_visible():
+            out.append((f"axes {i} legend", legend))
+    out += [("figure legend", legend) for legend in fig.legends]
+    if fig._suptitle is not None:
+        out.append(("suptitle", fig._suptitle))
+    return out
+
+
+def _boxes(fig, artists):
+    renderer = fig.canvas.get_renderer()
+    return [(name, getattr(a, "get_text", str)()[:24], a.get_window_extent(renderer)) for name, a in artists]
+
+
+def _clashes(pairs):
+    bad = []
+    for (na, ta, a), (nb, tb, b) in pairs:
+        dx = min(a.x1, b.x1) - max(a.x0, b.x0)
+        dy = min(a.y1, b.y1) - max(a.y0, b.y0)
+        if dx > MARGIN and dy > MARGIN:
+            bad.append(f"{na} {ta!r} / {nb} {tb!r} ({dx:.0f} x {dy:.0f} px)")
+    return bad
+
+
+def overlaps(fig, labels=None):
+    """Pairs of tick labels whose window extents share more than ``MARGIN`` px in both directions."""
+    labels = tick_labels(fig) if labels is None else labels
+    return _clashes(itertools.combinations(_boxes(fig, labels), 2))
+
+
+def assert_readable(fig):
+    """No two tick labels overlap; nor do a tick label, axis label, offset, title or legend and another."""
+    labels = tick_labels(fig)
+    assert labels, "the figure drew no tick labels: the check would pass vacuously"
+    bad = overlaps(fig, labels)
+    assert not bad, "tick labels overlap: " + "; ".join(bad)
+    ticks, others = _boxes(fig, labels), _boxes(fig, other_texts(fig))
+    bad = _clashes(itertools.chain(itertools.product(others, ticks), itertools.combinations(others, 2)))
+    assert not bad, "labels, titles or legends overlap: " + "; ".join(bad)
+    plt.close(fig)
+
+
+def test_the_check_sees_overlapping_labels():
+    """Injected fault: ten ticks crowded into a narrow axes with long labels must be reported."""
+    fig, ax = plt.subplots(figsize=(1.5, 1.5))
+    ax.set_xlim(0, 90000)
+    ax.set_xticks(np.arange(0, 90001, 10000))
+    assert overlaps(fig)
+    ax.set_xticks([0, 90000])
+    assert not overlaps(fig)
+    with pytest.raises(AssertionError, match="legends overlap"):
+        ax.plot([0, 1], label="a legend over the tick labels")
+        ax.legend(loc=(0.0, -0.3))
+        assert_readable(fig)
+
+
+# --------------------------------------------------------------------------- synthetic data
+
+
+def fake_ensemble(n=64, percent=1.0, *, draws=12, samples=240, t_recurrence=None, terms="both", seed=0, diverge=()):
+    """An EnsembleResult shaped like the book's: samples up to 1.5 T_R, energy leaving mode 1 and returning."""
+    rng = np.random.default_rng(seed)
+    t_rec = T_R[n] if t_recurrence is None else t_recurrence
+    t = np.linspace(0.0, 1.5 * t_rec, samples)
+    phase = 2 * np.pi * t / t_rec
+    R = np.clip(rng.uniform(0.2, 1.0, draws), 0.0, 0.99)
+    e = np.empty((draws, samples, 4))
+    for d in range(draws):
+        e1 = 0.5 * (1 + np.cos(phase)) * R[d] + (1 - R[d]) * 0.3
+        rest = 1 - e1
+        e[d] = np.stack([e1, 0.5 * rest, 0.3 * rest, 0.2 * rest], axis=1)
+    n_valid = np.full(draws, samples)
+    t_stop = np.full(draws, t[-1])
+    labels = np.where(R >= 0.8, "recurrence", np.where(R >= 0.5, "weak", "broken")).astype("U16")
+    for d in diverge:
+        n_valid[d] = samples * 2 // 3
+        t_stop[d] = t[n_valid[d] - 1]
+        e[d, n_valid[d] :] = np.nan
+        R[d] = np.nan
+        labels[d] = "diverged"
+    return EnsembleResult(
+        setting=Setting(n=n, percent=percent, terms=terms),
+        seed=0,
+        t=t,
+        energies=e,
+        total=np.nansum(e, axis=2),
+        reference=np.ones(draws),
+        linear=np.ones((draws, n)),
+        nonlinear=np.ones((draws, n)),
+        bonds=np.ones((draws, n + 1)),
+        n_valid=n_valid,
+        t_stop=t_stop,
+        R=R,
+        t_peak=np.full(draws, t_rec),
+        depth=np.full(draws, 0.05),
+        labels=labels,
+        t_recurrence=t_rec,
+        window=WINDOW,
+        method="bm6",
+    )
+
+
+def fake_grid(coupling="symmetric", draws=40, seed=0):
+    """A design grid on the book's sizes and tolerances: draw d keeps recurrence while ln τ < its own ln τ_d."""
+    rng = np.random.default_rng(seed)
+    sizes, percents = np.array(D.SIZES), np.array(D.PERCENTS)
+    shape = (sizes.size, percents.size, draws)
+    R = np.empty(shape)
+    for s, n in enumerate(sizes):
+        ln_tau_d = np.log(8.0 / n**0.6) + 0.5 * rng.logistic(size=draws)
+        R[s] = np.where(np.log(percents)[:, None] < ln_tau_d[None, :], 0.95, 0.3)
+    counts = np.full(shape[:2], draws)
+    counts[-1, -1] = 0  # one cell not computed: hatched in the heat map
+    return D.DesignGrid(coupling, sizes, percents, R, np.zeros(shape), np.zeros(shape, dtype=bool), counts)
+
+
+# --------------------------------------------------------------------------- plot.py and book.py
+
+
+@pytest.mark.parametrize(
+    "sizes, ncols, ylim",
+    [
+        ((64,) * 9, 3, (-0.02, 1.4)),  # Fig. 5A–I: the 3 × 3 grid of chapter 05, y autoscaled to growing energies
+        ((64,) * 3, 3, None),  # Fig. 2A–C, 3D–I
+        ((8, 16, 32, 64, 128), 3, None),  # Fig. 4A–E: a different N, so a different T_R, per panel
+        ((8, 16, 32, 64, 128), 3, (-0.02, 1.4)),  # Fig. 6A–E
+        ((64, 64), 2, "log"),  # chapter 03: two diverged draws on a shared log axis
+    ],
+)
+def test_panel_figure_of_plot_draw(sizes, ncols, ylim):
+    diverged = ylim == "log"  # the panels of chapter 03's diverged draws; else each ensemble's median draw
+    ensembles = [fake_ensemble(n, 5.0, seed=i, diverge=(1,) if diverged else ()) for i, n in enumerate(sizes)]
+    titles = [f"({chr(65 + i)}) N = {n}, ±5 %" for i, n in enumerate(sizes)]
+    fig, axes = panel_figure(ensembles, titles, ncols=ncols, draws=[1] * len(sizes) if diverged else None)
+    if diverged:
+        axes[0, 0].set_yscale("log")
+        axes[0, 0].set_ylim(1e-4, 1e3)
+    elif ylim is not None:
+        axes[0, 0].set_ylim(*ylim)
+    assert_readable(fig)
+
+
+def test_plot_draw_and_plot_mode_energies_single_panel():
+    ens = fake_ensemble(64, 0.1)
+    fig, ax = plt.subplots()
+    plot_draw(ax, ens, 0)
+    assert_readable(fig)
+    # chapter 01's call, and the widgets' (diverged run cut at its stop)
+    fig, ax = plt.subplots()
+    plot_mode_energies(ax, ens.t, ens.energies[0], 1.0, t_recurrence=ens.t_recurrence, title="Homogeneous chain")
+    assert_readable(fig)
+    fig, ax = plt.subplots(figsize=(7.0, 3.2), constrained_layout=True)
+    k = 150
+    plot_mode_energies(
+        ax, ens.t[:k], ens.energies[0, :k], 1.0, t_recurrence=ens.t_recurrence, t_stop=ens.t[k - 1], diverged=True
+    )
+    assert_readable(fig)
+    # no T_R known: model time, still readable in a panel a third of the page wide
+    fig, ax = plt.subplots(figsize=(2.4, 2.4), constrained_layout=True)
+    plot_mode_energies(ax, ens.t, ens.energies[0], 1.0, legend=False)
+    assert_readable(fig)
+
+
+def test_time_in_units_of_T_R_labels_t_over_T_R_and_keeps_the_data_in_model_time():
+    ens = fake_ensemble(64, 1.0, diverge=(1,))
+    fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.4), constrained_layout=True)
+    plot_draw(axes[0], ens, 0)
+    plot_draw(axes[1], ens, 1)  # diverged
+    fig.canvas.draw()
+    for ax in axes:
+        locs = [loc for loc in ax.get_xticks() if ax.get_xlim()[0] <= loc <= ax.get_xlim()[1]]
+        texts = {loc: t.get_text() for loc, t in zip(ax.get_xticks(), ax.get_xticklabels(), strict=True)}
+        steps = np.diff(locs) / ens.t_recurrence
+        assert np.allclose(steps, steps[0]) and np.isclose(steps[0], (0.1, 0.2, 0.25, 0.5, 1.0)).any()
+        assert [float(texts[loc]) for loc in locs] == pytest.approx(np.array(locs) / ens.t_recurrence, abs=1e-12)
+        assert texts[min(locs, key=lambda x: abs(x - ens.t_recurrence))] == "1"
+        assert ax.get_xlabel() == "time $t / T_R$"
+        assert ax.lines[0].get_xdata()[-1] == ens.t[int(ens.n_valid[0 if ax is axes[0] else 1]) - 1]  # model time
+    marker = [line for line in axes[0].lines if line.get_linestyle() == ":"]
+    assert marker and marker[0].get_xdata()[0] == ens.t_recurrence
+    stop = ens.t_stop[1] / ens.t_recurrence
+    assert [t.get_text() for t in axes[1].texts] == [f" diverged at {stop:.2f} $T_R$"]
+
+
+def test_model_time_is_written_with_an_offset_from_ten_thousand_on():
+    ens = fake_ensemble(128)  # t up to 4.6e5
+    fig, ax = plt.subplots(figsize=(2.4, 2.4), constrained_layout=True)
+    plot_mode_energies(ax, ens.t, ens.energies[0], 1.0, t_recurrence=ens.t_recurrence, legend=False)
+    fig.canvas.draw()
+    assert ax.get_xlabel() == "time $t$"
+    assert ax.xaxis.get_offset_text().get_text() == r"$\times\mathdefault{10^{5}}\mathdefault{}$"
+    drawn = [t.get_text() for t in _drawn(ax.xaxis)]
+    mantissas = [x.replace("$", "").replace("\\mathdefault{", "").replace("}", "") for x in drawn]
+    assert mantissas and all(len(x) <= 3 for x in mantissas), drawn
+    small = fake_ensemble(8)  # t < 10^4: plain numbers
+    fig, ax = plt.subplots()
+    plot_mode_energies(ax, small.t, small.energies[0], 1.0)
+    fig.canvas.draw()
+    assert ax.xaxis.get_offset_text().get_text() == ""
+
+
+def test_bad_time_scale_is_refused_before_drawing():
+    ens = fake_ensemble()
+    _, ax = plt.subplots()
+    with pytest.raises(ValueError, match="time_scale"):
+        plot_mode_energies(ax, ens.t, ens.energies[0], 1.0, t_recurrence=ens.t_recurrence, time_scale="seconds")
+    with pytest.raises(ValueError, match="t_recurrence"):
+        plot_mode_energies(ax, ens.t, ens.energies[0], 1.0, time_scale="T_R")
+    with pytest.raises(ValueError, match="t_recurrence"):
+        plot_mode_energies(ax, ens.t, ens.energies[0], 1.0, t_recurrence=-1.0, time_scale="T_R")
+    with pytest.raises(ValueError, match="time_scale"):
+        plot_draw(ax, ens, 0, time_scale="T_1")
+    assert not ax.lines and P.TIME_SCALES == ("t", "T_R")
+
+
+def test_plot_R_histogram():
+    fig, ax = plt.subplots()
+    plot_R_histogram(ax, fake_ensemble(diverge=(3,)).R, title="Eq. 2, tolerance in both terms, ±1 %, 100 draws")
+    assert_readable(fig)
+
+
+@pytest.mark.parametrize(
+    "labels, figsize, labelsize",
+    [
+        ([f"±{p:g} %" for p in (0.1, 1.0, 5.0, 10.0)], None, None),  # chapter 02
+        ([f"±{p:g} %\n{t}" for t in ("both", "linear", "nonlin.") for p in (1, 5, 10)], (7.0, 3.4), None),  # 03
+        ([f"{t}\n±{p:g} %" for t in ("both", "linear", "nonlinear") for p in (1, 5, 10)], (7.0, 3.4), 7.5),  # 05
+        ([f"N = {n}" for n in (8, 16, 32, 64, 128)], (6.2, 3.2), None),  # 04
+    ],
+)
+def test_plot_class_fractions_and_R_by_setting(labels, figsize, labelsize):
+    ensembles = [fake_ensemble(seed=i, diverge=(0,) if i % 2 else ()) for i in range(len(labels))]
+    for helper in (plot_class_fractions, plot_R_by_setting):
+        fig, ax = plt.subplots(figsize=figsize, constrained_layout=True)
+        helper(ax, ensembles, labels, xlabel="tolerance", title="classes of 100 draws per setting")
+        if labelsize:
+            ax.tick_params(axis="x", labelsize=labelsize)
+        assert_readable(fig)
+
+
+def test_plot_R_by_setting_trio_of_chapter_05():
+    trio_labels = [f"{name}\n±{p:g} %" for p in (1, 5, 10) for name in ("Eq. 5\nboth", "linear\nonly", "Eq. 2\nboth")]
+    fig, ax = plt.subplots(figsize=(7.0, 3.4), constrained_layout=True)
+    plot_R_by_setting(ax, [fake_ensemble(seed=i) for i in range(9)], trio_labels, title="N = 64")
+    ax.tick_params(axis="x", labelsize=7.5)
+    assert_readable(fig)
+
+
+# --------------------------------------------------------------------------- design.py (chapter 09)
+
+
+@pytest.fixture(scope="module")
+def design_data():
+    grids = {c: fake_grid(c, seed=i) for i, c in enumerate(D.COUPLINGS)}
+    levels = {c: D.tolerance_levels(g, 0.9, 0.8, n_boot=40, seed=0) for c, g in grids.items()}
+    laws = {c: D.scaling_law(lv) for c, lv in levels.items()}
+    return grids, levels, laws
+
+
+NAMES = {"symmetric": "Eq. 2 (symmetric)", "asymmetric": "Eq. 5 (asymmetric)"}
+
+
+def test_plot_heatmap(design_data):
+    grids, _, _ = design_data
+    fig, axes = plt.subplots(2, 2, figsize=(7.0, 5.6), layout="constrained")
+    for col, c in enumerate(D.COUPLINGS):
+        q = grids[c].r_quantiles((0.5,))[0]
+        k, n = grids[c].counts(0.8)
+        rec = np.where(n > 0, k / np.maximum(n, 1), np.nan)
+        D.plot_heatmap(axes[0, col], grids[c], q, title=f"median $R$, {NAMES[c]}", label="median $R$")
+        D.plot_heatmap(
+            axes[1, col],
+            grids[c],
+            100 * rec,
+            title=f"recurrence (%), {NAMES[c]}",
+            label="(%)",
+            fmt="{:.0f}",
+            vmax=100.0,
+        )
+    assert_readable(fig)
+
+
+def test_plot_fraction_curves_and_r_bands(design_data):
+    grids, levels, _ = design_data
+    fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.3), sharey=True, layout="constrained")
+    for ax, c in zip(axes, D.COUPLINGS, strict=True):
+        D.plot_fraction_curves(ax, grids[c], levels[c], title=f"recurrence fraction and fit, {NAMES[c]}")
+    assert_readable(fig)
+    fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.2), sharey=True, layout="constrained")
+    for ax, c in zip(axes, D.COUPLINGS, strict=True):
+        D.plot_r_bands(ax, grids[c], grids[c].r_quantiles((0.1, 0.5, 0.9)), title=NAMES[c])
+    fig.suptitle("$R$ against tolerance")
+    assert_readable(fig)
+
+
+def test_plot_levels(design_data):
+    _, levels, laws = design_data
+    fig, ax = plt.subplots(figsize=(5.6, 3.6), layout="constrained")
+    D.plot_levels(ax, levels, laws, names=NAMES, colours={"symmetric": "#0072B2", "asymmetric": "#D55E00"})
+    assert_readable(fig)
+
+
+def test_plot_scan():
+    scan = D.sensitivity_settings()
+    rng = np.random.default_rng(0)
+    summary = {}
+    for family, label, _ in scan:
+        f = rng.uniform(0.1, 0.9)
+        summary[family, label] = (f, f - 0.08, f + 0.08, f)
+    fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.1), layout="constrained", sharey=True)
+    D.plot_scan(axes, summary, scan)
+    assert_readable(fig)
+
+
+# --------------------------------------------------------------------------- claims.py (chapter 06)
+
+
+def test_plot_claim_R_and_claims_figure():
+    cache = {}
+
+    def loader(setting):
+        if setting not in cache:
+            cache[setting] = fake_ensemble(
+                setting.n if setting.n in T_R else 64,
+                setting.percent,
+                draws=20,
+                t_recurrence=T_R.get(setting.n, 1e4),
+                terms=setting.terms,
+                seed=len(cache),
+                diverge=(2,) if setting.percent >= 10 else (),
+            )
+        return cache[setting]
+
+    ledger = C.Ledger(loader=loader)
+    fig, _ = C.claims_figure(ledger)
+    assert_readable(fig)
+    claim = max(ledger.claims, key=lambda c: len(c.settings))
+    ens = ledger.ensembles(claim)
+    fig, ax = plt.subplots()
+    C.plot_claim_R(ax, ens.values(), list(ens), title=claim.claim)
+    assert_readable(fig)
+
+
+def test_plot_sensitivity():
+    ids = [c.id for c in C.CLAIMS]
+    grids = [
+        [C.Thresholds(recurrence=r, window=w) for r in (0.7, 0.8, 0.9) for w in (0.15, 0.25, 0.35)],
+        [C.Thresholds(recurrence=float(r)) for r in np.round(np.arange(0.55, 0.951, 0.05), 2)],
+        [C.Thresholds(window=w) for w in (0.10, 0.15, 0.20, 0.25, 0.30, 0.35, 0.40, 0.45)],
+    ]
+    rng = np.random.default_rng(0)
+    fig, axes = plt.subplots(3, 1, figsize=(7.0, 9.6), constrained_layout=True)
+    for ax, cols in zip(axes, grids, strict=True):
+        C.plot_sensitivity(ax, ids, cols, rng.choice(C.VERDICTS, size=(len(ids), len(cols))))
+    assert_readable(fig)
+
+
+def test_classes_are_the_books():
+    """The synthetic ensembles use the book's class names (else the class-fraction figures would be empty)."""
+    labels = set(fake_ensemble(diverge=(0,)).labels)
+    assert labels <= set(CLASSES) and "diverged" in labels
