@@ -735,7 +735,8 @@ def plot_heatmap(ax, grid: DesignGrid, values, *, title: str, label: str, fmt: s
                 )
     ax.set_xscale("log")
     ax.set_yscale("log", base=2)
-    ax.set_xticks(grid.percents, [f"{p:g}" for p in grid.percents])
+    # 7.5 pt (the cell annotations: 7 pt): "0.25" then fits under a cell spanning a factor 2 in τ at half a page
+    ax.set_xticks(grid.percents, [f"{p:g}" for p in grid.percents], fontsize=7.5)
     ax.set_yticks(grid.sizes, [str(n) for n in grid.sizes])
     ax.minorticks_off()
     ax.grid(False)

@@ -201,17 +201,21 @@ def fake_ensemble(n=64, percent=1.0, *, draws=12, samples=240, t_recurrence=None
     )
 
 
-def fake_grid(coupling="symmetric", draws=40, seed=0):
-    """A design grid on the book's sizes and tolerances: draw d keeps recurrence while ln τ < its own ln τ_d."""
+def fake_grid(coupling="symmetric", seed=0):
+    """A design grid with the book's cells (:func:`fpulib.design.grid_plan`: ±20 % only at N = 8, 16, a few
+    tolerances at N = 128): draw d keeps recurrence while ln τ < its own ln τ_d."""
     rng = np.random.default_rng(seed)
-    sizes, percents = np.array(D.SIZES), np.array(D.PERCENTS)
-    shape = (sizes.size, percents.size, draws)
-    R = np.empty(shape)
-    for s, n in enumerate(sizes):
-        ln_tau_d = np.log(8.0 / n**0.6) + 0.5 * rng.logistic(size=draws)
-        R[s] = np.where(np.log(percents)[:, None] < ln_tau_d[None, :], 0.95, 0.3)
-    counts = np.full(shape[:2], draws)
-    counts[-1, -1] = 0  # one cell not computed: hatched in the heat map
+    plan = D.grid_plan(coupling)
+    sizes = np.array(sorted({s.n for s, _ in plan}))
+    percents = np.array(sorted({s.percent for s, _ in plan}))
+    shape = (sizes.size, percents.size, max(d for _, d in plan))
+    R = np.full(shape, np.nan)
+    counts = np.zeros(shape[:2], dtype=int)
+    for setting, draws in plan:
+        s, j = np.searchsorted(sizes, setting.n), np.searchsorted(percents, setting.percent)
+        ln_tau_d = np.log(8.0 / setting.n**0.6) + 0.5 * rng.logistic(size=draws)
+        R[s, j, :draws] = np.where(np.log(setting.percent) < ln_tau_d, 0.95, 0.3)
+        counts[s, j] = draws
     return D.DesignGrid(coupling, sizes, percents, R, np.zeros(shape), np.zeros(shape, dtype=bool), counts)
 
 
