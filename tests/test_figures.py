@@ -1,11 +1,13 @@
 """Every figure helper, rendered at the book's sizes and style: no two tick labels may overlap.
 
-The data are synthetic but shaped like the book's (runs to 1.5 T_R with T_R ~ 5.6e4 and 3.1e5 model
-time units, the chapters' panel grids and tick labels); nothing is simulated.  The check draws the
-figure with the Agg backend and compares the window extents of every drawn, non-empty tick label
-of every axes (x and y, major and minor) with every other one in the figure, so labels of
-neighbouring panels count too.  Two labels overlap when their boxes share more than 1 px in both
-directions.
+The data are synthetic but shaped like the book's (runs to 1.5 T_R with T_R from 3.8e2 to 3.1e5
+model time units, the chapters' panel grids, tick labels and design-grid cells); nothing is
+simulated.  The check draws the figure with the Agg backend and compares the window extents of
+every drawn, non-empty tick label of every axes (x and y, major and minor) with every other one in
+the figure, so labels of neighbouring panels count too; then axis labels, "×10ⁿ" offsets, titles
+and legends against the tick labels and each other.  Two boxes overlap when they share more than
+1 px in both directions.  Before the fix, the panel figures (Fig. 2A–C, 4A–E, 5A–I, 6A–E) and the
+design heat map failed here.
 """
 
 import itertools
