@@ -9,29 +9,49 @@
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._interrupt import StopToken, check_stop, run_interruptible
 from ._validate import check_choice, check_int, check_real
-from .integrators.scipy_ivp import SCIPY_METHODS, integrate_scipy
+from .integrators.raw import RawRun
+from .integrators.scipy_ivp import DEFAULT_MAX_NFEV, SCIPY_METHODS, integrate_scipy
 from .integrators.splitting import DEFAULT_DT, DEFAULT_SCHEME, SCHEMES, integrate_splitting
 from .models import FPUTChain
 from .modes import harmonic_energy, mode_energies
+from .status import MESSAGES, Status, diverged
 
-__all__ = ["DEFAULT_METHOD", "METHODS", "SimulationResult", "sample_times", "simulate"]
+__all__ = [
+    "DEFAULT_MAX_NFEV",
+    "DEFAULT_METHOD",
+    "MAX_SAMPLE_BYTES",
+    "MAX_STEPS",
+    "MAX_T_END",
+    "METHODS",
+    "ModeEnergyRun",
+    "SimulationResult",
+    "Status",
+    "StopToken",
+    "sample_times",
+    "simulate",
+    "simulate_mode_energies",
+]
 
 #: Every method :func:`simulate` accepts: the compiled splitting schemes and SciPy's solvers.
 METHODS = (*SCHEMES, *SCIPY_METHODS)
 #: The method used when none is named.
 DEFAULT_METHOD = DEFAULT_SCHEME
-
-STATUS_MESSAGES = {
-    0: "reached t_end",
-    1: "diverged: a bond passed the barrier of the cubic potential",
-    2: "diverged: the state became non-finite",
-    3: "solver failed",
-}
+#: Largest ``t_end`` accepted.
+MAX_T_END = 1e9
+#: Largest number of steps ``(t_end / sample_every) · ceil(sample_every / dt)`` of a splitting run:
+#: about 8 minutes of ``bm6`` at N = 64 on one core (0.46 µs a step); the book's longest runs
+#: take some 1e6 steps.  Refused before any work, naming ``dt`` and ``t_end``.
+MAX_STEPS = 10**9
+#: Largest memory for the stored samples (times and states, or times and mode energies): 2 GiB.
+#: Refused before any allocation, naming ``sample_every``.
+MAX_SAMPLE_BYTES = 2 * 1024**3
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,14 +64,21 @@ class SimulationResult:
         Sample times (only those reached before a stop).
     x, v : ndarray, shape (K, N)
         Positions and velocities at ``t``; always finite.
-    status : int
-        0 reached ``t_end``; 1 diverged, a bond passed the cubic barrier;
-        2 diverged, the state became non-finite; 3 the SciPy solver failed.
+    status : Status
+        Why the run stopped (:class:`fpulib.status.Status`, an ``IntEnum``): ``OK`` (0) reached
+        ``t_end``; ``BARRIER`` (1) diverged, a bond passed the cubic barrier (checked at
+        ``t = 0`` too); ``NONFINITE`` (2) diverged, the state became non-finite;
+        ``SOLVER_FAILED`` (3) the SciPy solver gave up; ``WORK_LIMIT`` (4) a SciPy method
+        reached ``max_nfev`` force evaluations; ``INTERRUPTED`` (5) stopped by a
+        :class:`~fpulib._interrupt.StopToken` (``stop=``).
     message : str
-        Why the run stopped, in words.
+        Why the run stopped, in words (:data:`fpulib.status.MESSAGES` and the time).
     t_stop : float
-        Time at which the run stopped (``t_end`` on success; the time of the
-        divergence otherwise, to within one step or one sample).
+        Time at which the run stopped: ``t_end`` (the last sample) on success; 0 for a chain
+        started past the barrier; for a divergence the time it was detected (the barrier
+        event of a SciPy method; the end of the sample interval of a splitting scheme, so
+        to within one sample); for ``WORK_LIMIT`` the time reached; for ``INTERRUPTED``
+        the last stored sample (splitting) or the time reached (SciPy).
     method : str
         The method that ran.
     nfev : int
@@ -59,13 +86,13 @@ class SimulationResult:
     chain : FPUTChain
         The model that was integrated.
     options : dict
-        Method options used (``dt`` or ``rtol``/``atol``).
+        Method options used (``dt`` or ``rtol``/``atol``/``max_nfev``).
     """
 
     t: np.ndarray
     x: np.ndarray
     v: np.ndarray
-    status: int
+    status: Status
     message: str
     t_stop: float
     method: str
@@ -76,12 +103,12 @@ class SimulationResult:
     @property
     def success(self) -> bool:
         """True when the run reached ``t_end``."""
-        return self.status == 0
+        return self.status == Status.OK
 
     @property
     def diverged(self) -> bool:
-        """True when the chain escaped over the barrier or blew up (status 1 or 2)."""
-        return self.status in (1, 2)
+        """True when the chain escaped over the barrier or blew up (``BARRIER`` or ``NONFINITE``)."""
+        return diverged(self.status)
 
     def mode_energies(self) -> np.ndarray:
         """Harmonic mode energies ``E_k(t)``, shape (K, N)."""
@@ -92,54 +119,114 @@ class SimulationResult:
         return self.chain.hamiltonian(self.x, self.v)
 
 
+def _sample_count(t_end: float, sample_every: float) -> int:
+    return math.floor(t_end / sample_every * (1.0 + 1e-12)) + 1
+
+
 def sample_times(t_end: float, sample_every: float) -> np.ndarray:
     """Sample times ``0, Δ, 2Δ, …`` up to the last multiple of ``Δ`` not after ``t_end``."""
-    k = math.floor(t_end / sample_every * (1.0 + 1e-12))
-    return np.arange(k + 1) * sample_every
+    return np.arange(_sample_count(t_end, sample_every)) * sample_every
 
 
-def _validate(chain, t_end, sample_every, method, dt, rtol, atol):
+def _real(name, value, **limits) -> float:
+    """:func:`check_real` with a ``TypeError`` (naming ``name``) for something that is not a real number."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
+    return check_real(name, value, **limits)
+
+
+def _validate(chain, t_end, sample_every, method, dt, rtol, atol, max_nfev, stop, width):
+    """Check everything and return ``(times, method, options, steps_per_sample)``.
+
+    Every option is checked for type and range on every path, also the ones the method does not
+    use (``dt`` for SciPy, ``rtol``/``atol``/``max_nfev`` for the splitting schemes), so a typo
+    is never silently ignored.  ``width`` is the number of stored values per sample besides the
+    time (memory check).  Nothing is allocated before all checks passed.
+    """
     if not isinstance(chain, FPUTChain):
-        raise ValueError(f"chain must be an FPUTChain (see fpulib.models), got {type(chain).__name__}")
-    t_end = check_real("t_end", t_end, minimum=0.0, maximum=1e9, min_inclusive=False)
-    sample_every = check_real("sample_every", sample_every, minimum=0.0, maximum=t_end, min_inclusive=False)
+        raise TypeError(f"chain must be an FPUTChain (see fpulib.models), got {type(chain).__name__}")
+    t_end = _real("t_end", t_end, minimum=0.0, maximum=MAX_T_END, min_inclusive=False)
+    sample_every = _real("sample_every", sample_every, minimum=0.0, maximum=t_end, min_inclusive=False)
+    if not isinstance(method, str):
+        raise TypeError(f"method must be a string, one of {', '.join(map(repr, METHODS))}; got {method!r}")
     method = check_choice("method", method, METHODS)
+    if dt is not None:
+        dt = _real("dt", dt, minimum=0.0, maximum=2.0, min_inclusive=False)
+    rtol = _real("rtol", rtol, minimum=0.0, maximum=1.0, min_inclusive=False)
+    atol = _real("atol", atol, minimum=0.0, maximum=1.0, min_inclusive=False)
+    if isinstance(max_nfev, bool) or not isinstance(max_nfev, numbers.Integral):
+        raise TypeError(f"max_nfev must be an integer, got {type(max_nfev).__name__} {max_nfev!r}")
+    max_nfev = check_int("max_nfev", max_nfev, minimum=1)
+    check_stop(stop)
+    count = _sample_count(t_end, sample_every)
+    size = count * (width + 1) * 8
+    if size > MAX_SAMPLE_BYTES:
+        raise ValueError(
+            f"the run would store {count} samples of {width + 1} values ({size / 1024**3:.3g} GiB), more than "
+            f"MAX_SAMPLE_BYTES = {MAX_SAMPLE_BYTES / 1024**3:g} GiB: pass a larger sample_every "
+            f"(>= {sample_every * size / MAX_SAMPLE_BYTES:.3g}) or a smaller t_end"
+            + (", or keep only a few mode energies (simulate_mode_energies)" if width > 1 else "")
+        )
+    steps = None
     if method in SCHEMES:
-        dt = DEFAULT_DT if dt is None else dt
-        dt = check_real("dt", dt, minimum=0.0, maximum=min(sample_every, 2.0), min_inclusive=False)
+        if dt is None:
+            dt = DEFAULT_DT
+            if dt > sample_every:
+                raise ValueError(
+                    f"the default step dt = {DEFAULT_DT} exceeds sample_every = {sample_every:g}: "
+                    f"pass a smaller dt (0 < dt <= {sample_every:g}) or a larger sample_every"
+                )
+        elif dt > sample_every:
+            raise ValueError(f"dt must be <= sample_every = {sample_every:g} (and <= 2), got {dt:g}")
+        intervals = count - 1
+        if max(intervals, 1) * (sample_every / dt) > MAX_STEPS:
+            raise ValueError(
+                f"dt = {dt:g} with t_end = {t_end:g} needs about {t_end / dt:.3g} steps, more than "
+                f"MAX_STEPS = {MAX_STEPS:.0e}: pass a larger dt or a smaller t_end"
+            )
         steps = math.ceil(sample_every / dt - 1e-9)
-        check_int("sample_every/dt", steps, minimum=1, maximum=10**9)
-        options = {"dt": sample_every / steps, "steps_per_sample": steps}
+        options = {"dt": sample_every / steps}
     else:
-        rtol = check_real("rtol", rtol, minimum=0.0, maximum=1.0, min_inclusive=False)
-        atol = check_real("atol", atol, minimum=0.0, maximum=1.0, min_inclusive=False)
-        options = {"rtol": rtol, "atol": atol}
-    return sample_times(t_end, sample_every), method, options
+        options = {"rtol": rtol, "atol": atol, "max_nfev": max_nfev}
+    return sample_times(t_end, sample_every), method, options, steps
 
 
-def _integrate(chain, times, method, options, modes):
-    """Dispatch to the integrator.  ``modes == 0``: returns the states ``(x, v, ...)``; ``modes > 0``:
-    the first ``modes`` mode energies and the harmonic total ``(E, total, ...)``.  Also returns
-    ``status, message, nfev, t_stop`` (``t_stop`` is the last sample time on success)."""
+def _integrate(chain, times, method, options, steps, modes, stop) -> RawRun:
+    """Dispatch to the integrator; ``options`` is not modified.
+
+    ``modes == 0``: the :class:`RawRun` holds the states; ``modes > 0``: the first ``modes``
+    mode energies and the harmonic total (SciPy: computed from its states, cut at the first
+    sample whose energies are not finite, which then ends the run as ``NONFINITE``).
+    """
     if method in SCHEMES:
-        steps = options.pop("steps_per_sample")
-        a, b, status, written, nfev = integrate_splitting(chain, len(times), steps, options["dt"], method, modes)
-        sample_every = times[1] - times[0] if len(times) > 1 else 0.0
-        t_stop = float(times[-1]) if status == 0 else float(times[written - 1] + sample_every)
-        return a, b, status, STATUS_MESSAGES[status], nfev, t_stop
-    x, v, status, message, nfev, t_stop = integrate_scipy(chain, times, method, options["rtol"], options["atol"])
-    if status == 0:
-        t_stop = float(times[-1])
-    if modes:
-        return mode_energies(x, v, modes=modes), harmonic_energy(x, v), status, message, nfev, t_stop
-    return x, v, status, message, nfev, t_stop
+        return integrate_splitting(chain, times, steps, options["dt"], method, modes, stop)
+    run = integrate_scipy(chain, times, method, options["rtol"], options["atol"], options["max_nfev"], stop)
+    if not modes:
+        return run
+    with np.errstate(over="ignore", invalid="ignore"):
+        e = mode_energies(run.x, run.v, modes=modes)
+        total = harmonic_energy(run.x, run.v)
+    finite = np.isfinite(e).all(axis=1) & np.isfinite(total)
+    status, t_stop, k = run.status, run.t_stop, run.samples
+    if not finite.all():
+        k = int(np.argmin(finite))
+        if not diverged(status):
+            status = Status.NONFINITE
+            t_stop = float(times[k])
+    return RawRun(status, k, t_stop, run.nfev, energies=e[:k], total=total[:k], detail=run.detail)
 
 
-def _stop_message(status: int, message: str, t_stop: float) -> str:
-    if status == 0:
-        return STATUS_MESSAGES[0]
-    base = STATUS_MESSAGES[status] if status in (1, 2) else message
-    return f"{base} at t ≈ {t_stop:.6g}"
+def _stop_message(run: RawRun) -> str:
+    if run.status == Status.OK:
+        return MESSAGES[Status.OK]
+    base = MESSAGES[run.status]
+    if run.detail:
+        base = f"{base} ({run.detail})"
+    return f"{base} at t ≈ {run.t_stop:.6g}"
+
+
+def _run(chain, times, method, options, steps, modes, stop) -> RawRun:
+    return run_interruptible(lambda token: _integrate(chain, times, method, options, steps, modes, token), stop)
 
 
 def simulate(
@@ -151,6 +238,8 @@ def simulate(
     dt: float | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
+    max_nfev: int = DEFAULT_MAX_NFEV,
+    stop: StopToken | None = None,
 ) -> SimulationResult:
     """Integrate a chain from its initial state to ``t_end``, sampling every ``sample_every``.
 
@@ -159,10 +248,11 @@ def simulate(
     chain : FPUTChain
         The model (Eq. 1, 2 or 5; see :mod:`fpulib.models`).
     t_end : float
-        Final time, > 0 and at most 1e9.
+        Final time, > 0 and at most :data:`MAX_T_END` (1e9).
     sample_every : float
         Interval between stored samples, ``0 < sample_every <= t_end``.
-        Samples are at its multiples up to ``t_end``.
+        Samples are at its multiples up to ``t_end``; their memory is capped by
+        :data:`MAX_SAMPLE_BYTES` (2 GiB; a ``ValueError`` before anything is allocated).
     method : str
         A splitting scheme (``"bm6"`` default, ``"bm4"``, ``"aba864"``,
         ``"yoshida4"``, ``"leapfrog"``) or a SciPy method (``"RK45"``,
@@ -170,30 +260,50 @@ def simulate(
     dt : float, optional
         Step of a splitting scheme, ``0 < dt <= min(sample_every, 2)``.
         The step is shrunk so that a whole number of steps fits one sample
-        interval.  Default :data:`fpulib.integrators.splitting.DEFAULT_DT`.
+        interval.  Default :data:`fpulib.integrators.splitting.DEFAULT_DT`.  The
+        number of steps is capped by :data:`MAX_STEPS`.  A SciPy method ignores it,
+        but a given ``dt`` is still checked (type, ``0 < dt <= 2``).
     rtol, atol : float
-        Tolerances of a SciPy method (ignored by the splitting schemes).  The
-        defaults are tight on purpose: SciPy's own defaults (rtol 1e-3) fake a
-        loss of recurrence (see the book's solver-fidelity chapter).
+        Tolerances of a SciPy method, in ``(0, 1]``.  The splitting schemes ignore them,
+        but they are still checked.  The defaults are tight on purpose: SciPy's own
+        defaults (rtol 1e-3) fake a loss of recurrence (see the book's solver-fidelity chapter).
+    max_nfev : int
+        Cap on the right-hand-side evaluations of a SciPy method, >= 1 (default
+        :data:`DEFAULT_MAX_NFEV`, 5e7, about 20 times the book's largest run); the run then
+        ends with ``Status.WORK_LIMIT``.  The splitting schemes are bounded by ``MAX_STEPS``.
+    stop : fpulib._interrupt.StopToken, optional
+        Set it (from any thread) to stop the run within one step; the result then has
+        ``Status.INTERRUPTED``.  Without a token, a call from the main thread runs the
+        integrator in a worker thread so that Ctrl-C stops it and raises ``KeyboardInterrupt``
+        within a fraction of a second.
 
     Returns
     -------
     SimulationResult
         Finite samples up to the stop; ``status`` and ``message`` say why it stopped.
+
+    Raises
+    ------
+    TypeError
+        An argument of the wrong type (named in the message).
+    ValueError
+        An argument out of its range, or a run above :data:`MAX_SAMPLE_BYTES` or :data:`MAX_STEPS`.
     """
-    times, method, options = _validate(chain, t_end, sample_every, method, dt, rtol, atol)
-    x, v, status, message, nfev, t_stop = _integrate(chain, times, method, options, modes=0)
+    times, method, options, steps = _validate(
+        chain, t_end, sample_every, method, dt, rtol, atol, max_nfev, stop, width=2 * getattr(chain, "n", 0)
+    )
+    run = _run(chain, times, method, options, steps, 0, stop)
     return SimulationResult(
-        t=times[: x.shape[0]],
-        x=x,
-        v=v,
-        status=status,
-        message=_stop_message(status, message, t_stop),
-        t_stop=t_stop,
+        t=times[: run.samples],
+        x=run.x,
+        v=run.v,
+        status=run.status,
+        message=_stop_message(run),
+        t_stop=run.t_stop,
         method=method,
-        nfev=nfev,
+        nfev=run.nfev,
         chain=chain,
-        options=options,
+        options=dict(options),
     )
 
 
@@ -202,21 +312,24 @@ class ModeEnergyRun:
     """What :func:`simulate_mode_energies` returns.
 
     ``energies[s, k-1] = E_k(t[s])`` for the kept modes, ``total[s] = Σ_k E_k(t[s])``
-    over all N modes, ``reference = total[0]``.
+    over all N modes, ``reference = total[0]``.  Every kept sample has finite energies and
+    total: the first sample where they overflow ends the run as ``Status.NONFINITE``.
+    ``status``, ``message`` and ``t_stop`` as in :class:`SimulationResult`.
     """
 
     t: np.ndarray
     energies: np.ndarray
     total: np.ndarray
     reference: float
-    status: int
+    status: Status
     message: str
     t_stop: float
     nfev: int
 
     @property
     def diverged(self) -> bool:
-        return self.status in (1, 2)
+        """True for ``Status.BARRIER`` or ``Status.NONFINITE``."""
+        return diverged(self.status)
 
 
 def simulate_mode_energies(
@@ -229,24 +342,34 @@ def simulate_mode_energies(
     dt: float | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
+    max_nfev: int = DEFAULT_MAX_NFEV,
+    stop: StopToken | None = None,
 ) -> ModeEnergyRun:
     """Like :func:`simulate` but keeps only ``E_1..E_modes`` at each sample (no states).
 
     The splitting kernels project each sample on the fly, so a long run needs
     no memory for the states: this is what :func:`fpulib.ensemble.ensemble` and
-    the widgets use.
+    the widgets use.  (A SciPy method stores the states and projects them afterwards.)
     """
-    times, method, options = _validate(chain, t_end, sample_every, method, dt, rtol, atol)
+    if not isinstance(chain, FPUTChain):
+        raise TypeError(f"chain must be an FPUTChain (see fpulib.models), got {type(chain).__name__}")
+    if isinstance(modes, bool) or not isinstance(modes, numbers.Integral):
+        raise TypeError(f"modes must be an integer, got {type(modes).__name__} {modes!r}")
     modes = check_int("modes", modes, minimum=1, maximum=chain.n)
-    reference = float(mode_energies(chain.x0, chain.v0).sum())
-    e, total, status, message, nfev, t_stop = _integrate(chain, times, method, options, modes=modes)
+    width = 2 * chain.n if method in SCIPY_METHODS else modes + 1
+    times, method, options, steps = _validate(
+        chain, t_end, sample_every, method, dt, rtol, atol, max_nfev, stop, width=width
+    )
+    with np.errstate(over="ignore", invalid="ignore"):
+        reference = float(mode_energies(chain.x0, chain.v0).sum())
+    run = _run(chain, times, method, options, steps, modes, stop)
     return ModeEnergyRun(
-        t=times[: e.shape[0]],
-        energies=e,
-        total=total,
+        t=times[: run.samples],
+        energies=run.energies,
+        total=run.total,
         reference=reference,
-        status=status,
-        message=_stop_message(status, message, t_stop),
-        t_stop=t_stop,
-        nfev=nfev,
+        status=run.status,
+        message=_stop_message(run),
+        t_stop=run.t_stop,
+        nfev=run.nfev,
     )

@@ -44,5 +44,5 @@ def test_bad_simulation_input_is_refused(kwargs, word):
 
 
 def test_simulate_refuses_something_that_is_not_a_chain():
-    with pytest.raises(ValueError, match="chain"):
+    with pytest.raises(TypeError, match="chain"):
         F.simulate("chain", 10.0, 1.0)

@@ -48,11 +48,18 @@ from ..forces import (
     bond_forces_y_conservative,
     bond_forces_y_general,
 )
+from ..status import Status, diverged
+from .raw import RawRun
 
 __all__ = ["DEFAULT_DT", "DEFAULT_SCHEME", "SCHEMES", "SplittingScheme", "integrate_splitting"]
 
-#: Status codes returned by the compiled kernel.
-STATUS_OK, STATUS_BARRIER, STATUS_NONFINITE = 0, 1, 2
+# The statuses the compiled kernel returns, as plain ints (numba freezes globals at compile time).
+_OK, _BARRIER, _NONFINITE, _INTERRUPTED = (
+    int(Status.OK),
+    int(Status.BARRIER),
+    int(Status.NONFINITE),
+    int(Status.INTERRUPTED),
+)
 
 
 @dataclass(frozen=True)
@@ -214,7 +221,7 @@ def _bond_forces(y, ratio, alpha_bonds, conservative, g):
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
 def _integrate_kernel(
-    y0, w0, mass, ratio, bonds, alpha, conservative, h, program, n_samples, out_x, out_v, proj, out_e, out_total
+    y0, w0, mass, ratio, bonds, alpha, conservative, h, program, n_samples, out_x, out_v, proj, out_e, out_total, stop
 ):
     """Advance ``(y, w) = (m x, m v)`` from ``(y0, w0)`` through ``n_samples - 1`` sample intervals.
 
@@ -243,6 +250,13 @@ def _integrate_kernel(
     energy ``Σ_k E_k = Σ v²/2 + Σ (x_{i+1} - x_i)²/2`` (walls at 0).  Returns
     ``(status, samples_written, pairs_done)``; ``pairs_done`` counts kicks,
     each of which uses one evaluation of the force field.
+
+    Stops (:class:`fpulib.status.Status`): BARRIER when a bond is past the barrier, at
+    ``t = 0`` (then ``pairs_done == 0``) or at the end of a step; NONFINITE when a sample's
+    state, mode energies or total is not finite (that sample is not counted as written);
+    INTERRUPTED when ``stop[0] != 0`` (a :class:`fpulib._interrupt.StopToken`) at the end of a
+    step, keeping the samples before it.  The stop flag is only read, so it does not change
+    the arithmetic.
     """
     lead, kicks, drifts, check = program
     n = y0.shape[0]
@@ -279,6 +293,8 @@ def _integrate_kernel(
     v = _private(n, np.float64)
     a0 = lead * h
     done = 0
+    if barrier_indicator(y, alpha_bonds) < -1.0:
+        return _BARRIER, 1, 0  # started past the barrier
     _bond_forces(y, ratio, alpha_bonds, conservative, g)
     for s in range(1, n_samples):
         if a0 != 0.0:
@@ -313,13 +329,16 @@ def _integrate_kernel(
                     u_left = u
                 g[n] = bond_force_general(-u_left, -left, alpha_bonds[n])
             done += 1
-            if check[p] and barrier_indicator(y, alpha_bonds) < -1.0:
-                return STATUS_BARRIER, s, done
+            if check[p]:
+                if barrier_indicator(y, alpha_bonds) < -1.0:
+                    return _BARRIER, s, done
+                if stop[0] != 0:
+                    return _INTERRUPTED, s, done
         for i in range(n):
             x[i] = y[i] / mass[i]
             v[i] = w[i] / mass[i]
             if not (np.isfinite(x[i]) and np.isfinite(v[i])):
-                return STATUS_NONFINITE, s, done
+                return _NONFINITE, s, done
         if store_states:
             out_x[s] = x
             out_v[s] = v
@@ -330,6 +349,8 @@ def _integrate_kernel(
                 q += proj[i, k] * x[i]
                 qdot += proj[i, k] * v[i]
             out_e[s, k] = 0.5 * (qdot * qdot + proj[n, k] * q * q)
+            if not np.isfinite(out_e[s, k]):
+                return _NONFINITE, s, done
         if n_modes:
             total = 0.5 * (x[0] * x[0] + x[n - 1] * x[n - 1])
             for i in range(n):
@@ -337,21 +358,31 @@ def _integrate_kernel(
             for i in range(1, n):
                 total += 0.5 * (x[i] - x[i - 1]) ** 2
             out_total[s] = total
-    return STATUS_OK, n_samples, done
+            if not np.isfinite(total):
+                return _NONFINITE, s, done
+    return _OK, n_samples, done
 
 
-def integrate_splitting(chain, n_samples: int, steps_per_sample: int, h: float, scheme: str, modes: int = 0):
-    """Run a splitting scheme on ``chain``.
+_NO_STOP = np.zeros(1, dtype=np.uint8)  # the flag of a run nobody can stop
 
-    With ``modes == 0`` returns ``(x, v, status, samples_written, nfev)`` with
-    the states at every sample.  With ``modes = M > 0`` the states are not
-    kept; the kernel projects each sample onto the first M homogeneous modes and
-    returns ``(E, total, status, samples_written, nfev)`` with ``E[s, k-1] = E_k``
-    and ``total[s] = Σ_k E_k`` over all N modes.
-    Arguments are assumed validated by the callers (:func:`fpulib.simulate`).
+
+def integrate_splitting(
+    chain, times: np.ndarray, steps_per_sample: int, h: float, scheme: str, modes: int = 0, stop=None
+) -> RawRun:
+    """Run a splitting scheme on ``chain`` through the sample times ``times = 0, Δ, 2Δ, …``.
+
+    With ``modes == 0`` the :class:`RawRun` holds the states ``x, v`` at every sample.  With
+    ``modes = M > 0`` the states are not kept; the kernel projects each sample onto the first
+    M homogeneous modes: ``energies[s, k-1] = E_k`` and ``total[s] = Σ_k E_k`` over all N modes.
+    ``stop`` is a :class:`fpulib._interrupt.StopToken` or None.
+
+    ``t_stop``: ``times[-1]`` on success; 0 for a chain started past the barrier; the last
+    sample kept when interrupted; otherwise the end of the sample interval in which the run
+    diverged.  Arguments are assumed validated by the callers (:func:`fpulib.simulate`).
     """
     from ..modes import harmonic_energy, mode_energies, mode_frequencies, mode_matrix
 
+    n_samples = len(times)
     program = interval_program(SCHEMES[scheme], int(steps_per_sample))
     n = chain.n
     m = np.ascontiguousarray(chain.nonlinear, dtype=np.float64)
@@ -368,8 +399,9 @@ def integrate_splitting(chain, n_samples: int, steps_per_sample: int, h: float, 
         out_x[0] = chain.x0
         out_v[0] = chain.v0
     if modes:
-        out_e[0] = mode_energies(chain.x0, chain.v0, modes=modes)
-        out_total[0] = harmonic_energy(chain.x0, chain.v0)
+        with np.errstate(over="ignore", invalid="ignore"):
+            out_e[0] = mode_energies(chain.x0, chain.v0, modes=modes)
+            out_total[0] = harmonic_energy(chain.x0, chain.v0)
     status, written, nfev = _integrate_kernel(
         m * chain.x0,
         m * chain.v0,
@@ -386,7 +418,22 @@ def integrate_splitting(chain, n_samples: int, steps_per_sample: int, h: float, 
         proj,
         out_e,
         out_total,
+        _NO_STOP if stop is None else stop.flag,
     )
+    status, written, nfev = Status(int(status)), int(written), int(nfev)
+    if modes and not (np.isfinite(out_e[0]).all() and np.isfinite(out_total[0])):
+        # the energies of the initial state overflow already: no sample is valid
+        status = status if diverged(status) else Status.NONFINITE
+        return RawRun(status, 0, float(times[0]), nfev, energies=out_e[:0], total=out_total[:0])
+    if status == Status.OK:
+        t_stop = float(times[-1])
+    elif nfev == 0:
+        t_stop = float(times[0])  # stopped before the first step
+    elif status == Status.INTERRUPTED:
+        t_stop = float(times[written - 1])
+    else:
+        sample_every = times[1] - times[0]
+        t_stop = float(times[written - 1] + sample_every)
     if modes:
-        return out_e[:written], out_total[:written], int(status), int(written), int(nfev)
-    return out_x[:written], out_v[:written], int(status), int(written), int(nfev)
+        return RawRun(status, written, t_stop, nfev, energies=out_e[:written], total=out_total[:written])
+    return RawRun(status, written, t_stop, nfev, x=out_x[:written], v=out_v[:written])
