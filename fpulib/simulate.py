@@ -28,6 +28,7 @@ __all__ = [
     "DEFAULT_METHOD",
     "MAX_SAMPLE_BYTES",
     "MAX_STEPS",
+    "MAX_STEPS_PER_SAMPLE",
     "MAX_T_END",
     "METHODS",
     "ModeEnergyRun",
@@ -49,6 +50,10 @@ MAX_T_END = 1e9
 #: about 8 minutes of ``bm6`` at N = 64 on one core (0.46 µs a step); the book's longest runs
 #: take some 1e6 steps.  Refused before any work, naming ``dt`` and ``t_end``.
 MAX_STEPS = 10**9
+#: Largest number of splitting steps in one sample interval, ``ceil(sample_every / dt)``: the
+#: interval is compiled into one program of that many steps (:func:`~fpulib.integrators.splitting.interval_program`,
+#: some 200 bytes a step while it is built).  The book's runs take at most a few hundred.
+MAX_STEPS_PER_SAMPLE = 10_000
 #: Largest memory for the stored samples (times and states, or times and mode energies): 2 GiB.
 #: Refused before any allocation, naming ``sample_every``.
 MAX_SAMPLE_BYTES = 2 * 1024**3
@@ -178,6 +183,13 @@ def _validate(chain, t_end, sample_every, method, dt, rtol, atol, max_nfev, stop
                 )
         elif dt > sample_every:
             raise ValueError(f"dt must be <= sample_every = {sample_every:g} (and <= 2), got {dt:g}")
+        per_sample = sample_every / dt
+        if per_sample > MAX_STEPS_PER_SAMPLE + 1e-9:
+            raise ValueError(
+                f"sample_every / dt = {sample_every:g} / {dt:g} = {per_sample:.3g} steps per sample, more than "
+                f"MAX_STEPS_PER_SAMPLE = {MAX_STEPS_PER_SAMPLE} (each sample interval is compiled into one "
+                "program): pass a larger dt or a smaller sample_every"
+            )
         intervals = count - 1
         if max(intervals, 1) * (sample_every / dt) > MAX_STEPS:
             raise ValueError(

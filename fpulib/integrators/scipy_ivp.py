@@ -74,6 +74,9 @@ def integrate_scipy(chain, times: np.ndarray, method: str, rtol: float, atol: fl
         if barrier_indicator(np.ascontiguousarray(chain.x0 * nl), alpha_bonds) < -1.0:
             return initial_only(Status.BARRIER, t0)
 
+    if stop is not None and stop.is_set():
+        return initial_only(Status.INTERRUPTED, t0)
+
     from scipy.integrate import solve_ivp  # imported here: only SciPy runs pay for it
 
     acc = np.empty(n)
@@ -129,6 +132,9 @@ def integrate_scipy(chain, times: np.ndarray, method: str, rtol: float, atol: fl
         # +1 while the run may go on; at the end of the first step after the work cap or the stop
         # request it records that step's time, and is -1 from there on (so the root is that time)
         if state["trip"] is None:
+            if state["last_t"] == -math.inf:
+                state["last_t"] = t
+                return 1.0  # solve_ivp's first call, before any step: nothing to stop yet
             calls = state["calls"]
             if calls > max_nfev or (calls >= PROJECTION_START and _projected(calls, t) > max_nfev):
                 state["trip"], state["why"] = t, Status.WORK_LIMIT

@@ -40,6 +40,8 @@ from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
+from numba.core import types
+from numba.extending import intrinsic
 
 from ..forces import (
     barrier_indicator,
@@ -196,6 +198,24 @@ def interval_program(scheme: SplittingScheme, steps: int) -> tuple[float, np.nda
 _PAD = 16
 
 
+@intrinsic
+def _load_flag(typingctx, flag):
+    """``flag[0]`` of a uint8 array as an atomic (acquire) load.
+
+    A plain ``flag[0]`` in the step loop is loop-invariant to the compiler, which then reads it
+    once before the loop: a stop set by another thread would never be seen.  An atomic load is
+    read every time (on x86 it is the same single ``mov``); it reads only, so the arithmetic of
+    the run is untouched.
+    """
+    sig = types.uint8(flag)
+
+    def codegen(context, builder, signature, args):
+        ary = context.make_array(signature.args[0])(context, builder, args[0])
+        return builder.load_atomic(ary.data, "acquire", 1)
+
+    return sig, codegen
+
+
 @nb.njit(cache=True, nogil=True, inline="always")
 def _private(n, dtype):
     """A zeroed array of ``n`` items with no other data within ``_PAD`` items of it."""
@@ -332,7 +352,7 @@ def _integrate_kernel(
             if check[p]:
                 if barrier_indicator(y, alpha_bonds) < -1.0:
                     return _BARRIER, s, done
-                if stop[0] != 0:
+                if _load_flag(stop) != 0:
                     return _INTERRUPTED, s, done
         for i in range(n):
             x[i] = y[i] / mass[i]
