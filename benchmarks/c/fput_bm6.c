@@ -18,8 +18,8 @@
  *         register;
  *       KERNEL "two-pass": one loop for the kick and drift, then one loop over the N+1 bonds.
  *     Both compute every number with the same operations, so they give the same bits;
- *   - the barrier test min_j ab_j r_j < -1 in the pair that ends a step (once per step);
- *   - at every sample: x = y/m, v = w/m, a finiteness check, the energies
+ *   - the barrier test min_j ab_j r_j < -1 in the pair that ends a step (once per step) and once at t = 0;
+ *   - at every sample: x = y/m, v = w/m, a finiteness check (state, then each energy), the energies
  *     E_k = (Qdot_k^2 + omega_k^2 Q_k^2)/2 of the first M modes and the harmonic energy sum_k E_k.
  *
  * The arithmetic is written in the same order as the numba code so that, compiled without FMA
@@ -42,7 +42,7 @@
 #include <string.h>
 #include <time.h>
 
-enum { STATUS_OK = 0, STATUS_BARRIER = 1, STATUS_NONFINITE = 2 };
+enum { STATUS_OK = 0, STATUS_BARRIER = 1, STATUS_NONFINITE = 2 }; /* fpulib.status.Status (the kernel's stop flag, INTERRUPTED, has no twin here) */
 
 /* Everything the kernel reads; the arrays are allocated by read_input(). */
 typedef struct {
@@ -125,6 +125,7 @@ static int integrate(const Problem *pb, int fused, const double *restrict ab, co
     const double *restrict mass = pb->mass, *restrict proj = pb->proj;
     const double a0 = pb->lead * pb->h;
     *done = 0;
+    if (barrier_indicator(n, y, ab) < -1.0) { *written = 1; return STATUS_BARRIER; } /* started past it */
     bond_forces(n, y, ab, g);
     for (long s = 1; s < pb->n_samples; s++) {
         if (a0 != 0.0) {
@@ -172,6 +173,7 @@ static int integrate(const Problem *pb, int fused, const double *restrict ab, co
                 qdot += proj[i * m + k] * v[i];
             }
             out_e[s * m + k] = 0.5 * (qdot * qdot + proj[n * m + k] * q * q);
+            if (!isfinite(out_e[s * m + k])) { *written = s; return STATUS_NONFINITE; }
         }
         if (m) {
             double total = 0.5 * (x[0] * x[0] + x[n - 1] * x[n - 1]);
@@ -181,6 +183,7 @@ static int integrate(const Problem *pb, int fused, const double *restrict ab, co
                 total += 0.5 * (d * d); /* numba: 0.5 * (x[i] - x[i-1]) ** 2 */
             }
             out_total[s] = total;
+            if (!isfinite(total)) { *written = s; return STATUS_NONFINITE; }
         }
     }
     *written = pb->n_samples;
