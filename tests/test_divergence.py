@@ -34,7 +34,7 @@ def test_a_chain_started_past_the_barrier_stops_at_once():
     x0[3] = 6.0  # bond 4-5 stretched by -6 < -1/alpha = -4
     res = F.simulate(F.eq1_homogeneous(8, 0.25, x0=x0), 100.0, 1.0)
     assert res.status == 1
-    assert res.t_stop <= 1.0 and len(res.t) == 1
+    assert res.t_stop == 0.0 and res.nfev == 0 and len(res.t) == 1  # checked before the first step
 
 
 def test_conservative_chain_with_energy_below_the_barrier_never_diverges():
