@@ -14,16 +14,14 @@ finish, so the result is bit-identical for any ``workers``.
 Interruption: Ctrl-C (``KeyboardInterrupt``) reaches the caller within about
 a second: the calling thread waits on the draws with short timeouts, sets a
 shared :class:`fpulib._interrupt.StopToken` that the workers check between
-draws, waits at most :data:`JOIN_SECONDS` for the running ones and re-raises.
-The workers are daemon threads, so a script that dies of the interrupt exits
-at once.  A draw that is running keeps its core until it ends unless
-:func:`fpulib.simulate.simulate_mode_energies` takes ``stop=`` (the compiled
-kernel then polls the token once per sample); ensemble passes it whenever it does.
+draws and that every running draw's kernel polls once per step
+(:func:`fpulib.simulate.simulate_mode_energies` ``stop=``), waits at most
+:data:`JOIN_SECONDS` for the running ones and re-raises.  The workers are
+daemon threads, so a script that dies of the interrupt exits at once.
 """
 
 from __future__ import annotations
 
-import inspect
 import os
 import queue
 import threading
@@ -52,12 +50,8 @@ MAX_DRAWS = 100_000
 MAX_ENSEMBLE_BYTES = 2 * 1024**3
 #: How long the calling thread waits on the draws before it looks again (it can be interrupted meanwhile).
 POLL_SECONDS = 0.1
-#: After an interrupt or a failed draw, how long to wait for the running draws to stop before re-raising
-#: (only when the kernel takes ``stop=``).
+#: After an interrupt or a failed draw, how long to wait for the running draws to stop before re-raising.
 JOIN_SECONDS = 1.0
-
-#: Whether the kernel can stop within a draw (``simulate_mode_energies(..., stop=)``, kernel branch).
-_KERNEL_TAKES_STOP = "stop" in inspect.signature(simulate_mode_energies).parameters
 
 
 @dataclass(frozen=True)
@@ -306,11 +300,8 @@ def _run_draw(plan: _Plan, d: int, stop: StopToken):
         raise _Stopped
     setting = plan.setting
     chain = setting.draw(plan.seed, plan.draws, d)
-    kernel_stop = {"stop": stop} if _KERNEL_TAKES_STOP else {}
     modes = max(plan.keep_modes, setting.mode)
-    res = simulate_mode_energies(
-        chain, plan.t_end, plan.sample_every, modes, method=plan.method, dt=plan.dt, **kernel_stop
-    )
+    res = simulate_mode_energies(chain, plan.t_end, plan.sample_every, modes, method=plan.method, dt=plan.dt, stop=stop)
     if stop.is_set():
         raise _Stopped
     e = res.energies
@@ -331,7 +322,7 @@ def _run_parallel(job, count: int, workers: int, stop: StopToken, on_result) -> 
 
     This thread only waits (in slices of :data:`POLL_SECONDS`), so Ctrl-C reaches it at once.  On
     any exception (the interrupt, or a draw that raised) it sets ``stop`` (no new draw starts;
-    a kernel that polls the token ends the running ones, and then it waits at most :data:`JOIN_SECONDS`
+    the kernels poll the token and end the running ones), then it waits at most :data:`JOIN_SECONDS`
     for the workers and re-raises.  Not ``ThreadPoolExecutor``: its threads are not daemons,
     so the interpreter's exit would wait for every running draw.
     """
@@ -369,10 +360,9 @@ def _run_parallel(job, count: int, workers: int, stop: StopToken, on_result) -> 
             on_result(d, out)
     except BaseException:
         stop.set()
-        if _KERNEL_TAKES_STOP:  # else a running draw cannot end early: waiting would only delay the caller
-            deadline = time.monotonic() + JOIN_SECONDS
-            for thread in threads:
-                thread.join(max(0.0, deadline - time.monotonic()))
+        deadline = time.monotonic() + JOIN_SECONDS  # the kernels see the token within one step
+        for thread in threads:
+            thread.join(max(0.0, deadline - time.monotonic()))
         raise
     for thread in threads:
         thread.join()

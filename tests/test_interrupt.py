@@ -87,9 +87,8 @@ def test_sigint_stops_a_six_draw_cached_ensemble_within_two_seconds(tmp_path):
     assert sorted(p.name for p in cache.iterdir()) == [], "an interrupted run left an entry or a temp file"
 
 
-@pytest.mark.xfail(strict=False, reason="needs kernel StopToken")
 def test_sigint_stops_a_single_long_draw_within_two_seconds(tmp_path):
-    """Within a draw only the kernel can stop: it polls the StopToken once per sample (kernel branch)."""
+    """Within a draw only the kernel can stop: it polls the StopToken once per step."""
     sent, _, lines, err, cache = _interrupt_child(tmp_path, draws=1, t_end=2e7, linger=1.0)
     assert "KeyboardInterrupt" in err, err
     alive, when = lines["alive"].split()
