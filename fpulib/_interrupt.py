@@ -18,6 +18,8 @@ import threading
 
 import numpy as np
 
+from ._validate import ParameterTypeError
+
 __all__ = ["JOIN_INTERVAL", "StopToken", "run_interruptible"]
 
 #: Seconds between the main thread's checks for Ctrl-C while a worker runs.
@@ -53,7 +55,7 @@ class StopToken:
 def check_stop(stop) -> StopToken | None:
     """``stop`` if it is a :class:`StopToken` or None; otherwise a ``TypeError`` naming ``stop``."""
     if stop is not None and not isinstance(stop, StopToken):
-        raise TypeError(f"stop must be a fpulib._interrupt.StopToken or None, got {type(stop).__name__}")
+        raise ParameterTypeError(f"stop must be a fpulib._interrupt.StopToken or None, got {type(stop).__name__}")
     return stop
 
 

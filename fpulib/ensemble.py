@@ -32,6 +32,7 @@ import numpy as np
 
 from ._interrupt import StopToken
 from ._validate import check_choice, check_int, check_real
+from .integrators.splitting import DEFAULT_DT, SCHEMES
 from .models import COUPLINGS, TERMS, FPUTChain, mode_initial_state, tolerant_chain
 from .modes import fundamental_period
 from .recurrence import CLASSES, WINDOW, class_fractions, classify, recurrence_metrics, recurrence_time
@@ -266,6 +267,11 @@ def _plan(args: dict) -> _Plan:
     sample_every = fundamental_period(setting.n) / 8 if args["sample_every"] is None else args["sample_every"]
     if args["dt"] is not None:
         check_real("dt", args["dt"], minimum=0.0, maximum=min(sample_every, 2.0), min_inclusive=False)
+    elif args["method"] in SCHEMES and sample_every < DEFAULT_DT:
+        raise ValueError(
+            f"sample_every must be >= the default step dt = {DEFAULT_DT} of {args['method']!r}, got {sample_every:.6g}: "
+            "raise sample_every or pass a smaller dt"
+        )
     t_rec = setting.recurrence_time()
     t_end = 1.5 * t_rec if args["t_end"] is None else args["t_end"]
     if t_end < (1.0 + window) * t_rec:

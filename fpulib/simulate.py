@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._interrupt import StopToken, check_stop, run_interruptible
-from ._validate import check_choice, check_int, check_real
+from ._validate import ParameterTypeError, check_choice, check_int, check_real
 from .integrators.raw import RawRun
 from .integrators.scipy_ivp import DEFAULT_MAX_NFEV, SCIPY_METHODS, integrate_scipy
 from .integrators.splitting import DEFAULT_DT, DEFAULT_SCHEME, SCHEMES, integrate_splitting
@@ -136,7 +136,7 @@ def sample_times(t_end: float, sample_every: float) -> np.ndarray:
 def _real(name, value, **limits) -> float:
     """:func:`check_real` with a ``TypeError`` (naming ``name``) for something that is not a real number."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
+        raise ParameterTypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
     return check_real(name, value, **limits)
 
 
@@ -149,18 +149,18 @@ def _validate(chain, t_end, sample_every, method, dt, rtol, atol, max_nfev, stop
     time (memory check).  Nothing is allocated before all checks passed.
     """
     if not isinstance(chain, FPUTChain):
-        raise TypeError(f"chain must be an FPUTChain (see fpulib.models), got {type(chain).__name__}")
+        raise ParameterTypeError(f"chain must be an FPUTChain (see fpulib.models), got {type(chain).__name__}")
     t_end = _real("t_end", t_end, minimum=0.0, maximum=MAX_T_END, min_inclusive=False)
     sample_every = _real("sample_every", sample_every, minimum=0.0, maximum=t_end, min_inclusive=False)
     if not isinstance(method, str):
-        raise TypeError(f"method must be a string, one of {', '.join(map(repr, METHODS))}; got {method!r}")
+        raise ParameterTypeError(f"method must be a string, one of {', '.join(map(repr, METHODS))}; got {method!r}")
     method = check_choice("method", method, METHODS)
     if dt is not None:
         dt = _real("dt", dt, minimum=0.0, maximum=2.0, min_inclusive=False)
     rtol = _real("rtol", rtol, minimum=0.0, maximum=1.0, min_inclusive=False)
     atol = _real("atol", atol, minimum=0.0, maximum=1.0, min_inclusive=False)
     if isinstance(max_nfev, bool) or not isinstance(max_nfev, numbers.Integral):
-        raise TypeError(f"max_nfev must be an integer, got {type(max_nfev).__name__} {max_nfev!r}")
+        raise ParameterTypeError(f"max_nfev must be an integer, got {type(max_nfev).__name__} {max_nfev!r}")
     max_nfev = check_int("max_nfev", max_nfev, minimum=1)
     check_stop(stop)
     count = _sample_count(t_end, sample_every)
@@ -364,9 +364,9 @@ def simulate_mode_energies(
     the widgets use.  (A SciPy method stores the states and projects them afterwards.)
     """
     if not isinstance(chain, FPUTChain):
-        raise TypeError(f"chain must be an FPUTChain (see fpulib.models), got {type(chain).__name__}")
+        raise ParameterTypeError(f"chain must be an FPUTChain (see fpulib.models), got {type(chain).__name__}")
     if isinstance(modes, bool) or not isinstance(modes, numbers.Integral):
-        raise TypeError(f"modes must be an integer, got {type(modes).__name__} {modes!r}")
+        raise ParameterTypeError(f"modes must be an integer, got {type(modes).__name__} {modes!r}")
     modes = check_int("modes", modes, minimum=1, maximum=chain.n)
     width = 2 * chain.n if method in SCIPY_METHODS else modes + 1
     times, method, options, steps = _validate(

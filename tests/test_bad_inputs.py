@@ -4,8 +4,6 @@ Each case is ``(id, callable, args, kwargs, exception type, regex)``: the call m
 type, its message must match the regex (which names the parameter), and it must raise *before
 any work*: the simulation and recurrence-time entry points are replaced by a tripwire for the
 duration of each case, so a check that comes after a simulation fails here.
-
-``PENDING`` holds cases that other helpers are fixing (xfail, strict: flip them once merged).
 """
 
 from __future__ import annotations
@@ -462,7 +460,7 @@ CASES = [
     case("sim-sample-every-big", F.simulate, CH, 10.0, 20.0, match="sample_every must be <= 10"),
     case("sim-sample-every-str", F.simulate, CH, 10.0, "1", match="sample_every must be a real number"),
     case("sim-method", F.simulate, CH, 10.0, 1.0, method="euler", match="method must be one of"),
-    case("sim-method-none", F.simulate, CH, 10.0, 1.0, method=None, match="method must be one of"),
+    case("sim-method-none", F.simulate, CH, 10.0, 1.0, method=None, match="method must be a string, one of"),
     case("sim-dt-0", F.simulate, CH, 10.0, 1.0, dt=0.0, match="dt must be > 0"),
     case("sim-dt-str", F.simulate, CH, 10.0, 1.0, dt="x", match="dt must be a real number"),
     case("sim-dt-3", F.simulate, CH, 10.0, 4.0, dt=3.0, match="dt must be <= 2"),
@@ -525,15 +523,11 @@ CASES = [
 ]
 
 
-def pending(id_, reason, fn, *args, exc, match, **kwargs):
-    return pytest.param(fn, args, kwargs, exc, match, id=id_, marks=pytest.mark.xfail(strict=True, reason=reason))
-
-
-#: Cases other helpers are fixing; strict xfail until their branch is merged, then move them to CASES.
-PENDING = [
-    pending(
+#: Cases that waited for the solver and ensemble fixes of the same issue (misleading dt messages, options
+#: ignored on the other path, Setting fields that can never run, t_end checked before any work).
+CASES += [
+    case(
         "sim-dt-above-sample-every",
-        "issue: simulate(chain, 10.0, 0.3) must name sample_every/dt without claiming 'got 0.5'",
         F.simulate,
         CH,
         10.0,
@@ -541,9 +535,8 @@ PENDING = [
         exc=(TE, VE),
         match=r"(?s)^(?!.*got 0\.5).*(sample_every|dt)",
     ),
-    pending(
+    case(
         "sim-dt-tiny-readable",
-        "issue: dt=1e-300 message must be readable (not a 300-digit step count)",
         F.simulate,
         CH,
         10.0,
@@ -552,9 +545,8 @@ PENDING = [
         exc=(TE, VE),
         match=r"(?s)^(?=.*\bdt\b).{0,200}$",
     ),
-    pending(
+    case(
         "sim-dt-on-rk45",
-        "issue: simulate with dt='x' on method='RK45' must raise",
         F.simulate,
         CH,
         10.0,
@@ -564,9 +556,8 @@ PENDING = [
         exc=(TE, VE),
         match=r"\bdt\b",
     ),
-    pending(
+    case(
         "sim-rtol-on-bm6",
-        "issue: rtol='x' on bm6 must raise",
         F.simulate,
         CH,
         10.0,
@@ -576,42 +567,37 @@ PENDING = [
         exc=(TE, VE),
         match="rtol",
     ),
-    pending(
+    case(
         "setting-alpha-0",
-        "issue: Setting(alpha=0) must raise naming the field",
         Setting,
         alpha=0.0,
         exc=(TE, VE),
         match="alpha",
     ),
-    pending(
+    case(
         "setting-amplitude-0",
-        "issue: Setting(amplitude=0) must raise naming the field",
         Setting,
         amplitude=0.0,
         exc=(TE, VE),
         match="amplitude",
     ),
-    pending(
+    case(
         "setting-n-huge",
-        "issue: Setting(n=10**7) must raise naming the field",
         Setting,
         n=10**7,
         exc=(TE, VE),
         match=r"\bn\b",
     ),
-    pending(
+    case(
         "ens-sample-every-tiny",
-        "issue: ensemble(sample_every=1e-6) must refuse before allocating",
         ensemble,
         S,
         sample_every=1e-6,
         exc=(TE, VE),
         match="sample_every",
     ),
-    pending(
+    case(
         "ens-t-end-before-work",
-        "ensemble checks t_end only after simulating T_R (no work before an error)",
         ensemble,
         S,
         t_end=-1.0,
@@ -648,12 +634,6 @@ def _check(fn, args, kwargs, exc, match):
 @pytest.mark.timeout(5)
 @pytest.mark.parametrize(("fn", "args", "kwargs", "exc", "match"), CASES)
 def test_bad_input_is_refused_naming_the_parameter(tripwire, fn, args, kwargs, exc, match):
-    _check(fn, args, kwargs, exc, match)
-
-
-@pytest.mark.timeout(5)
-@pytest.mark.parametrize(("fn", "args", "kwargs", "exc", "match"), PENDING)
-def test_pending_bad_input(tripwire, fn, args, kwargs, exc, match):
     _check(fn, args, kwargs, exc, match)
 
 

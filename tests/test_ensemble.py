@@ -204,12 +204,15 @@ def test_an_oversized_ensemble_is_refused_before_allocating(small):
     tracemalloc.start()
     try:
         with pytest.raises(ValueError, match=r"GB.*MAX_ENSEMBLE_BYTES.*raise sample_every") as info:
-            ensemble(small, sample_every=1e-6, progress=False)
+            ensemble(small, sample_every=1e-6, dt=1e-6, progress=False)
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
     assert "100 draws" in str(info.value)
     assert peak < 50e6
+    # without a dt, the default step 0.5 cannot fit a sample interval of 1e-6: said before T_R is computed
+    with pytest.raises(ValueError, match=r"sample_every must be >= the default step dt = 0.5"):
+        ensemble(small, sample_every=1e-6, progress=False)
 
 
 @pytest.mark.parametrize(
