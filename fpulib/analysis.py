@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._validate import ParameterTypeError, check_bool, check_real_array
-from .ensemble import EnsembleResult, draw_seed
+from .ensemble import EnsembleResult
 from .models import eq1_homogeneous, mode_initial_state
 
 __all__ = [
@@ -42,6 +42,7 @@ __all__ = [
     "initial_share_metrics",
     "mann_whitney",
     "median_R",
+    "median_draw",
     "ranked_R",
 ]
 
@@ -78,6 +79,11 @@ def mann_whitney(a, b) -> float:
 def median_R(values) -> float:
     """Median of :func:`ranked_R` (an ensemble or an array of R): diverged draws rank lowest (module docstring)."""
     return float(np.median(ranked_R(values)))
+
+
+def median_draw(ens: EnsembleResult) -> int:
+    """The draw whose R is the median over the ensemble (diverged draws count as R = -1)."""
+    return int(np.argmin(np.abs(ranked_R(ens) - median_R(ens))))
 
 
 def R_quantiles(values, quantiles) -> np.ndarray:
@@ -150,7 +156,7 @@ def initial_energy_ratio(ens: EnsembleResult) -> np.ndarray:
     """
     ens = check_ensemble(ens)
     s = ens.setting
-    chains = [s.chain(np.random.default_rng(draw_seed(ens.seed, ens.draws, d))) for d in range(ens.draws)]
+    chains = [s.draw(ens.seed, ens.draws, d) for d in range(ens.draws)]
     if not chains[0].is_conservative:
         raise ValueError(
             f"initial_energy_ratio needs a conservative setting (terms={s.terms!r}, coupling={s.coupling!r} is not)"

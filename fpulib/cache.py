@@ -65,8 +65,9 @@ _ARRAYS = (
 )
 
 #: Paths under ``fpulib/`` whose code only presents results (figures, widgets, the book's helpers):
-#: editing them keeps the cache.  An entry naming a folder (``"viz"``) excludes that whole subpackage.
-PRESENTATION = ("plot.py", "widgets.py", "static_slider.py", "book.py", "viz")
+#: editing them keeps the cache.  An entry naming a folder excludes that whole subpackage: all presentation
+#: code lives in ``fpulib/viz/``.
+PRESENTATION = ("viz",)
 
 #: ``ensemble`` options that change how it runs, not what it returns: not part of the key.
 _RUN_ONLY = ("workers", "progress")
@@ -303,7 +304,7 @@ def cached_arrays(name: str, params, compute, *, modules=(), refresh: bool = Fal
     objects).  The key covers ``name``, ``params`` (the inputs of the computation, encoded by
     :func:`canonical_params`: a ``TypeError`` names anything it cannot encode), fpulib's engine
     sources (:func:`source_fingerprint`), any further fpulib ``modules`` the computation's code
-    lives in (e.g. a presentation module such as ``("book.py",)``), and the numerical libraries'
+    lives in (e.g. a presentation module such as ``("viz/book.py",)``), and the numerical libraries'
     versions.  A stale or corrupt entry is recomputed and replaced.
     """
     if not isinstance(name, str) or not name.isidentifier():

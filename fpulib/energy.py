@@ -137,14 +137,14 @@ def conserved_energy_run(setting, draw: int, *, seed: int = 0, draws: int = 100,
 
     ``setting`` must be a Hamiltonian variant (Eq. 2 both terms, Eq. 5 nonlinear terms only).
     """
-    from .ensemble import Setting, draw_seed
+    from .ensemble import Setting
     from .modes import fundamental_period
     from .simulate import simulate
 
     if not isinstance(setting, Setting):
         raise ParameterTypeError(f"setting must be an fpulib.ensemble.Setting, got {type(setting).__name__}")
     periods = check_real("periods", periods, minimum=0.0, maximum=100.0, min_inclusive=False)
-    chain = setting.chain(np.random.default_rng(draw_seed(seed, draws, draw)))
+    chain = setting.draw(seed, draws, draw)
     if not chain.is_conservative:
         raise ValueError(
             f"setting must be a Hamiltonian variant; terms={setting.terms!r}, coupling={setting.coupling!r} is not"

@@ -33,14 +33,23 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ._interrupt import StopToken
-from ._validate import check_choice, check_int, check_real
+from ._validate import ParameterTypeError, check_choice, check_int, check_real
 from .models import COUPLINGS, TERMS, FPUTChain, mode_initial_state, tolerant_chain
 from .modes import fundamental_period
 from .recurrence import CLASSES, WINDOW, class_fractions, classify, recurrence_metrics, recurrence_time
 from .simulate import DEFAULT_METHOD, METHODS, sample_times, simulate_mode_energies
 from .tolerances import MAX_PERCENT
 
-__all__ = ["MAX_DRAWS", "MAX_ENSEMBLE_BYTES", "MAX_N", "EnsembleResult", "Setting", "draw_seed", "ensemble"]
+__all__ = [
+    "MAX_DRAWS",
+    "MAX_ENSEMBLE_BYTES",
+    "MAX_N",
+    "EnsembleResult",
+    "Setting",
+    "draw_seed",
+    "ensemble",
+    "simulate_draw",
+]
 
 #: Largest chain of a :class:`Setting`.  ``T_R`` is searched up to ~5e4 ``T_1`` = 1e5 (N + 1) time
 #: units, which must stay within :func:`fpulib.simulate`'s ``t_end <= 1e9``; 4096 keeps a wide
@@ -300,6 +309,64 @@ class _Stopped(Exception):
     """A draw saw the stop request (its result, if any, is incomplete and is dropped)."""
 
 
+def simulate_draw(
+    setting: Setting,
+    draw: int = 0,
+    *,
+    seed: int = 0,
+    draws: int = 100,
+    modes: int = 4,
+    span: float = 1.5,
+    sample_every: float | None = None,
+    window: float = WINDOW,
+    method: str = DEFAULT_METHOD,
+    dt: float | None = None,
+):
+    """Simulate and measure draw ``draw`` of the ensemble ``(setting, draws, seed)``: ``(run, metrics)``.
+
+    The one per-draw runner: :func:`ensemble` runs the same steps for each of its draws, and the
+    book's sliders and the benchmarks call this.  ``run`` keeps ``E_1..E_max(modes, mode)``;
+    ``span``: run length in T_R, ``1 + window < span <= 100``; ``sample_every`` defaults to T_1/8.
+    """
+    if not isinstance(setting, Setting):
+        raise ParameterTypeError(f"setting must be an fpulib.ensemble.Setting, got {type(setting).__name__}")
+    modes = check_int("modes", modes, minimum=1, maximum=setting.n)
+    window = check_real("window", window, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False)
+    span = check_real("span", span, minimum=1.0 + window, maximum=100.0, min_inclusive=False)
+    seed = check_int("seed", seed, minimum=0)
+    draws = check_int("draws", draws, minimum=1, maximum=MAX_DRAWS)
+    draw = check_int("draw", draw, minimum=0, maximum=draws - 1)
+    t1 = fundamental_period(setting.n)
+    sample_every = (
+        t1 / 8 if sample_every is None else check_real("sample_every", sample_every, minimum=0.0, min_inclusive=False)
+    )
+    method = str(check_choice("method", method, METHODS))
+    dt = None if dt is None else check_real("dt", dt, minimum=0.0, maximum=min(sample_every, 2.0), min_inclusive=False)
+    t_rec = setting.recurrence_time()
+    chain = setting.draw(seed, draws, draw)
+    run, metrics = _measure(
+        setting, chain, span * t_rec, sample_every, max(modes, setting.mode), t_rec, window, method, dt
+    )
+    return run, metrics
+
+
+def _measure(setting, chain, t_end, sample_every, modes, t_recurrence, window, method, dt, stop=None, kernel_stop=None):
+    """Simulate ``chain`` (``E_1..E_modes``) and measure its recurrence; checks ``stop`` between the two."""
+    res = simulate_mode_energies(chain, t_end, sample_every, modes, method=method, dt=dt, **(kernel_stop or {}))
+    if stop is not None and stop.is_set():
+        raise _Stopped
+    metrics = recurrence_metrics(
+        res.t,
+        res.energies[:, setting.mode - 1] / res.total,
+        t_recurrence,
+        fundamental_period(setting.n),
+        window=window,
+        t_stop=res.t_stop,
+        diverged=res.diverged,
+    )
+    return res, metrics
+
+
 def _run_draw(plan: _Plan, d: int, stop: StopToken):
     """Simulate and measure draw ``d``: ``(chain, E_1..E_keep, run, metrics)``."""
     if stop.is_set():
@@ -308,22 +375,20 @@ def _run_draw(plan: _Plan, d: int, stop: StopToken):
     chain = setting.draw(plan.seed, plan.draws, d)
     kernel_stop = {"stop": stop} if _KERNEL_TAKES_STOP else {}
     modes = max(plan.keep_modes, setting.mode)
-    res = simulate_mode_energies(
-        chain, plan.t_end, plan.sample_every, modes, method=plan.method, dt=plan.dt, **kernel_stop
-    )
-    if stop.is_set():
-        raise _Stopped
-    e = res.energies
-    metrics = recurrence_metrics(
-        res.t,
-        e[:, setting.mode - 1] / res.total,
+    res, metrics = _measure(
+        setting,
+        chain,
+        plan.t_end,
+        plan.sample_every,
+        modes,
         plan.t_recurrence,
-        fundamental_period(setting.n),
-        window=plan.window,
-        t_stop=res.t_stop,
-        diverged=res.diverged,
+        plan.window,
+        plan.method,
+        plan.dt,
+        stop,
+        kernel_stop,
     )
-    return chain, e[:, : plan.keep_modes], res, metrics
+    return chain, res.energies[:, : plan.keep_modes], res, metrics
 
 
 def _run_parallel(job, count: int, workers: int, stop: StopToken, on_result) -> None:

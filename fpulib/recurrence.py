@@ -54,6 +54,7 @@ from ._validate import ParameterTypeError, check_bool, check_int, check_n, check
 from .models import eq1_homogeneous, mode_initial_state
 from .modes import fundamental_period, mode_energies, mode_share
 from .simulate import simulate
+from .stats import binomial_interval
 
 __all__ = [
     "CLASSES",
@@ -62,7 +63,6 @@ __all__ = [
     "WEAK_THRESHOLD",
     "WINDOW",
     "RecurrenceMetrics",
-    "binomial_interval",
     "class_fractions",
     "classify",
     "recurrence_metrics",
@@ -281,23 +281,6 @@ def recurrence_metrics(
     i = np.flatnonzero(inside)[np.argmax(f[inside])]
     R = float(f[i])
     return RecurrenceMetrics(R, float(t[i]), depth, False, t_stop, classify(R, depth, **thresholds))
-
-
-def binomial_interval(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """Clopper–Pearson (exact) confidence interval for a proportion ``k/n``."""
-    k = check_int("k", k, minimum=0)
-    n = check_int("n", n, minimum=1)
-    if k > n:
-        raise ValueError(f"k must be <= n, got k={k}, n={n}")
-    confidence = check_real(
-        "confidence", confidence, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False
-    )
-    from scipy.stats import beta as _beta  # imported here: scipy.stats costs ~0.5 s at import time
-
-    a = 1.0 - confidence
-    lo = 0.0 if k == 0 else float(_beta.ppf(a / 2, k, n - k + 1))
-    hi = 1.0 if k == n else float(_beta.ppf(1 - a / 2, k + 1, n - k))
-    return lo, hi
 
 
 def class_fractions(labels, confidence: float = 0.95) -> dict[str, tuple[float, float, float]]:

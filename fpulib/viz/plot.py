@@ -29,8 +29,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib import ticker
 
-from ._validate import check_choice, check_real
-from .recurrence import RECURRENCE_THRESHOLD, WEAK_THRESHOLD
+from .._validate import check_choice, check_real
+from ..recurrence import RECURRENCE_THRESHOLD, WEAK_THRESHOLD
 
 __all__ = [
     "CLASS_COLOURS",
@@ -249,7 +249,7 @@ def plot_class_fractions(ax, ensembles, labels, *, xlabel: str = "", title: str 
         raise ValueError(f"labels must have one entry per ensemble ({len(ensembles)}), got {len(labels)}")
     x = np.arange(len(ensembles))
     bottom = np.zeros(len(ensembles))
-    from .recurrence import CLASSES
+    from ..recurrence import CLASSES
 
     for c in CLASSES:
         frac = np.array([e.fractions()[c][0] for e in ensembles])

@@ -13,13 +13,11 @@ import time
 
 import numpy as np
 
-from ._validate import ParameterTypeError, check_choice, check_int, check_real
-from .ensemble import Setting, draw_seed
-from .models import COUPLINGS, TERMS
-from .modes import fundamental_period
+from .._validate import ParameterTypeError, check_choice, check_int, check_real
+from ..ensemble import Setting, simulate_draw
+from ..models import COUPLINGS, TERMS
+from ..recurrence import WINDOW
 from .plot import plot_mode_energies
-from .recurrence import WINDOW, recurrence_metrics
-from .simulate import simulate_mode_energies
 
 __all__ = ["ALPHA_RANGE", "CONTROLS", "MAX_DRAWS", "SIZES", "TOLERANCE_STEPS", "explorer", "run_draw"]
 
@@ -46,7 +44,7 @@ def _check_member(name: str, value, allowed) -> object:
 
 
 def run_draw(setting: Setting, draw: int = 0, *, seed: int = 0, draws: int = 100, modes: int = 4, t_end_factor=1.5):
-    """Simulate draw ``draw`` of the ensemble ``(setting, draws, seed)``; returns ``(run, metrics, seconds)``.
+    """:func:`fpulib.ensemble.simulate_draw` timed, for the sliders: returns ``(run, metrics, seconds)``.
 
     ``modes``: how many mode energies to keep (1..N); ``t_end_factor``: run length in T_R,
     ``1 + WINDOW < t_end_factor <= 100`` (the R window must be covered).
@@ -58,15 +56,9 @@ def run_draw(setting: Setting, draw: int = 0, *, seed: int = 0, draws: int = 100
     seed = check_int("seed", seed, minimum=0)
     draws = check_int("draws", draws, minimum=1)
     draw = check_int("draw", draw, minimum=0, maximum=draws - 1)
-    chain = setting.chain(np.random.default_rng(draw_seed(seed, draws, draw)))
-    t_rec = setting.recurrence_time()
-    t1 = fundamental_period(setting.n)
     start = time.perf_counter()
-    run = simulate_mode_energies(chain, t_end_factor * t_rec, t1 / 8, max(modes, setting.mode))
+    run, metrics = simulate_draw(setting, draw, seed=seed, draws=draws, modes=modes, span=t_end_factor)
     seconds = time.perf_counter() - start
-    metrics = recurrence_metrics(
-        run.t, run.energies[:, setting.mode - 1] / run.total, t_rec, t1, t_stop=run.t_stop, diverged=run.diverged
-    )
     return run, metrics, seconds
 
 

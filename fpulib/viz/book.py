@@ -1,16 +1,14 @@
-"""Helpers the chapters share, so that no notebook repeats another's logic.
+"""Presentation helpers the chapters share, so that no notebook repeats another's logic.
 
-* :func:`paper_ensemble` — the 100-draw ensemble behind a panel, through the results cache.
-  Every setting uses master seed :data:`BOOK_SEED`, so draw ``d`` has the same
-  standard-normal deviates at every tolerance (common random numbers): a
-  difference between two tolerances is not a difference between draws.
+The book's ensembles themselves (:func:`fpulib.paper.paper_ensemble`) are engine code.
+
 * :func:`panel_figure` — a grid of panels, one setting each, showing each
   ensemble's median draw (the draw whose R is the median of its 100 draws: the
   paper's "typical result").
 * :func:`class_summary`, :func:`glue_ensemble` — the statistics quoted in the prose (median R:
   :func:`fpulib.analysis.median_R`, the book's one definition).
 * :func:`chapter_verdicts` — the "what the numbers say" table that ends each chapter: a view of the
-  claims ledger (:meth:`fpulib.claims.Ledger.table`), with every verdict glued as ``{id}_verdict``
+  claims ledger (:func:`fpulib.viz.claims.verdict_table`), with every verdict glued as ``{id}_verdict``
   for the prose.
 * :func:`glue` — myst-nb's ``glue`` for numbers: NumPy scalars are glued as Python numbers, whose
   ``repr`` the ``{glue:text}`key:.2f``` format can read (NumPy 2 writes ``np.float64(0.27)``).
@@ -20,41 +18,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from .analysis import median_R, ranked_R
-from .cache import cached_ensemble
-from .ensemble import EnsembleResult, Setting
+from ..analysis import median_draw, median_R
+from ..ensemble import EnsembleResult
 from .plot import panel_grid, plot_draw
 
 __all__ = [
-    "BOOK_DRAWS",
-    "BOOK_SEED",
     "chapter_verdicts",
     "class_summary",
     "glue",
     "glue_ensemble",
-    "median_draw",
     "panel_figure",
-    "paper_ensemble",
 ]
-
-#: Master seed of every ensemble in the book.
-BOOK_SEED = 0
-#: Draws per setting, as in the paper.
-BOOK_DRAWS = 100
-
-
-def paper_ensemble(setting: Setting | None = None, **fields) -> EnsembleResult:
-    """The book's ensemble for a setting (100 draws, seed 0, cached); ``fields`` build a :class:`Setting`."""
-    if setting is None:
-        setting = Setting(**fields)
-    elif fields:
-        raise ValueError("give either a Setting or its fields, not both")
-    return cached_ensemble(setting, BOOK_DRAWS, BOOK_SEED, progress=False)
-
-
-def median_draw(ens: EnsembleResult) -> int:
-    """The draw whose R is the median over the ensemble (diverged draws count as R = -1)."""
-    return int(np.argmin(np.abs(ranked_R(ens) - median_R(ens))))
 
 
 def panel_figure(ensembles, titles, *, ncols: int = 3, draws=None, modes: int = 4):
@@ -115,9 +89,10 @@ def chapter_verdicts(chapter: str, ledger=None):
     """
     from IPython.display import Markdown
 
-    from .claims import Ledger
+    from ..claims import Ledger
+    from .claims import verdict_table
 
     ledger = Ledger() if ledger is None else ledger
     for claim in ledger.chapter(chapter):
         glue(f"{claim.id}_verdict", ledger.verdict(claim.id), display=False)
-    return Markdown(ledger.table(chapter))
+    return Markdown(verdict_table(ledger, chapter))

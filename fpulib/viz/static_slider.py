@@ -24,9 +24,9 @@ import uuid
 
 import matplotlib.pyplot as plt
 
-from ._validate import ParameterTypeError, check_int, check_real
-from .ensemble import Setting
-from .tolerances import MAX_PERCENT
+from .._validate import ParameterTypeError, check_int, check_real
+from ..ensemble import Setting
+from ..tolerances import MAX_PERCENT
 from .widgets import draw_figure, run_draw, verdict_text
 
 __all__ = ["STATIC_TOLERANCES", "render_frames", "tolerance_slider"]

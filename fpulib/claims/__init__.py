@@ -1,0 +1,246 @@
+r"""The paper's claims as data: its words, the evidence they rest on, a statistic and a verdict rule.
+
+This is the one place where a verdict of the book lives.  Each :class:`Claim` quotes the paper
+(with its section or figure), names the chapter whose verdict table shows it (``chapter``; the
+table is :func:`fpulib.viz.claims.verdict_table`, shown by :func:`fpulib.viz.book.chapter_verdicts`;
+chapter 06 shows them all), and names what it rests on: :class:`~fpulib.ensemble.Setting`\ s (the book's 100-draw,
+seed-0 ensembles of :func:`fpulib.paper.paper_ensemble`, so the ledger reads the same cache as the
+chapters) and/or named ``evidence`` loaders (cached fpulib computations: loop work, solver runs,
+the design chart).  It carries two functions:
+
+* ``statistic(inputs) -> dict``: numbers measured on those inputs (class fractions with 95 %
+  Clopper–Pearson intervals, median R from :func:`fpulib.analysis.median_R`, test p-values, ...)
+  plus a ``"text"`` entry for the table;
+* ``verdict(values) -> "agrees" | "partly" | "disagrees"``: the rule, stated in its docstring.
+
+Where one sentence of the paper can be read two ways, there are two named claims (C6 / C6b,
+C7c / C16, C8a / C17), each with its own rule.
+
+A :class:`Ledger` evaluates the claims at any :class:`Thresholds` (recurrence threshold on R,
+weak threshold, window half-width around ``T_R``).  It re-derives R and the classes from the
+stored mode-energy series with :meth:`EnsembleResult.remeasure` — no re-simulation — so the
+verdicts' sensitivity to the book's measurement choices costs seconds.
+
+Conventions of every rule (module constants, so a test can see them):
+
+* a fraction is "strong" / "close to ideal" at :data:`STRONG` (≥ 0.9 of the draws), "little"
+  at :data:`LITTLE` (≤ 0.1), a "majority" above :data:`MAJORITY` (0.5);
+* two R distributions differ when the two-sided Mann–Whitney (or Fisher) p-value is below
+  :data:`SIGNIFICANCE` (0.05);
+* a median R is "close to the ideal chain" within :data:`R_CLOSE` (0.05) of the homogeneous
+  chain's return :func:`fpulib.recurrence.homogeneous_return`;
+* a claim made at several tolerances or sizes "agrees" if it holds at every one, is "partly"
+  right if it holds at some, and "disagrees" if it holds at none (:func:`all_some_none`).
+
+One concept per module (the engine imports no plotting or notebook library):
+
+* :mod:`~fpulib.claims.rules` — the conventions above, and one ``stat_*`` statistic and one
+  ``verdict_*`` rule per claim;
+* :mod:`~fpulib.claims.thresholds` — :class:`Thresholds` and :func:`remeasured`;
+* :mod:`~fpulib.claims.claim` — :class:`Claim` and :class:`Evaluation` (one claim as data);
+* :mod:`~fpulib.claims.catalogue` — :data:`CLAIMS`, :data:`MAIN_CLAIMS` and the evidence loaders;
+* :mod:`~fpulib.claims.ledger` — :class:`Ledger`, which evaluates them.
+
+Tables, figures and the threshold widget are in :mod:`fpulib.viz.claims`.  This package re-exports
+every public name of the five modules, so ``from fpulib import claims as C; C.Ledger`` works.
+"""
+
+from .catalogue import (
+    CLAIMS,
+    MAIN_CLAIMS,
+    design_evidence,
+    ideal_evidence,
+    loop_work_evidence,
+    solver_evidence,
+)
+from .claim import (
+    CHAPTERS,
+    Claim,
+    Evaluation,
+)
+from .ledger import (
+    Ledger,
+)
+from .rules import (
+    DECLINE_LEVELS,
+    DESIGN_LEVEL,
+    DIVERGENCE_LEVELS,
+    LITTLE,
+    LOOP_WORK_ZERO,
+    MAJORITY,
+    NONCONSERVATIVE,
+    PERCENTS,
+    R_CLOSE,
+    REASONABLE_TOLERANCE,
+    SCAN_LEVELS,
+    SCAN_SIZES,
+    SIGNIFICANCE,
+    SIZES,
+    SLIGHT_SHIFT,
+    STRONG,
+    TERMS,
+    TOLERANCE_LEVELS,
+    VARIANTS,
+    VERDICTS,
+    all_some_none,
+    high_mode_mean,
+    low_mode_peak,
+    return_shift,
+    stat_asym_comparable,
+    stat_asym_nonlinear,
+    stat_asym_size,
+    stat_asym_tau,
+    stat_asym_tolerance,
+    stat_both_worse,
+    stat_bounded,
+    stat_comparable,
+    stat_conservative,
+    stat_decline,
+    stat_differs,
+    stat_growth_effect,
+    stat_higher_modes,
+    stat_ideal_like,
+    stat_ideal_recurs,
+    stat_large_arrays,
+    stat_little,
+    stat_lower_modes,
+    stat_nonlinear_not_worse,
+    stat_other_starts,
+    stat_partial,
+    stat_representative,
+    stat_scaling,
+    stat_size,
+    stat_size_edges,
+    stat_size_trend,
+    stat_small_arrays,
+    stat_software,
+    stat_timescale,
+    verdict_asym_comparable,
+    verdict_asym_nonlinear,
+    verdict_asym_tau,
+    verdict_both_worse,
+    verdict_bounded,
+    verdict_breakdown,
+    verdict_comparable,
+    verdict_conservative,
+    verdict_decline,
+    verdict_differs,
+    verdict_growth_effect,
+    verdict_higher_modes,
+    verdict_ideal_like,
+    verdict_ideal_recurs,
+    verdict_large_arrays,
+    verdict_little,
+    verdict_lower_modes,
+    verdict_nonlinear_not_worse,
+    verdict_other_starts,
+    verdict_partial,
+    verdict_representative,
+    verdict_scaling,
+    verdict_size,
+    verdict_size_edges,
+    verdict_size_trend,
+    verdict_small_arrays,
+    verdict_software,
+    verdict_timescale,
+)
+from .thresholds import (
+    Thresholds,
+    remeasured,
+)
+
+__all__ = [
+    "CHAPTERS",
+    "CLAIMS",
+    "DECLINE_LEVELS",
+    "DESIGN_LEVEL",
+    "DIVERGENCE_LEVELS",
+    "LITTLE",
+    "LOOP_WORK_ZERO",
+    "MAIN_CLAIMS",
+    "MAJORITY",
+    "NONCONSERVATIVE",
+    "PERCENTS",
+    "REASONABLE_TOLERANCE",
+    "R_CLOSE",
+    "SCAN_LEVELS",
+    "SCAN_SIZES",
+    "SIGNIFICANCE",
+    "SIZES",
+    "SLIGHT_SHIFT",
+    "STRONG",
+    "TERMS",
+    "TOLERANCE_LEVELS",
+    "VARIANTS",
+    "VERDICTS",
+    "Claim",
+    "Evaluation",
+    "Ledger",
+    "Thresholds",
+    "all_some_none",
+    "design_evidence",
+    "high_mode_mean",
+    "ideal_evidence",
+    "loop_work_evidence",
+    "low_mode_peak",
+    "remeasured",
+    "return_shift",
+    "solver_evidence",
+    "stat_asym_comparable",
+    "stat_asym_nonlinear",
+    "stat_asym_size",
+    "stat_asym_tau",
+    "stat_asym_tolerance",
+    "stat_both_worse",
+    "stat_bounded",
+    "stat_comparable",
+    "stat_conservative",
+    "stat_decline",
+    "stat_differs",
+    "stat_growth_effect",
+    "stat_higher_modes",
+    "stat_ideal_like",
+    "stat_ideal_recurs",
+    "stat_large_arrays",
+    "stat_little",
+    "stat_lower_modes",
+    "stat_nonlinear_not_worse",
+    "stat_other_starts",
+    "stat_partial",
+    "stat_representative",
+    "stat_scaling",
+    "stat_size",
+    "stat_size_edges",
+    "stat_size_trend",
+    "stat_small_arrays",
+    "stat_software",
+    "stat_timescale",
+    "verdict_asym_comparable",
+    "verdict_asym_nonlinear",
+    "verdict_asym_tau",
+    "verdict_both_worse",
+    "verdict_bounded",
+    "verdict_breakdown",
+    "verdict_comparable",
+    "verdict_conservative",
+    "verdict_decline",
+    "verdict_differs",
+    "verdict_growth_effect",
+    "verdict_higher_modes",
+    "verdict_ideal_like",
+    "verdict_ideal_recurs",
+    "verdict_large_arrays",
+    "verdict_little",
+    "verdict_lower_modes",
+    "verdict_nonlinear_not_worse",
+    "verdict_other_starts",
+    "verdict_partial",
+    "verdict_representative",
+    "verdict_scaling",
+    "verdict_size",
+    "verdict_size_edges",
+    "verdict_size_trend",
+    "verdict_small_arrays",
+    "verdict_software",
+    "verdict_timescale",
+]

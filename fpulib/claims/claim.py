@@ -1,0 +1,98 @@
+"""One claim as data (:class:`Claim`: quote, source, inputs, statistic, verdict rule) and its :class:`Evaluation`."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+from ..ensemble import Setting
+from .rules import (
+    LITTLE,
+    LOOP_WORK_ZERO,
+    MAJORITY,
+    R_CLOSE,
+    REASONABLE_TOLERANCE,
+    SIGNIFICANCE,
+    SLIGHT_SHIFT,
+    STRONG,
+    VERDICTS,
+)
+
+__all__ = [
+    "CHAPTERS",
+    "Claim",
+    "Evaluation",
+]
+
+
+#: The chapters whose verdict tables are views of the ledger (:func:`fpulib.viz.claims.verdict_table`).
+CHAPTERS = ("01", "02", "03", "04", "05", "07", "08", "09")
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper: its words, where they are, the evidence behind it, a statistic and a verdict rule.
+
+    The statistic reads a mapping of named inputs: one :class:`~fpulib.ensemble.EnsembleResult` per
+    ``settings`` key (measured at the ledger's :class:`Thresholds`) and one value per ``evidence`` name,
+    ``loader()`` called once per ledger (a cached fpulib computation, not re-measured at other thresholds).
+    ``chapter`` is the chapter whose verdict table shows the claim (:data:`CHAPTERS`).
+    """
+
+    id: str
+    claim: str  # a short paraphrase for the table
+    quote: str  # the paper's words, verbatim
+    source: str  # section / figure
+    settings: tuple[tuple[str, Setting], ...]  # (key, setting) pairs the statistic reads
+    statistic: Callable[[Mapping[str, object]], dict]
+    verdict: Callable[[dict], str]
+    chapter: str = ""
+    evidence: tuple[tuple[str, Callable[[], object]], ...] = ()
+
+    def __post_init__(self):
+        if self.chapter not in CHAPTERS:
+            raise ValueError(f"chapter of claim {self.id!r} must be one of {CHAPTERS}, got {self.chapter!r}")
+        if not self.settings and not self.evidence:
+            raise ValueError(f"claim {self.id!r} needs settings or evidence to rest on")
+
+    @property
+    def inputs(self) -> list[str]:
+        """The names the statistic reads: the settings' keys, then the evidence names."""
+        return [k for k, _ in self.settings] + [k for k, _ in self.evidence]
+
+    @property
+    def rule(self) -> str:
+        """The verdict rule in words (the verdict function's docstring)."""
+        text = " ".join((self.verdict.__doc__ or "").split())
+        text = text.replace(" (:func:`all_some_none`)", "")
+        for name, value in (
+            ("SLIGHT_SHIFT", SLIGHT_SHIFT),
+            ("REASONABLE_TOLERANCE", REASONABLE_TOLERANCE),
+            ("LOOP_WORK_ZERO", LOOP_WORK_ZERO),
+            ("STRONG", STRONG),
+            ("LITTLE", LITTLE),
+            ("MAJORITY", MAJORITY),
+            ("SIGNIFICANCE", SIGNIFICANCE),
+            ("R_CLOSE", R_CLOSE),
+        ):
+            text = text.replace(name, f"{value:g}")
+        return text
+
+    def evaluate(self, inputs: Mapping[str, object]) -> Evaluation:
+        """Statistic and verdict on given inputs (measured ensembles and evidence), keyed as in :attr:`inputs`."""
+        missing = [k for k in self.inputs if k not in inputs]
+        if missing:
+            raise ValueError(f"inputs must contain the keys {self.inputs}; missing {missing}")
+        values = self.statistic(inputs)
+        verdict = self.verdict(values)
+        if verdict not in VERDICTS:
+            raise ValueError(f"verdict rule of claim {self.id!r} returned {verdict!r}, not one of {VERDICTS}")
+        return Evaluation(self, values, values["text"], verdict)
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    claim: Claim
+    values: dict
+    text: str
+    verdict: str

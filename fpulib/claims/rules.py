@@ -1,0 +1,836 @@
+"""The verdict rules: the conventions every rule shares, and one statistic and one verdict function per claim.
+
+A statistic ``stat_*(inputs) -> dict`` measures numbers on a claim's inputs (plus a ``"text"``
+entry for the table); a rule ``verdict_*(values) -> "agrees" | "partly" | "disagrees"`` states
+itself in its docstring.  The shared conventions are module constants (:data:`STRONG`,
+:data:`LITTLE`, :data:`MAJORITY`, :data:`SIGNIFICANCE`, :data:`R_CLOSE`, :data:`SLIGHT_SHIFT`) and
+:func:`all_some_none`.  No claim data here (:mod:`fpulib.claims.catalogue`), no evaluation
+machinery (:mod:`fpulib.claims.ledger`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from itertools import pairwise
+
+import numpy as np
+
+from ..analysis import compare_ensembles, mann_whitney, median_R, ranked_R
+from ..ensemble import EnsembleResult
+from ..recurrence import RECURRENCE_THRESHOLD, WEAK_THRESHOLD, homogeneous_return
+from ..stats import binomial_interval
+
+__all__ = [
+    "DECLINE_LEVELS",
+    "DESIGN_LEVEL",
+    "DIVERGENCE_LEVELS",
+    "LITTLE",
+    "LOOP_WORK_ZERO",
+    "MAJORITY",
+    "NONCONSERVATIVE",
+    "PERCENTS",
+    "REASONABLE_TOLERANCE",
+    "R_CLOSE",
+    "SCAN_LEVELS",
+    "SCAN_SIZES",
+    "SIGNIFICANCE",
+    "SIZES",
+    "SLIGHT_SHIFT",
+    "STRONG",
+    "TERMS",
+    "TOLERANCE_LEVELS",
+    "VARIANTS",
+    "VERDICTS",
+    "all_some_none",
+    "high_mode_mean",
+    "low_mode_peak",
+    "return_shift",
+    "stat_asym_comparable",
+    "stat_asym_nonlinear",
+    "stat_asym_size",
+    "stat_asym_tau",
+    "stat_asym_tolerance",
+    "stat_both_worse",
+    "stat_bounded",
+    "stat_comparable",
+    "stat_conservative",
+    "stat_decline",
+    "stat_differs",
+    "stat_growth_effect",
+    "stat_higher_modes",
+    "stat_ideal_like",
+    "stat_ideal_recurs",
+    "stat_large_arrays",
+    "stat_little",
+    "stat_lower_modes",
+    "stat_nonlinear_not_worse",
+    "stat_other_starts",
+    "stat_partial",
+    "stat_representative",
+    "stat_scaling",
+    "stat_size",
+    "stat_size_edges",
+    "stat_size_trend",
+    "stat_small_arrays",
+    "stat_software",
+    "stat_timescale",
+    "verdict_asym_comparable",
+    "verdict_asym_nonlinear",
+    "verdict_asym_tau",
+    "verdict_both_worse",
+    "verdict_bounded",
+    "verdict_breakdown",
+    "verdict_comparable",
+    "verdict_conservative",
+    "verdict_decline",
+    "verdict_differs",
+    "verdict_growth_effect",
+    "verdict_higher_modes",
+    "verdict_ideal_like",
+    "verdict_ideal_recurs",
+    "verdict_large_arrays",
+    "verdict_little",
+    "verdict_lower_modes",
+    "verdict_nonlinear_not_worse",
+    "verdict_other_starts",
+    "verdict_partial",
+    "verdict_representative",
+    "verdict_scaling",
+    "verdict_size",
+    "verdict_size_edges",
+    "verdict_size_trend",
+    "verdict_small_arrays",
+    "verdict_software",
+    "verdict_timescale",
+]
+
+
+STRONG = 0.9
+LITTLE = 0.1
+MAJORITY = 0.5
+SIGNIFICANCE = 0.05
+R_CLOSE = 0.05
+#: a shift of the return time is "slight" if 95 % of the draws return within this fraction of T_R.
+SLIGHT_SHIFT = 0.05
+VERDICTS = ("agrees", "partly", "disagrees")
+
+
+# --------------------------------------------------------------------------- thresholds
+
+
+# --------------------------------------------------------------------------- statistic helpers
+
+
+def _pct(x: float) -> str:
+    return f"{x:.0%}"
+
+
+def _frac(ens: EnsembleResult, *classes: str) -> tuple[float, float, float]:
+    """Fraction of draws in any of ``classes`` with its 95 % Clopper–Pearson interval."""
+    k = int(np.isin(ens.labels, classes).sum())
+    lo, hi = binomial_interval(k, ens.draws)
+    return k / ens.draws, lo, hi
+
+
+def _ci_text(f: tuple[float, float, float]) -> str:
+    return f"{_pct(f[0])} [{_pct(f[1])}, {_pct(f[2])}]"
+
+
+def all_some_none(holds) -> str:
+    """``"agrees"`` if every entry holds, ``"partly"`` if some do, ``"disagrees"`` if none (or none given)."""
+    holds = [bool(h) for h in holds]
+    if holds and all(holds):
+        return "agrees"
+    return "partly" if any(holds) else "disagrees"
+
+
+def _levels(ensembles: Mapping[str, EnsembleResult], prefix: str) -> list[str]:
+    return [k for k in ensembles if k.startswith(prefix)]
+
+
+# --------------------------------------------------------------------------- chapter 01: the ideal chain
+
+
+def stat_ideal_recurs(inputs):
+    """The ideal chain's return to mode 1 at T_R."""
+    v = inputs["ideal"]
+    return {"R": v["R"], "text": f"$E_1$ returns to {v['R']:.1%} at {v['periods']:.1f} $T_1$"}
+
+
+def verdict_ideal_recurs(v) -> str:
+    """ "The ideal chain of Fig. 1B shows FPUT recurrence": "agrees" if its return is a recurrence (at least the
+    recurrence threshold, 0.8), "partly" if it is weak (at least 0.5), "disagrees" otherwise."""
+    if v["R"] >= RECURRENCE_THRESHOLD:
+        return "agrees"
+    return "partly" if v["R"] >= WEAK_THRESHOLD else "disagrees"
+
+
+# --------------------------------------------------------------------------- claims 1-3: tolerance levels
+
+
+def stat_ideal_like(ensembles):
+    """Recurrence fraction and median R of the ±0.1 % ensemble, and the ideal chain's return."""
+    ens = ensembles["0.1"]
+    rec = _frac(ens, "recurrence")
+    ideal = homogeneous_return(ens.setting.n, ens.setting.alpha)
+    med = median_R(ens)
+    return {
+        "recurrence": rec,
+        "median_R": med,
+        "ideal_R": ideal,
+        "text": f"recurrence {_ci_text(rec)}; median R {med:.2f} (ideal chain {ideal:.2f})",
+    }
+
+
+def verdict_ideal_like(v) -> str:
+    """ "agrees" if recurrence is a significant majority (CI low > MAJORITY) and the median R is within
+    R_CLOSE of the ideal chain's return; "disagrees" if the CI lies below MAJORITY; else "partly"."""
+    _, lo, hi = v["recurrence"]
+    if hi < MAJORITY:
+        return "disagrees"
+    if lo > MAJORITY and abs(v["median_R"] - v["ideal_R"]) <= R_CLOSE:
+        return "agrees"
+    return "partly"
+
+
+def stat_representative(ensembles):
+    """Recurrence fraction at ±1 % (Fig. 2A is a recurrence) and the fraction with R ≥ the weak threshold."""
+    ens = ensembles["1"]
+    rec = _frac(ens, "recurrence")
+    rw = _frac(ens, "recurrence", "weak")
+    return {"recurrence": rec, "text": f"recurrence {_ci_text(rec)}; recurrence or weak {_ci_text(rw)}"}
+
+
+def verdict_representative(v) -> str:
+    """The paper: "more than 85 %".  "agrees" if the recurrence fraction exceeds 0.85; "partly" if it
+    does not but its 95 % CI reaches 0.85 (100 draws cannot exclude it); "disagrees" if the CI lies below."""
+    f, _, hi = v["recurrence"]
+    if f > 0.85:
+        return "agrees"
+    return "partly" if hi >= 0.85 else "disagrees"
+
+
+def stat_little(ensembles):
+    """Recurrence fractions at ±5 % and ±10 % (both terms) and their median R."""
+    keys = ("5", "10")
+    recs = {k: _frac(ensembles[k], "recurrence") for k in keys}
+    text = "; ".join(f"±{k} %: recurrence {_ci_text(recs[k])}, median R {median_R(ensembles[k]):.2f}" for k in keys)
+    return {"recurrence": recs, "text": text}
+
+
+def verdict_little(v) -> str:
+    """ "Little or no recurrence" holds at a tolerance if its recurrence fraction is ≤ LITTLE;
+    all / some / none of ±5 % and ±10 % (:func:`all_some_none`)."""
+    return all_some_none(f[0] <= LITTLE for f in v["recurrence"].values())
+
+
+# --------------------------------------------------------------------------- claims 4-6: which terms
+
+
+PERCENTS = ("1", "5", "10")
+
+
+def stat_partial(ensembles):
+    """Linear-only at ±1/5/10 %: the recurrence and the weak ("partial recurrence") fractions."""
+    rows = {p: (_frac(ensembles[p], "recurrence"), _frac(ensembles[p], "weak")) for p in PERCENTS}
+    text = "; ".join(f"±{p} %: recurrence {_ci_text(r)}, weak {_ci_text(w)}" for p, (r, w) in rows.items())
+    return {"fractions": rows, "text": text}
+
+
+def verdict_partial(v) -> str:
+    """ "No full recurrence, though some partial recurrence" holds at a tolerance if full recurrence is a
+    minority (recurrence fraction < MAJORITY) while recurrence-or-weak (R ≥ weak threshold) is at least
+    MAJORITY; all / some / none of ±1/5/10 %."""
+    return all_some_none(r[0] < MAJORITY and r[0] + w[0] >= MAJORITY for r, w in v["fractions"].values())
+
+
+def stat_comparable(ensembles):
+    """Nonlinear-only vs linear-only at ±1/5/10 %: median R of each and the Mann–Whitney p-value."""
+    rows = {}
+    for p in PERCENTS:
+        a, b = ensembles[f"nonlinear {p}"], ensembles[f"linear {p}"]
+        rows[p] = (median_R(a), median_R(b), mann_whitney(a, b), _frac(a, "recurrence"), _frac(b, "recurrence"))
+    text = "median R nonlinear / linear: " + "; ".join(
+        f"±{p} %: {m1:.2f} / {m2:.2f} (MW p = {pv:.1g}; recurrence {_pct(r1[0])} / {_pct(r2[0])})"
+        for p, (m1, m2, pv, r1, r2) in rows.items()
+    )
+    return {"rows": rows, "text": text}
+
+
+def verdict_comparable(v) -> str:
+    """ "Comparable" holds at a tolerance if the Mann–Whitney test does not tell the two R distributions
+    apart (p ≥ SIGNIFICANCE); all / some / none of ±1/5/10 %."""
+    return all_some_none(row[2] >= SIGNIFICANCE for row in v["rows"].values())
+
+
+def stat_both_worse(ensembles):
+    """Both terms vs each term alone at ±1/5/10 %: median R of the three and Mann–Whitney p-values."""
+    rows = {}
+    for p in PERCENTS:
+        b, lin, non = (ensembles[f"{t} {p}"] for t in ("both", "linear", "nonlinear"))
+        rows[p] = (median_R(b), median_R(lin), median_R(non), mann_whitney(b, lin), mann_whitney(b, non))
+    text = "median R both / linear / nonlinear: " + "; ".join(
+        f"±{p} %: {mb:.2f} / {ml:.2f} / {mn:.2f} (MW p vs linear {pl:.1g}, vs nonlinear {pn:.1g})"
+        for p, (mb, ml, mn, pl, pn) in rows.items()
+    )
+    return {"rows": rows, "text": text}
+
+
+def verdict_both_worse(v) -> str:
+    """ "Both terms worse than either alone" holds at a tolerance if the median R with both terms is below
+    that of each single-term chain and both Mann–Whitney p-values are < SIGNIFICANCE; all / some / none."""
+    return all_some_none(
+        mb < ml and mb < mn and pl < SIGNIFICANCE and pn < SIGNIFICANCE for mb, ml, mn, pl, pn in v["rows"].values()
+    )
+
+
+# --------------------------------------------------------------------------- claim 7: size
+
+
+def stat_size(ensembles):
+    """At ±5 %: the recurrence fraction at N = 8 and the recurrence-or-weak fraction at N = 128."""
+    r8 = _frac(ensembles["N 8"], "recurrence")
+    rw128 = _frac(ensembles["N 128"], "recurrence", "weak")
+    text = (
+        f"N = 8: recurrence {_ci_text(r8)}, median R {median_R(ensembles['N 8']):.2f}; "
+        f"N = 128: recurrence or weak {_ci_text(rw128)}, median R {median_R(ensembles['N 128']):.2f}"
+    )
+    return {"strong_8": r8, "survive_128": rw128, "text": text}
+
+
+def verdict_size(v) -> str:
+    """Two halves: N = 8 "strong" if its recurrence fraction is ≥ STRONG; N = 128 "broken down completely"
+    if at most LITTLE of its draws reach the weak threshold (recurrence or weak).  all / some / none."""
+    return all_some_none([v["strong_8"][0] >= STRONG, v["survive_128"][0] <= LITTLE])
+
+
+# --------------------------------------------------------------------------- claim 8: asymmetric breakdown
+
+
+def _breakdown(ensembles, prefix: str, values) -> float:
+    """The smallest level whose recurrence fraction is below MAJORITY (inf if none)."""
+    for x in values:
+        if _frac(ensembles[f"{prefix} {x:g}"], "recurrence")[0] < MAJORITY:
+            return float(x)
+    return float("inf")
+
+
+def _stat_breakdown(ensembles, values, unit: str, name: str):
+    rows = {}
+    for x in values:
+        s, a = ensembles[f"sym {x:g}"], ensembles[f"asym {x:g}"]
+        rows[x] = (_frac(s, "recurrence")[0], _frac(a, "recurrence")[0], compare_ensembles(a, s).fisher)
+    b_sym, b_asym = _breakdown(ensembles, "sym", values), _breakdown(ensembles, "asym", values)
+
+    def fmt(b):
+        return "none" if not np.isfinite(b) else f"{b:g}{unit}"
+
+    text = (
+        f"{name} where recurrence drops below 50 %: sym {fmt(b_sym)}, asym {fmt(b_asym)}; recurring sym / asym: "
+        + "; ".join(f"{x:g}{unit}: {_pct(fs)} / {_pct(fa)} (Fisher p = {pf:.2g})" for x, (fs, fa, pf) in rows.items())
+    )
+    return {"breakdown_sym": b_sym, "breakdown_asym": b_asym, "rows": rows, "text": text}
+
+
+TOLERANCE_LEVELS = (0.5, 1.0, 2.0, 5.0, 10.0)
+SIZES = (8, 16, 32, 64, 128)
+
+
+def stat_asym_tolerance(ensembles):
+    """Eq. 5 vs Eq. 2 (both terms, N = 64) at ±0.5/1/2/5/10 %: recurrence fractions, Fisher p, breakdown level."""
+    return _stat_breakdown(ensembles, TOLERANCE_LEVELS, " %", "tolerance")
+
+
+def stat_asym_size(ensembles):
+    """Eq. 5 vs Eq. 2 (both terms, ±5 %) at N = 8…128: recurrence fractions, Fisher p, breakdown size."""
+    return _stat_breakdown(ensembles, SIZES, "", "N")
+
+
+def verdict_breakdown(v) -> str:
+    """The breakdown level is the smallest tolerance (or N) at which the recurrence fraction drops below
+    MAJORITY.  "agrees" if it is smaller for the asymmetric chain; otherwise "partly" if at some level the
+    asymmetric chain recurs significantly less often (lower fraction, Fisher p < SIGNIFICANCE);
+    otherwise "disagrees"."""
+    if v["breakdown_asym"] < v["breakdown_sym"]:
+        return "agrees"
+    if any(fa < fs and pf < SIGNIFICANCE for fs, fa, pf in v["rows"].values()):
+        return "partly"
+    return "disagrees"
+
+
+# --------------------------------------------------------------------------- claim 9: asymmetric nonlinear-only
+
+
+def stat_asym_nonlinear(ensembles):
+    """Eq. 5, nonlinear only, at ±1/5/10 %: recurrence fraction and median R against the ideal chain's return."""
+    rows = {}
+    for p in PERCENTS:
+        e = ensembles[p]
+        rows[p] = (_frac(e, "recurrence"), median_R(e), homogeneous_return(e.setting.n, e.setting.alpha))
+    ideal = next(iter(rows.values()))[2]
+    text = "; ".join(f"±{p} %: recurrence {_ci_text(r)}, median R {m:.3f}" for p, (r, m, _) in rows.items())
+    return {"rows": rows, "text": text + f" (ideal chain {ideal:.3f})"}
+
+
+def verdict_asym_nonlinear(v) -> str:
+    """ "Close to the ideal chain" holds at a tolerance if the recurrence fraction is ≥ STRONG and the median R
+    is within R_CLOSE of the ideal chain's return; all / some / none of ±1/5/10 %."""
+    return all_some_none(r[0] >= STRONG and abs(m - ideal) <= R_CLOSE for r, m, ideal in v["rows"].values())
+
+
+# --------------------------------------------------------------------------- chapter claims beyond the headline ones
+
+
+def return_shift(ens: EnsembleResult) -> np.ndarray:
+    """Time of each draw's return (``t_peak``) minus the ideal chain's ``T_R``, in periods ``T_1``."""
+    from ..modes import fundamental_period
+
+    return (ens.t_peak - ens.t_recurrence) / fundamental_period(ens.setting.n)
+
+
+def stat_timescale(inputs):
+    """±0.1 %: the 5–95 % range of the return-time shift (in T_1) and the 95th percentile of its size (in T_R)."""
+    ens = inputs["0.1"]
+    shift = return_shift(ens)
+    lo, hi = float(np.percentile(shift, 5)), float(np.percentile(shift, 95))
+    from ..modes import fundamental_period
+
+    rel = float(np.percentile(np.abs(shift), 95) * fundamental_period(ens.setting.n) / ens.t_recurrence)
+    text = f"return within [{lo:.1f}, {hi:+.1f}] $T_1$ of $T_R$ in 90 % of draws ({rel:.1%} of $T_R$ in 95 %)"
+    return {"shift_lo": lo, "shift_hi": hi, "shift_rel": rel, "text": text}
+
+
+def verdict_timescale(v) -> str:
+    """ "A slight change in the recurrence timescale": "agrees" if the return moves (the 95th percentile of
+    the size of the shift is above 0) by at most SLIGHT_SHIFT of T_R; "partly" if it does not move at all;
+    "disagrees" if it moves by more (or the shift is undefined)."""
+    rel = v["shift_rel"]
+    if not np.isfinite(rel) or rel > SLIGHT_SHIFT:
+        return "disagrees"
+    return "agrees" if rel > 0 else "partly"
+
+
+def stat_differs(inputs):
+    """±1 %: the median R against the ideal chain's return, and the weak and broken fractions."""
+    ens = inputs["1"]
+    med, ideal = median_R(ens), homogeneous_return(ens.setting.n, ens.setting.alpha)
+    rec, weak, broken = (_frac(ens, c) for c in ("recurrence", "weak", "broken"))
+    text = f"median R {med:.2f} (ideal {ideal:.2f}); weak {_ci_text(weak)}, broken {_ci_text(broken)}"
+    return {"recurrence": rec, "median_R": med, "ideal_R": ideal, "text": text}
+
+
+def verdict_differs(v) -> str:
+    """ "Differs considerably from the ideal": "agrees" if most draws do not recur (recurrence fraction below
+    MAJORITY: the typical draw differs); "partly" if most do, but the draws that do not recur are more than
+    LITTLE (the upper CI end of the recurrence fraction is below 1 − LITTLE: the ensemble differs, its
+    typical draw does not); "disagrees" otherwise."""
+    f, _, hi = v["recurrence"]
+    if f < MAJORITY:
+        return "agrees"
+    return "partly" if hi < 1 - LITTLE else "disagrees"
+
+
+DECLINE_LEVELS = ("0.1", "1", "5", "10")
+
+
+def stat_decline(inputs):
+    """Median R at ±0.1/1/5/10 % (both terms) and the broken fraction at ±10 %."""
+    meds = [median_R(inputs[k]) for k in DECLINE_LEVELS]
+    broken = _frac(inputs["10"], "broken")
+    text = f"broken {_ci_text(broken)}; median R " + " → ".join(f"{m:.2f}" for m in meds) + " from ±0.1 % to ±10 %"
+    return {"median_R": meds, "broken_10": broken, "text": text}
+
+
+def verdict_decline(v) -> str:
+    """ "A steady decline, even more prominent at ±10 %": two halves, the median R falls at every step from
+    ±0.1 % to ±10 %, and at ±10 % most draws have broken down (broken fraction above MAJORITY);
+    all / some / none."""
+    meds = v["median_R"]
+    return all_some_none([all(b < a for a, b in pairwise(meds)), v["broken_10"][0] > MAJORITY])
+
+
+def low_mode_peak(ens: EnsembleResult) -> float:
+    """Median over draws of the largest share of the energy that modes 2–4 hold together at any time."""
+    return float(np.median(np.nanmax(ens.energies[:, :, 1:4].sum(-1) / ens.total, axis=1)))
+
+
+def high_mode_mean(ens: EnsembleResult) -> float:
+    """Median over draws of the mean share of the energy in the modes above 4."""
+    return float(np.median(np.nanmean(1 - ens.energies.sum(-1) / ens.total, axis=1)))
+
+
+def stat_higher_modes(inputs):
+    """±1 % vs ±5 %: the peak share of modes 2–4 and the mean share of the modes above 4."""
+    low = {k: low_mode_peak(inputs[k]) for k in ("1", "5")}
+    high = {k: high_mode_mean(inputs[k]) for k in ("1", "5")}
+    text = (
+        f"peak share of modes 2–4: {low['1']:.0%} (±1 %), {low['5']:.0%} (±5 %); "
+        f"mean share above mode 4: {high['1']:.0%}, {high['5']:.0%}"
+    )
+    return {"low_peak": low, "high_mean": high, "text": text}
+
+
+def verdict_higher_modes(v) -> str:
+    """ "Even less energy transfer to the higher modes" at ±5 % than at ±1 %, read two ways: less in the modes
+    2–4 the figures show (their peak share) and less in the modes above 4 (their mean share); all / some / none."""
+    low, high = v["low_peak"], v["high_mean"]
+    return all_some_none([low["5"] < low["1"], high["5"] < high["1"]])
+
+
+TERMS = ("both", "linear", "nonlinear")
+
+
+def stat_nonlinear_not_worse(inputs):
+    """At ±1/5/10 %: the median R of each term choice, and the one with the highest."""
+    meds = {p: {t: median_R(inputs[f"{t} {p}"]) for t in TERMS} for p in PERCENTS}
+    text = "term choice with the highest median R: " + ", ".join(
+        f"{max((m[t], t) for t in TERMS)[1]} (±{p} %)" for p, m in meds.items()
+    )
+    return {"median_R": meds, "text": text}
+
+
+def verdict_nonlinear_not_worse(v) -> str:
+    """ "Tolerance in the nonlinear coupling does not break recurrence more severely than in the linear terms"
+    holds at a tolerance if the median R of the nonlinear-only chain is at least that of the linear-only
+    chain; all / some / none of ±1/5/10 %."""
+    return all_some_none(m["nonlinear"] >= m["linear"] for m in v["median_R"].values())
+
+
+def stat_lower_modes(inputs):
+    """At ±1/5/10 %: the peak share of modes 2–4 (median over draws) of each term choice."""
+    low = {p: {t: low_mode_peak(inputs[f"{t} {p}"]) for t in TERMS} for p in PERCENTS}
+    text = "peak share of modes 2–4, both / linear / nonlinear: " + ", ".join(
+        f"{m['both']:.0%} / {m['linear']:.0%} / {m['nonlinear']:.0%} (±{p} %)" for p, m in low.items()
+    )
+    return {"low_peak": low, "text": text}
+
+
+def verdict_lower_modes(v) -> str:
+    """ "More energy transfer into the lower modes (2–4) with both terms, particularly at larger tolerance":
+    the margin at a tolerance is the both-terms peak share of modes 2–4 minus the larger one-term share.
+    "agrees" if the margin is positive at the largest tolerance and largest there; "partly" if it is
+    positive at some tolerance; "disagrees" if at none."""
+    margins = [m["both"] - max(m["linear"], m["nonlinear"]) for m in v["low_peak"].values()]
+    if margins[-1] > 0 and margins[-1] == max(margins):
+        return "agrees"
+    return "partly" if any(x > 0 for x in margins) else "disagrees"
+
+
+def stat_size_trend(inputs):
+    """At ±5 %, N = 8…128: Spearman ρ between N and R over all draws, the median R and median R_0 per size."""
+    from scipy.stats import spearmanr
+
+    from ..analysis import initial_share_metrics
+
+    ens = [inputs[f"N {n}"] for n in SIZES]
+    n_all = np.concatenate([np.full(e.draws, e.setting.n) for e in ens])
+    rho, p = spearmanr(n_all, np.concatenate([ranked_R(e) for e in ens]))
+    meds = [median_R(e) for e in ens]
+    med0 = [median_R(initial_share_metrics(e)[0]) for e in ens]
+    text = (
+        f"Spearman ρ(R, N) = {rho:.2f} over {n_all.size} draws (p = {p:.0e}); median R "
+        + " → ".join(f"{m:.2f}" for m in meds)
+        + f" for N = {SIZES[0]} … {SIZES[-1]} (median $R_0$ {' → '.join(f'{m:.2f}' for m in med0)})"
+    )
+    return {"rho": float(rho), "p": float(p), "median_R": meds, "median_R0": med0, "text": text}
+
+
+def verdict_size_trend(v) -> str:
+    """ "Larger arrays experience a larger impact": two halves, R falls with N (Spearman ρ < 0 with
+    p < SIGNIFICANCE) and the median R falls at every step in N; all / some / none."""
+    meds = v["median_R"]
+    return all_some_none([v["rho"] < 0 and v["p"] < SIGNIFICANCE, all(b < a for a, b in pairwise(meds))])
+
+
+SCAN_LEVELS = (0.5, 1.0, 2.0, 5.0)
+SCAN_SIZES = (8, 16, 32, 64)
+
+
+def stat_size_edges(inputs):
+    """Eq. 2, both terms, N = 8…64 at ±0.5/1/2/5 %: per size, the smallest tolerance whose recurrence
+    fraction is below MAJORITY (its breakdown level)."""
+    rec = {(n, x): _frac(inputs[f"N {n} {x:g}"], "recurrence")[0] for n in SCAN_SIZES for x in SCAN_LEVELS}
+    edges = {n: _breakdown(inputs, f"N {n}", SCAN_LEVELS) for n in SCAN_SIZES}
+
+    def edge(n):
+        ok = [x for x in SCAN_LEVELS if rec[n, x] >= MAJORITY]
+        bad = [x for x in SCAN_LEVELS if rec[n, x] < MAJORITY]
+        if not bad:
+            return f"above ±{max(ok):g} %"
+        return f"between ±{max(ok):g} % and ±{min(bad):g} %" if ok else f"at or below ±{min(bad):g} %"
+
+    text = (
+        "tolerance at which the recurrence fraction drops below 1/2: "
+        + "; ".join(f"N = {n}: {edge(n)}" for n in SCAN_SIZES)
+        + f" (scan ±{SCAN_LEVELS[0]:g}–{SCAN_LEVELS[-1]:g} %; N = 128 not scanned)"
+    )
+    return {"breakdown": edges, "recurrence": rec, "text": text}
+
+
+def verdict_size_edges(v) -> str:
+    """ "As the size increases, the recurrence stops occurring at even smaller tolerances": the breakdown
+    level (smallest scanned tolerance with recurrence below MAJORITY) of each size.  "agrees" if it never
+    rises with N and is lower at the largest size than at the smallest; "partly" if it is lower at the
+    largest size but rises somewhere; "disagrees" otherwise."""
+    b = list(v["breakdown"].values())
+    if not b[-1] < b[0]:
+        return "disagrees"
+    return "agrees" if all(y <= x for x, y in pairwise(b)) else "partly"
+
+
+def stat_asym_comparable(inputs):
+    """Eq. 5 vs Eq. 2 (both terms, N = 64) at ±0.5/1/2/5/10 %: median R of each and the Mann–Whitney p-value."""
+    rows = {}
+    for x in TOLERANCE_LEVELS:
+        s, a = inputs[f"sym {x:g}"], inputs[f"asym {x:g}"]
+        rows[x] = (median_R(s), median_R(a), compare_ensembles(a, s).mann_whitney)
+    text = "median R sym / asym: " + "; ".join(
+        f"±{x:g} %: {ms:.2f} / {ma:.2f} (MW p = {pv:.1g})" for x, (ms, ma, pv) in rows.items()
+    )
+    return {"rows": rows, "text": text}
+
+
+def verdict_asym_comparable(v) -> str:
+    """ "Comparable impact of tolerance in the two systems" holds at a tolerance if the Mann–Whitney test does
+    not tell the two R distributions apart (p ≥ SIGNIFICANCE); all / some / none of ±0.5/1/2/5/10 %."""
+    return all_some_none(row[2] >= SIGNIFICANCE for row in v["rows"].values())
+
+
+# --------------------------------------------------------------------------- chapter 07: energy bookkeeping
+
+#: The paper's five model variants, ``(terms, coupling)``, with short names (Eq. 5 linear-only is Eq. 2 linear-only).
+VARIANTS = {
+    ("both", "symmetric"): "Eq. 2 both terms",
+    ("nonlinear", "asymmetric"): "Eq. 5 nonlinear only",
+    ("linear", "symmetric"): "Eq. 2 linear only",
+    ("nonlinear", "symmetric"): "Eq. 2 nonlinear only",
+    ("both", "asymmetric"): "Eq. 5 both terms",
+}
+#: The variants without a conserved energy, and the tolerances chapter 07 scans them at.
+NONCONSERVATIVE = (("linear", "symmetric"), ("nonlinear", "symmetric"), ("both", "asymmetric"))
+DIVERGENCE_LEVELS = (1.0, 2.0, 3.0, 5.0, 7.0, 10.0)
+#: A relative loop work (work of the forces round a closed loop / the loop's absolute work) at or below this
+#: is zero to rounding: the forces have a potential.
+LOOP_WORK_ZERO = 1e-9
+
+
+def stat_conservative(inputs):
+    """Which variants have forces with a potential: the relative loop work of each."""
+    work = {v: abs(w) for v, w in inputs["loop work"].items()}
+    ham = [v for v, w in work.items() if w <= LOOP_WORK_ZERO]
+    non = [v for v in work if v not in ham]
+    text = f"Hamiltonian: {', '.join(VARIANTS[v] for v in ham) or 'none'}"
+    if ham:
+        text += f" (loop work ≤ {max(work[v] for v in ham):.0e})"
+    text += f"; not: {', '.join(VARIANTS[v] for v in non) or 'none'}"
+    if non:
+        text += f" (loop work ≥ {min(work[v] for v in non):.0e})"
+    return {"hamiltonian": ham, "not_hamiltonian": non, "text": text}
+
+
+def verdict_conservative(v) -> str:
+    """A statement about every variant: "agrees" if each one's relative loop work is at most LOOP_WORK_ZERO
+    (its forces have a potential, so it conserves an energy); "disagrees" if any one's is larger."""
+    return "disagrees" if v["not_hamiltonian"] else "agrees"
+
+
+def stat_bounded(inputs):
+    """Diverged fraction (95 % CI) of each non-conservative variant at ±1…10 %."""
+    from ..energy import divergence_fraction
+
+    div = {
+        (v, x): divergence_fraction(inputs[f"{v[0]} {v[1]} {x:g}"]) for v in NONCONSERVATIVE for x in DIVERGENCE_LEVELS
+    }
+    clean = [x for x in DIVERGENCE_LEVELS if all(div[v, x][3] == 0 for v in NONCONSERVATIVE)]
+    top = DIVERGENCE_LEVELS[-1]
+    text = f"diverged before 1.5 T_R at ±{top:g} %: " + ", ".join(
+        f"{VARIANTS[v]} {div[v, top][0]:.0%} [{div[v, top][1]:.0%}, {div[v, top][2]:.0%}]" for v in NONCONSERVATIVE
+    )
+    text += f"; none up to ±{max(clean):g} %" if clean else "; some at every tolerance"
+    return {"diverged": div, "clean_levels": clean, "text": text}
+
+
+def verdict_bounded(v) -> str:
+    """ "The simulated arrays stay bounded" holds at a tolerance if no draw of any non-conservative variant
+    diverges there; all / some / none of ±1/2/3/5/7/10 %."""
+    div = v["diverged"]
+    return all_some_none(all(div[u, x][3] == 0 for u in NONCONSERVATIVE) for x in DIVERGENCE_LEVELS)
+
+
+def stat_growth_effect(inputs):
+    """At ±5 %: Spearman ρ between R and energy growth (:func:`fpulib.energy.growth_recurrence_correlation`)."""
+    from ..energy import growth_recurrence_correlation
+
+    rho = {v: growth_recurrence_correlation(inputs[f"{v[0]} {v[1]} 5"]) for v in NONCONSERVATIVE}
+    text = (
+        "Spearman ρ(R, energy growth) at ±5 %: "
+        + ", ".join(f"{VARIANTS[v]} {rho[v][0]:+.2f}" for v in NONCONSERVATIVE)
+        + " (positive: more growth, better return)"
+    )
+    return {"rho": rho, "text": text}
+
+
+def verdict_growth_effect(v) -> str:
+    """ "The loss of recurrence is an effect of the tolerance", not of the energy the variant pumps in: holds
+    for a variant if R does not fall significantly with the energy growth (not both ρ < 0 and
+    p < SIGNIFICANCE); all / some / none of the three non-conservative variants."""
+    return all_some_none(not (rho < 0 and p < SIGNIFICANCE) for rho, p, _ in v["rho"].values())
+
+
+# --------------------------------------------------------------------------- chapter 08: solver fidelity
+
+
+def stat_software(inputs):
+    """R of the ideal chain (N = 64) with RK45 (ode45's method) and LSODA at default tolerances, and the reference."""
+    runs = inputs["runs"]
+    r = {k: float(run.metrics.R) for k, run in runs.items()}
+    text = (
+        f"ideal chain, N = 64: at SciPy's defaults RK45 (ode45's method) gives R = {r['RK45']:.2f} and "
+        f"×{runs['RK45'].growth:.1f} energy, LSODA R = {r['LSODA']:.2f}; reference R = {r['reference']:.2f}. "
+        "Two solvers at default tolerances can disagree; the paper gives no tolerances"
+    )
+    return {"R": r, "text": text}
+
+
+def verdict_software(v) -> str:
+    """ "Two solvers ensure the results are not the product of the software": a solver at its default tolerance
+    reproduces the result if its R is within R_CLOSE of the reference's; "agrees" if both do, "partly" if one
+    does, "disagrees" if neither."""
+    r = v["R"]
+    return all_some_none(abs(r[k] - r["reference"]) <= R_CLOSE for k in ("RK45", "LSODA"))
+
+
+# --------------------------------------------------------------------------- chapter 09: the design chart
+
+#: A "reasonable amount of tolerance": ±1 %, the finest of the common component grades of chapter 02 (in %).
+REASONABLE_TOLERANCE = 1.0
+#: τ_90 is the largest tolerance at which 90 % of builds keep R ≥ 0.8 (chapter 09).
+DESIGN_LEVEL = 0.9
+
+
+def _tau(lv, n) -> tuple[float, float, float]:
+    s = int(np.flatnonzero(lv.sizes == n)[0])
+    return float(lv.tau[s]), float(lv.low[s]), float(lv.high[s])
+
+
+def _tau_text(t) -> str:
+    return f"{t[0]:.2g} % [{t[1]:.2g}, {t[2]:.2g}]"
+
+
+def stat_small_arrays(inputs):
+    """τ_90 of Eq. 2 at N = 8 and 16 with its 90 % bootstrap interval."""
+    lv = inputs["design"]["levels"]["symmetric"]
+    tau = {n: _tau(lv, n) for n in (8, 16)}
+    text = f"τ_90 (Eq. 2) = {_tau_text(tau[8])} at N = 8 and {_tau_text(tau[16])} at N = 16 (90 % bootstrap)"
+    return {"tau": tau, "text": text}
+
+
+def verdict_small_arrays(v) -> str:
+    """ "Small arrays retain recurrence for some reasonable amount of tolerance": at the smallest size τ_90 is
+    compared with REASONABLE_TOLERANCE (%).  "agrees" if its whole bootstrap interval lies at or above it;
+    "partly" if only the estimate does; "disagrees" otherwise."""
+    tau, low, _ = next(iter(v["tau"].values()))
+    if low >= REASONABLE_TOLERANCE:
+        return "agrees"
+    return "partly" if tau >= REASONABLE_TOLERANCE else "disagrees"
+
+
+def stat_large_arrays(inputs):
+    """Eq. 2, N = 128: τ_90 and the recurrence fractions at the two smallest tolerances of the grid."""
+    d = inputs["design"]
+    grid, lv = d["grids"]["symmetric"], d["levels"]["symmetric"]
+    k, n = grid.counts(RECURRENCE_THRESHOLD)
+    rec = {}
+    for x in (0.1, 0.25):
+        s, j = grid.index(128, x)
+        rec[x] = float(k[s, j] / n[s, j])
+    tau = _tau(lv, 128)
+    from ..design import DRAWS_128
+
+    text = (
+        f"τ_90 (Eq. 2) = {_tau_text(tau)} at N = 128 ({DRAWS_128} draws per cell); recurrence at ±0.1 % in "
+        f"{rec[0.1]:.0%}, at ±0.25 % in {rec[0.25]:.0%}: it takes small tolerances, but some chance remains"
+        if rec[0.1] > LITTLE
+        else f"τ_90 (Eq. 2) = {_tau_text(tau)} at N = 128; recurrence at ±0.1 % in {rec[0.1]:.0%}"
+    )
+    return {"tau": tau, "recurrence": rec, "text": text}
+
+
+def verdict_large_arrays(v) -> str:
+    """ "In large arrays even very small tolerances will surely eliminate any chance of recurrence" (N = 128):
+    "agrees" if at most LITTLE of the draws recur at the smallest tolerance, ±0.1 %; "partly" if more do
+    but τ_90 is below REASONABLE_TOLERANCE (recurrence needs components finer than common ones);
+    "disagrees" otherwise."""
+    if v["recurrence"][0.1] <= LITTLE:
+        return "agrees"
+    return "partly" if v["tau"][0] < REASONABLE_TOLERANCE else "disagrees"
+
+
+def stat_scaling(inputs):
+    """The exponent q of τ_90 ∝ N^-q with its bootstrap interval, Eq. 2 and Eq. 5."""
+    law = inputs["design"]["laws"]
+    text = (
+        f"τ_90 ∝ N^-q with q = {law['symmetric']['q']:.2f} [{law['symmetric']['q_low']:.2f}, "
+        f"{law['symmetric']['q_high']:.2f}] (Eq. 2), {law['asymmetric']['q']:.2f} "
+        f"[{law['asymmetric']['q_low']:.2f}, {law['asymmetric']['q_high']:.2f}] (Eq. 5)"
+    )
+    return {"q": {c: (law[c]["q"], law[c]["q_low"], law[c]["q_high"]) for c in law}, "text": text}
+
+
+def verdict_scaling(v) -> str:
+    """ "Recurrence stops at even smaller tolerances as the size increases" holds for a coupling if the whole
+    bootstrap interval of q in τ_90 ∝ N^-q lies above 0; all / some / none of Eq. 2 and Eq. 5."""
+    return all_some_none(low > 0 for _, low, _ in v["q"].values())
+
+
+def stat_asym_tau(inputs):
+    """τ_90 of Eq. 5 and Eq. 2 per size, and the bootstrap share of replicates in which Eq. 5's is smaller."""
+    lv = inputs["design"]["levels"]
+    sym, asym = lv["symmetric"], lv["asymmetric"]
+    share = np.nanmean(asym.boot_tau / sym.boot_tau < 1, axis=0)
+    rows = {int(n): (_tau(asym, n), _tau(sym, n), float(share[s])) for s, n in enumerate(sym.sizes)}
+    text = "τ_90 Eq. 5 / Eq. 2 by N: " + ", ".join(
+        f"N = {n}: {_tau_text(a)} vs {_tau_text(b)}" for n, (a, b, _) in rows.items()
+    )
+    return {"rows": rows, "text": text}
+
+
+def verdict_asym_tau(v) -> str:
+    """ "The asymmetric system breaks down for a smaller tolerance" by τ_90: "agrees" if at every size Eq. 5's
+    τ_90 is smaller in at least 1 − SIGNIFICANCE of the bootstrap replicates; "partly" if its estimate is
+    smaller at some size; "disagrees" if at none."""
+    rows = v["rows"].values()
+    if all(share >= 1 - SIGNIFICANCE for _, _, share in rows):
+        return "agrees"
+    return "partly" if any(a[0] < b[0] for a, b, _ in rows) else "disagrees"
+
+
+def stat_other_starts(inputs):
+    """N = 32, ±5 %: the recurrence fraction from modes 1, 2 and 3 (:func:`fpulib.design.recurrence_summary`)."""
+    from ..design import recurrence_summary
+
+    rec = {m: recurrence_summary(inputs[f"mode {m}"]) for m in (1, 2, 3)}
+    p = {m: compare_ensembles(inputs[f"mode {m}"], inputs["mode 1"], paired=False).fisher for m in (2, 3)}
+    text = (
+        f"N = 32, ±5 %: recurrence {rec[1][0]:.0%} (mode 1), {rec[2][0]:.0%} (mode 2), {rec[3][0]:.0%} (mode 3); "
+        "other starts are affected less here (one size, two tolerances)"
+        if all(rec[m][0] > rec[1][0] for m in (2, 3))
+        else f"N = 32, ±5 %: recurrence {rec[1][0]:.0%} (mode 1), {rec[2][0]:.0%} (mode 2), {rec[3][0]:.0%} (mode 3)"
+    )
+    return {"recurrence": {m: r[0] for m, r in rec.items()}, "fisher": p, "text": text}
+
+
+def verdict_other_starts(v) -> str:
+    """ "Other scenarios will not be affected only minimally": "disagrees" if every other start (mode 2, 3)
+    recurs significantly more often than mode 1 (Fisher p < SIGNIFICANCE); "agrees" if none recurs more
+    often; "partly" otherwise."""
+    rec, p = v["recurrence"], v["fisher"]
+    if all(rec[m] > rec[1] and p[m] < SIGNIFICANCE for m in (2, 3)):
+        return "disagrees"
+    return "agrees" if all(rec[m] <= rec[1] for m in (2, 3)) else "partly"
+
+
+# --------------------------------------------------------------------------- the ledger
+
+
+# --------------------------------------------------------------------------- presentation

@@ -1,0 +1,288 @@
+"""Figures, tables and the live widget of the design chart (chapter 09); the numbers are :mod:`fpulib.design`'s."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validate import check_real
+from ..design import (
+    SCAN_ALPHAS,
+    SCAN_MODES,
+    SCAN_N,
+    SCAN_PERCENTS,
+    THRESHOLD_RANGE,
+    DesignGrid,
+    LevelResult,
+    recurrence_probability,
+    sensitivity_settings,
+)
+from ..recurrence import RECURRENCE_THRESHOLD
+from ..stats import binomial_interval, logistic
+
+__all__ = [
+    "plot_fraction_curves",
+    "plot_heatmap",
+    "plot_levels",
+    "plot_r_bands",
+    "plot_scan",
+    "probability_table",
+    "probability_widget",
+]
+
+
+def probability_table(grid: DesignGrid, threshold: float = RECURRENCE_THRESHOLD, *, confidence: float = 0.9) -> str:
+    """Markdown table of P(recurrence) at every computed grid cell: ``k/draws`` as a percentage with a
+    Clopper–Pearson interval at ``confidence``; "—" for cells not computed."""
+    threshold = check_real("threshold", threshold, minimum=THRESHOLD_RANGE[0], maximum=THRESHOLD_RANGE[1])
+    k, n = grid.counts(threshold)
+    head = "| N | " + " | ".join(f"±{p:g} %" for p in grid.percents) + " |"
+    lines = [head, "|---" * (grid.percents.size + 1) + "|"]
+    for s, size in enumerate(grid.sizes):
+        cells = []
+        for j in range(grid.percents.size):
+            if n[s, j] == 0:
+                cells.append("—")
+                continue
+            lo, hi = binomial_interval(int(k[s, j]), int(n[s, j]), confidence)
+            cells.append(f"{k[s, j] / n[s, j]:.0%} [{lo:.0%}, {hi:.0%}]")
+        lines.append(f"| {size} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def probability_widget(grids: dict, *, confidence: float = 0.9):
+    """ipywidgets panel (live kernel): N, tolerance, R threshold and coupling in; P(recurrence) with an interval out.
+
+    ``grids`` maps a coupling to its :class:`DesignGrid`.  Uses :func:`recurrence_probability`.
+    """
+    import ipywidgets as w
+    from IPython.display import Markdown, display
+
+    if not grids or not all(isinstance(g, DesignGrid) for g in grids.values()):
+        raise ValueError("grids must map a coupling to a DesignGrid")
+    first = next(iter(grids.values()))
+    n_box = w.BoundedIntText(value=48, min=int(first.sizes.min()), max=int(first.sizes.max()), description="N")
+    tol = w.BoundedFloatText(
+        value=0.7,
+        min=float(first.percents.min()),
+        max=float(first.percents.max()),
+        step=0.05,
+        description="tolerance %",
+    )
+    thr = w.FloatSlider(value=0.8, min=THRESHOLD_RANGE[0], max=THRESHOLD_RANGE[1], step=0.05, description="R ≥")
+    cpl = w.Dropdown(options=list(grids), description="coupling")
+    out = w.Output()
+
+    def update(_=None):
+        with out:
+            out.clear_output()
+            try:
+                res = recurrence_probability(grids[cpl.value], n_box.value, tol.value, thr.value, confidence=confidence)
+            except ValueError as exc:
+                display(Markdown(f"**{exc}**"))
+                return
+            p, lo, hi = res["fit"]
+            text = (
+                f"P(R ≥ {thr.value:.2f}) at N = {n_box.value}, ±{tol.value:g} %, {cpl.value}: "
+                f"**{p:.0%}** [{lo:.0%}, {hi:.0%}] ({confidence:.0%} bootstrap interval of the fitted curve)"
+            )
+            if res["count"] is not None:
+                k, d, clo, chi = res["count"]
+                text += f"; direct count at this grid cell: {k}/{d} = {k / d:.0%} [{clo:.0%}, {chi:.0%}]"
+            display(Markdown(text))
+
+    for c in (n_box, tol, thr, cpl):
+        c.observe(update, names="value")
+    update()
+    return w.VBox([w.HBox([n_box, tol]), w.HBox([thr, cpl]), out])
+
+
+def _edges(values):
+    """Cell edges on a log axis: geometric midpoints, the outer edges mirrored."""
+    v = np.log(np.asarray(values, dtype=float))
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.exp(np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]]))
+
+
+def plot_heatmap(ax, grid: DesignGrid, values, *, title: str, label: str, fmt: str = "{:.2f}", vmin=0.0, vmax=1.0):
+    """A tolerance × N heat map of ``values`` (``(S, P)``, NaN: not computed, hatched), log axes, cells annotated."""
+    import matplotlib.pyplot as plt
+
+    values = np.asarray(values, dtype=float)
+    xe, ye = _edges(grid.percents), _edges(grid.sizes)
+    ax.set_facecolor("0.92")
+    mesh = ax.pcolormesh(xe, ye, np.ma.masked_invalid(values), cmap="cividis", vmin=vmin, vmax=vmax, shading="flat")
+    for s, n in enumerate(grid.sizes):
+        for j, p in enumerate(grid.percents):
+            v = values[s, j]
+            if np.isfinite(v):
+                colour = "black" if (v - vmin) / (vmax - vmin) > 0.55 else "white"
+                ax.text(p, n, fmt.format(v), ha="center", va="center", fontsize=7, color=colour)
+            else:
+                ax.add_patch(
+                    plt.Rectangle(
+                        (xe[j], ye[s]),
+                        xe[j + 1] - xe[j],
+                        ye[s + 1] - ye[s],
+                        fill=False,
+                        hatch="///",
+                        edgecolor="0.6",
+                        lw=0,
+                    )
+                )
+    ax.set_xscale("log")
+    ax.set_yscale("log", base=2)
+    # 7.5 pt (the cell annotations: 7 pt): "0.25" then fits under a cell spanning a factor 2 in τ at half a page
+    ax.set_xticks(grid.percents, [f"{p:g}" for p in grid.percents], fontsize=7.5)
+    ax.set_yticks(grid.sizes, [str(n) for n in grid.sizes])
+    ax.minorticks_off()
+    ax.grid(False)
+    ax.set_xlabel("tolerance ± %")
+    ax.set_ylabel("array size $N$")
+    ax.set_title(title)
+    plt.colorbar(mesh, ax=ax, label=label, fraction=0.05, pad=0.02)
+    return mesh
+
+
+def plot_fraction_curves(ax, grid: DesignGrid, levels: LevelResult, *, title: str):
+    """Recurrence fraction per cell (95 % Clopper–Pearson bars) and each size's fitted logistic curve."""
+    from .plot import size_colours  # matplotlib only when plotting
+
+    k, n = grid.counts(levels.threshold)
+    tau = np.geomspace(grid.percents[0] / 1.5, grid.percents[-1] * 1.2, 200)
+    for s, (size, colour) in enumerate(zip(grid.sizes, size_colours(grid.sizes), strict=True)):
+        have = n[s] > 0
+        f = k[s, have] / n[s, have]
+        ci = np.array([binomial_interval(int(a), int(b)) for a, b in zip(k[s, have], n[s, have], strict=True)])
+        x = grid.percents[have] * (1 + 0.04 * (s - 2))
+        ax.errorbar(
+            x,
+            f,
+            yerr=[f - ci[:, 0], ci[:, 1] - f],
+            fmt="o",
+            ms=3.5,
+            color=colour,
+            capsize=2,
+            lw=0.8,
+            label=f"N = {size}",
+        )
+        ax.plot(tau, logistic(np.log(tau), levels.a[s], levels.b[s]), color=colour, lw=1)
+    ax.axhline(levels.level, color="0.4", ls=":", lw=1)
+    ax.set_xscale("log")
+    ax.set_xticks(grid.percents, [f"{p:g}" for p in grid.percents])
+    ax.minorticks_off()
+    ax.set_ylim(-0.03, 1.03)
+    ax.set_xlabel("tolerance ± %")
+    ax.set_ylabel(f"fraction with $R \\geq {levels.threshold:g}$")
+    ax.set_title(title)
+
+
+def plot_r_bands(ax, grid: DesignGrid, quantiles, *, title: str):
+    """Median R (points) and its 10–90 % band against tolerance, one colour per size; ``quantiles`` from
+    :meth:`DesignGrid.r_quantiles` with ``(0.1, 0.5, 0.9)``."""
+    from .plot import size_colours  # matplotlib only when plotting
+
+    q10, q50, q90 = quantiles
+    for s, (n, colour) in enumerate(zip(grid.sizes, size_colours(grid.sizes), strict=True)):
+        have = grid.draws[s] > 0
+        p = grid.percents[have]
+        ax.fill_between(p, q10[s, have], q90[s, have], color=colour, alpha=0.18, lw=0)
+        ax.plot(p, q50[s, have], "o-", ms=3, color=colour, label=f"N = {n}")
+    ax.axhline(RECURRENCE_THRESHOLD, color="0.4", ls=":", lw=1)
+    ax.set_xscale("log")
+    ax.set_xticks(grid.percents, [f"{p:g}" for p in grid.percents])
+    ax.minorticks_off()
+    ax.set_xlabel("tolerance ± %")
+    ax.set_title(title)
+
+
+def plot_levels(ax, levels: dict, laws: dict, *, names: dict, colours: dict):
+    """τ_q(N) with bootstrap intervals (points), model-free crossings (crosses) and fitted laws (dashed), log–log."""
+    first = next(iter(levels.values()))
+    n_line = np.geomspace(first.sizes.min() * 0.9, first.sizes.max() * 1.1, 50)
+    for i, (c, lv) in enumerate(levels.items()):
+        law, colour = laws[c], colours[c]
+        x = lv.sizes * (1 + 0.04 * (2 * i - 1))
+        ax.errorbar(
+            x,
+            lv.tau,
+            yerr=[lv.tau - lv.low, lv.high - lv.tau],
+            fmt="o",
+            color=colour,
+            capsize=3,
+            ms=5,
+            label=f"{names[c]}: logistic fit, {lv.confidence:.0%} bootstrap interval",
+        )
+        ax.plot(x, lv.crossing, "x", color=colour, ms=6, label=f"{names[c]}: model-free crossing")
+        ax.plot(
+            n_line,
+            law["c"] * n_line ** -law["q"],
+            color=colour,
+            lw=1,
+            ls="--",
+            label=f"{law['c']:.0f} $N^{{-{law['q']:.2f}}}$ (N = {law['sizes'].min()}–{law['sizes'].max()})",
+        )
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.set_xticks(first.sizes, [str(n) for n in first.sizes])
+    ax.minorticks_off()
+    ax.set_xlabel("array size $N$")
+    ax.set_ylabel(f"$\\tau_{{{first.level * 100:.0f}}}$ (± %)")
+    ax.set_title(f"Largest tolerance with recurrence in {first.level:.0%} of the draws")
+    ax.legend(frameon=False, fontsize=7, loc="lower left")
+
+
+def plot_scan(axes, summary: dict, scan=None):
+    """The sensitivity scan: recurrence fraction against αA for the α and amplitude families (left) and
+    against the initial mode (right), open markers at the larger tolerance.  ``summary`` maps
+    ``(family, label)`` to :func:`recurrence_summary` output; ``scan`` is :func:`sensitivity_settings`."""
+    scan = sensitivity_settings() if scan is None else scan
+    hi_p = max(SCAN_PERCENTS)
+    markers = dict(zip(SCAN_PERCENTS, ("o", "s"), strict=True))
+    for p in SCAN_PERCENTS:
+        hollow = p == hi_p
+        for family, colour, shift in (("alpha", "#0072B2", 0.97), ("amplitude", "#E69F00", 1.03)):
+            rows = [(s, summary[family, lab]) for fam, lab, s in scan if fam == family and s.percent == p]
+            x = np.array([s.alpha * s.amplitude for s, _ in rows]) * shift
+            f, lo, hi, _ = np.array([v for _, v in rows]).T
+            axes[0].errorbar(
+                x,
+                f,
+                yerr=[f - lo, hi - f],
+                fmt=markers[p] + "-",
+                color=colour,
+                ms=4,
+                capsize=2,
+                lw=1,
+                mfc="white" if hollow else colour,
+                label=f"{family} varied, ±{p:g} %",
+            )
+        rows = [
+            (s, summary["mode", lab])
+            for fam, lab, s in scan
+            if fam == "mode" and s.percent == p and ("mode", lab) in summary
+        ]
+        m = np.array([s.mode for s, _ in rows])
+        f, lo, hi, _ = np.array([v for _, v in rows]).T
+        axes[1].errorbar(
+            m + (0.08 if p == hi_p else -0.08),
+            f,
+            yerr=[f - lo, hi - f],
+            fmt=markers[p],
+            color="#009E73",
+            mfc="white" if hollow else "#009E73",
+            ms=5,
+            capsize=2,
+            label=f"±{p:g} %",
+        )
+    axes[0].set_xscale("log", base=2)
+    axes[0].set_xticks(SCAN_ALPHAS, [f"{a:g}" for a in SCAN_ALPHAS])
+    axes[0].minorticks_off()
+    axes[0].set_xlabel("nonlinearity $\\alpha A$ (α × amplitude)")
+    axes[0].set_ylabel(f"fraction with $R \\geq {RECURRENCE_THRESHOLD:g}$")
+    axes[0].set_title(f"N = {SCAN_N}, mode 1: α and amplitude")
+    axes[0].legend(frameon=False, fontsize=7.5)
+    axes[1].set_xticks(SCAN_MODES)
+    axes[1].set_xlabel("initially excited mode $k$")
+    axes[1].set_title(f"N = {SCAN_N}, α = 0.25, A = 1: initial mode")
+    axes[1].legend(frameon=False)
+    axes[0].set_ylim(-0.03, 1.03)
