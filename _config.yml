@@ -48,7 +48,7 @@ sphinx:
     html_extra_path: ["_vendor"]
     mathjax_path: "../mathjax/tex-chtml.js"
     # No CDN widget manager: live ipywidgets need a kernel (Binder/Colab/local); the static
-    # sliders of fpulib.static_slider work without one.
+    # sliders of fpulib.viz.static_slider work without one.
     nb_ipywidgets_js: {}
     nb_execution_raise_on_error: true
     # Markdown printed by cells (the verdict tables) is MyST, so tables and $math$ render.

@@ -40,7 +40,7 @@ from fpulib.forces import acceleration_into
 from fpulib.integrators.splitting import DEFAULT_DT, DEFAULT_SCHEME, SCHEMES, _integrate_kernel, interval_program
 from fpulib.modes import mode_frequencies, mode_matrix
 from fpulib.recurrence import WINDOW, recurrence_time, smoothed_fraction
-from fpulib.widgets import run_draw
+from fpulib.viz.widgets import run_draw
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -619,7 +619,9 @@ def kernel_speed(cfg: Config) -> tuple[str, dict]:
     label = "fpulib numba kernel (`_integrate_kernel`, fused loop)"
     rows = [[*kernel_row(label, f"numba {numba.__version__}", t_nb, e1_nb, inp, pairs, t_nb), "—"]]
     for (loop, build), (t_c, _, _, _, e1_c) in best.items():
-        row = kernel_row(f"plain C, {C_LOOPS[loop]}, {build}", "gcc " + " ".join(C_FLAGS[build]), t_c, e1_c, inp, pairs, t_nb)
+        row = kernel_row(
+            f"plain C, {C_LOOPS[loop]}, {build}", "gcc " + " ".join(C_FLAGS[build]), t_c, e1_c, inp, pairs, t_nb
+        )
         rows.append([*row, f"{abs(e1_c - e1_nb) / abs(e1_nb):.1e}"])
     if not best:
         rows.append(["plain C", "gcc not found", *["—"] * 6])
@@ -780,7 +782,7 @@ def slider_speed(cfg: Config) -> tuple[str, dict]:
     seconds, _, (run, metrics, inner) = timed(lambda: run_draw(setting, 0), cfg.draw_repeats, math.inf)
     text = "\n".join(
         [
-            f"## (d) Slider-sized run: `fpulib.widgets.run_draw(Setting(n={N}, percent=1.0), 0)`",
+            f"## (d) Slider-sized run: `fpulib.viz.widgets.run_draw(Setting(n={N}, percent=1.0), 0)`",
             "",
             f"N = {N}, 1.5 T_R, {run.energies.shape[1]} modes, {len(run.t)} samples: **{fmt_s(seconds)}** per call "
             f"(best of {cfg.draw_repeats}, whole call including the recurrence metrics; the simulation alone: "
@@ -808,7 +810,13 @@ def summary(res: dict, quick: bool) -> str:
             f"{wp:.0f}×",
             lambda x: x >= 100,
         ),
-        row("numba kernel ÷ fastest plain C of the same scheme and rounding (b)", "≤ 1.0×", nc, f"{nc:.2f}×", lambda x: x <= 1.0),
+        row(
+            "numba kernel ÷ fastest plain C of the same scheme and rounding (b)",
+            "≤ 1.0×",
+            nc,
+            f"{nc:.2f}×",
+            lambda x: x <= 1.0,
+        ),
         row("C and numba agree on E_1, relative (b)", "≤ 1e-10", agree, f"{agree:.1e}", lambda x: x <= 1e-10),
         row(
             "ensemble of 100 draws, N = 64, 1.5 T_R, workers=2 (c)",

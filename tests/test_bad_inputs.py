@@ -28,8 +28,9 @@ import fpulib.ensemble as ENS_MOD
 import fpulib.fidelity as FI
 import fpulib.modes as M
 import fpulib.recurrence as R
-import fpulib.static_slider as SS
-import fpulib.widgets as W
+import fpulib.stats as ST
+import fpulib.viz.static_slider as SS
+import fpulib.viz.widgets as W
 from fpulib.ensemble import EnsembleResult, Setting, ensemble
 from fpulib.models import MAX_N, FPUTChain
 
@@ -314,12 +315,12 @@ CASES = [
     case("rt-amplitude-str", R.recurrence_time, N, amplitude="1", exc=TE, match="amplitude must be a real"),
     case("hr-alpha-0", R.homogeneous_return, N, 0.0, match="alpha must be non-zero"),
     case("hr-n-1", R.homogeneous_return, 1, match="n must be >= 2"),
-    case("bi-k-negative", R.binomial_interval, -1, 10, match="k must be >= 0"),
-    case("bi-k-above-n", R.binomial_interval, 11, 10, match="k must be <= n"),
-    case("bi-n-0", R.binomial_interval, 0, 0, match="n must be >= 1"),
-    case("bi-k-float", R.binomial_interval, 1.5, 10, exc=TE, match="k must be an integer"),
-    case("bi-confidence-1", R.binomial_interval, 1, 10, 1.0, match="confidence must be < 1"),
-    case("bi-confidence-nan", R.binomial_interval, 1, 10, float("nan"), match="confidence must be finite"),
+    case("bi-k-negative", ST.binomial_interval, -1, 10, match="k must be >= 0"),
+    case("bi-k-above-n", ST.binomial_interval, 11, 10, match="k must be <= n"),
+    case("bi-n-0", ST.binomial_interval, 0, 0, match="n must be >= 1"),
+    case("bi-k-float", ST.binomial_interval, 1.5, 10, exc=TE, match="k must be an integer"),
+    case("bi-confidence-1", ST.binomial_interval, 1, 10, 1.0, match="confidence must be < 1"),
+    case("bi-confidence-nan", ST.binomial_interval, 1, 10, float("nan"), match="confidence must be finite"),
     case("cf-empty", R.class_fractions, [], match="labels must contain at least one draw"),
     case("cf-string", R.class_fractions, "recurrence", exc=TE, match="labels must be an iterable"),
     case("cf-none", R.class_fractions, None, exc=TE, match="labels must be an iterable"),
@@ -515,13 +516,13 @@ CASES = [
     case("dg-alpha", D.grid_plan, "symmetric", alpha=float("nan"), match="alpha must be finite"),
     case("bg-coupling", D.build_grid, "foo", {}, match="coupling must be one of"),
     case("bg-empty", D.build_grid, "symmetric", {}, match="ensembles must hold at least one"),
-    case("fl-iterations", D.fit_logistic, [1.0, 2.0], [1, 2], [2, 2], iterations=0, match="iterations must be >= 1"),
-    case("fl-k-shape", D.fit_logistic, [1.0, 2.0], [1], [2], match="k must have last axis"),
-    case("lt-level", D.level_tolerance, 0.0, -1.0, 0.0, match="level must be > 0"),
-    case("ct-level", D.crossing_tolerance, [1.0, 2.0], [1, 0], [2, 2], 1.5, match="level must be < 1"),
+    case("fl-iterations", ST.fit_logistic, [1.0, 2.0], [1, 2], [2, 2], iterations=0, match="iterations must be >= 1"),
+    case("fl-k-shape", ST.fit_logistic, [1.0, 2.0], [1], [2], match="k must have last axis"),
+    case("lt-level", ST.level_tolerance, 0.0, -1.0, 0.0, match="level must be > 0"),
+    case("ct-level", ST.crossing_tolerance, [1.0, 2.0], [1, 0], [2, 2], 1.5, match="level must be < 1"),
     case("ic-n", D.ideal_check, 1, match="n must be >= 2"),
     case("ic-mode", D.ideal_check, N, mode=0, match="mode must be >= 1"),
-    case("fpl-lengths", D.fit_power_law, [1, 2], [1.0], match="n and tau must be 1-D arrays of one length"),
+    case("fpl-lengths", ST.fit_power_law, [1, 2], [1.0], match="n and tau must be 1-D arrays of one length"),
 ]
 
 
@@ -634,7 +635,6 @@ def tripwire(monkeypatch):
     monkeypatch.setattr(SIM, "_integrate", trip)
     monkeypatch.setattr(SIM, "simulate", trip)
     monkeypatch.setattr(ENS_MOD, "simulate_mode_energies", trip)
-    monkeypatch.setattr(W, "simulate_mode_energies", trip)
     monkeypatch.setattr(FI, "simulate", trip)
     monkeypatch.setattr(R, "simulate", trip)
 

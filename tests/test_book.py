@@ -1,9 +1,9 @@
-"""fpulib.book: the helpers the chapters share."""
+"""fpulib.viz.book: the helpers the chapters share."""
 
 import numpy as np
 import pytest
 
-from fpulib import book
+from fpulib.viz import book
 
 
 def test_glue_hands_python_numbers_to_myst_nb(monkeypatch):

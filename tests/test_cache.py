@@ -146,12 +146,13 @@ def test_the_fingerprint_follows_every_engine_module_and_ignores_presentation(tm
     base = cache._fingerprint(root)
     assert cache._fingerprint(root) == base  # deterministic
     files = cache.engine_files(root)
-    assert files == sorted(files) and {"design.py", "claims.py", "integrators/splitting.py"} <= set(files)
-    assert not {"plot.py", "widgets.py", "static_slider.py", "book.py"} & set(files)
+    engine = {"design.py", "stats.py", "paper.py", "claims/ledger.py", "claims/rules.py", "integrators/splitting.py"}
+    assert files == sorted(files) and engine <= set(files)
+    assert not [f for f in files if f.startswith("viz/")]
+    assert {"plot.py", "widgets.py", "static_slider.py", "book.py"} <= {p.name for p in (root / "viz").glob("*.py")}
 
-    (root / "plot.py").write_text("# a figure tweak\n", encoding="utf-8")  # presentation: same key
-    (root / "viz").mkdir()
-    (root / "viz" / "figures.py").write_text("X = 1\n", encoding="utf-8")  # a presentation subpackage, whole
+    (root / "viz" / "plot.py").write_text("# a figure tweak\n", encoding="utf-8")  # presentation: same key
+    (root / "viz" / "figures.py").write_text("X = 1\n", encoding="utf-8")  # a new presentation module
     assert cache._fingerprint(root) == base
 
     (root / "new_engine.py").write_text("X = 1\n", encoding="utf-8")  # a new engine module: new key

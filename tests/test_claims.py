@@ -11,6 +11,7 @@ from scipy.stats import beta, fisher_exact, mannwhitneyu
 from fpulib import claims as C
 from fpulib.ensemble import Setting, ensemble
 from fpulib.recurrence import class_fractions, classify, homogeneous_return
+from fpulib.viz import claims as VC
 
 PAPER = Path("/work/shared/paper/nelson-porter-choubey-fput-tolerances.md")
 D = 100
@@ -263,7 +264,7 @@ def test_ledger_on_injected_ensembles(base):
 
 def test_claims_table_and_rules(base):
     ev = [evaluate("C3", {"5": synth(base, {}), "10": synth(base, {})})]
-    table = C.claims_table(ev)
+    table = VC.claims_table(ev)
     assert table.count("\n") == 2 and "C3" in table and "**agrees**" in table
     for c in C.CLAIMS:
         assert c.rule and "MAJORITY" not in c.rule and len(c.settings) + len(c.evidence) >= 1

@@ -10,19 +10,15 @@ from fpulib.design import (
     DesignGrid,
     bootstrap_counts,
     build_grid,
-    crossing_tolerance,
     fit_coverage,
-    fit_logistic,
-    fit_power_law,
     grid_plan,
-    level_tolerance,
-    probability_table,
     recurrence_probability,
     scaling_law,
     tolerance_levels,
 )
 from fpulib.ensemble import Setting, ensemble
-from fpulib.recurrence import binomial_interval
+from fpulib.stats import binomial_interval, crossing_tolerance, fit_logistic, fit_power_law, level_tolerance
+from fpulib.viz.design import probability_table
 
 PERCENTS = np.array([0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0])
 

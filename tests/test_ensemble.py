@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import fpulib as F
-from fpulib.ensemble import Setting, draw_seed, ensemble
+from fpulib.ensemble import Setting, draw_seed, ensemble, simulate_draw
 from fpulib.modes import fundamental_period
 
 
@@ -256,3 +256,21 @@ def test_a_failing_draw_stops_the_ensemble_and_raises(small, monkeypatch):
     with pytest.raises(RuntimeError, match="injected"):
         ensemble(small, draws=40, seed=0, workers=2, progress=False)
     assert len(calls) < 10, "the other draws kept starting after one failed"
+
+
+def test_simulate_draw_is_bit_for_bit_draw_d_of_the_ensemble():
+    """The one per-draw runner: the sliders' draw d is the ensemble's draw d, every sample equal."""
+    s = Setting(n=8, percent=5.0, terms="linear")
+    ens = ensemble(s, draws=3, seed=2, keep_modes=2, workers=1, progress=False)
+    for d in range(3):
+        run, metrics = simulate_draw(s, d, seed=2, draws=3, modes=2)
+        np.testing.assert_array_equal(run.t, ens.t)
+        np.testing.assert_array_equal(run.energies[:, :2], ens.energies[d])
+        np.testing.assert_array_equal(run.total, ens.total[d])
+        assert metrics.label == ens.labels[d]
+        assert np.array_equal(metrics.R, ens.R[d], equal_nan=True)
+        assert np.array_equal(metrics.depth, ens.depth[d], equal_nan=True)
+    with pytest.raises(ValueError, match=r"span must be > 1\.25"):
+        simulate_draw(s, 0, span=1.25)
+    with pytest.raises(ValueError, match="draw must be <= 2"):
+        simulate_draw(s, 3, draws=3)

@@ -22,10 +22,13 @@ import pytest
 
 from fpulib import claims as C
 from fpulib import design as D
-from fpulib import plot as P
-from fpulib.book import panel_figure
 from fpulib.ensemble import EnsembleResult, Setting
-from fpulib.plot import (
+from fpulib.recurrence import CLASSES, WINDOW
+from fpulib.viz import claims as VC
+from fpulib.viz import design as VD
+from fpulib.viz import plot as P
+from fpulib.viz.book import panel_figure
+from fpulib.viz.plot import (
     plot_class_fractions,
     plot_draw,
     plot_mode_energies,
@@ -33,7 +36,6 @@ from fpulib.plot import (
     plot_R_histogram,
     use_book_style,
 )
-from fpulib.recurrence import CLASSES, WINDOW
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -374,8 +376,8 @@ def test_plot_heatmap(design_data):
         q = grids[c].r_quantiles((0.5,))[0]
         k, n = grids[c].counts(0.8)
         rec = np.where(n > 0, k / np.maximum(n, 1), np.nan)
-        D.plot_heatmap(axes[0, col], grids[c], q, title=f"median $R$, {NAMES[c]}", label="median $R$")
-        D.plot_heatmap(
+        VD.plot_heatmap(axes[0, col], grids[c], q, title=f"median $R$, {NAMES[c]}", label="median $R$")
+        VD.plot_heatmap(
             axes[1, col],
             grids[c],
             100 * rec,
@@ -391,11 +393,11 @@ def test_plot_fraction_curves_and_r_bands(design_data):
     grids, levels, _ = design_data
     fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.3), sharey=True, layout="constrained")
     for ax, c in zip(axes, D.COUPLINGS, strict=True):
-        D.plot_fraction_curves(ax, grids[c], levels[c], title=f"recurrence fraction and fit, {NAMES[c]}")
+        VD.plot_fraction_curves(ax, grids[c], levels[c], title=f"recurrence fraction and fit, {NAMES[c]}")
     assert_readable(fig)
     fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.2), sharey=True, layout="constrained")
     for ax, c in zip(axes, D.COUPLINGS, strict=True):
-        D.plot_r_bands(ax, grids[c], grids[c].r_quantiles((0.1, 0.5, 0.9)), title=NAMES[c])
+        VD.plot_r_bands(ax, grids[c], grids[c].r_quantiles((0.1, 0.5, 0.9)), title=NAMES[c])
     fig.suptitle("$R$ against tolerance")
     assert_readable(fig)
 
@@ -403,7 +405,7 @@ def test_plot_fraction_curves_and_r_bands(design_data):
 def test_plot_levels(design_data):
     _, levels, laws = design_data
     fig, ax = plt.subplots(figsize=(5.6, 3.6), layout="constrained")
-    D.plot_levels(ax, levels, laws, names=NAMES, colours={"symmetric": "#0072B2", "asymmetric": "#D55E00"})
+    VD.plot_levels(ax, levels, laws, names=NAMES, colours={"symmetric": "#0072B2", "asymmetric": "#D55E00"})
     assert_readable(fig)
 
 
@@ -415,7 +417,7 @@ def test_plot_scan():
         f = rng.uniform(0.1, 0.9)
         summary[family, label] = (f, f - 0.08, f + 0.08, f)
     fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.1), layout="constrained", sharey=True)
-    D.plot_scan(axes, summary, scan)
+    VD.plot_scan(axes, summary, scan)
     assert_readable(fig)
 
 
@@ -439,12 +441,12 @@ def test_plot_claim_R_and_claims_figure():
         return cache[setting]
 
     ledger = C.Ledger(loader=loader)
-    fig, _ = C.claims_figure(ledger)
+    fig, _ = VC.claims_figure(ledger)
     assert_readable(fig)
     claim = max(ledger.claims, key=lambda c: len(c.settings))
     ens = ledger.ensembles(claim)
     fig, ax = plt.subplots()
-    C.plot_claim_R(ax, ens.values(), list(ens), title=claim.claim)
+    VC.plot_claim_R(ax, ens.values(), list(ens), title=claim.claim)
     assert_readable(fig)
 
 
@@ -458,7 +460,7 @@ def test_plot_sensitivity():
     rng = np.random.default_rng(0)
     fig, axes = plt.subplots(3, 1, figsize=(7.0, 9.6), constrained_layout=True)
     for ax, cols in zip(axes, grids, strict=True):
-        C.plot_sensitivity(ax, ids, cols, rng.choice(C.VERDICTS, size=(len(ids), len(cols))))
+        VC.plot_sensitivity(ax, ids, cols, rng.choice(C.VERDICTS, size=(len(ids), len(cols))))
     assert_readable(fig)
 
 

@@ -4,7 +4,6 @@ from scipy.stats import binomtest
 
 from fpulib.modes import fundamental_period
 from fpulib.recurrence import (
-    binomial_interval,
     class_fractions,
     classify,
     homogeneous_return,
@@ -12,6 +11,7 @@ from fpulib.recurrence import (
     recurrence_time,
     smoothed_fraction,
 )
+from fpulib.stats import binomial_interval
 
 
 @pytest.mark.parametrize(("n", "periods", "time"), [(32, 154, 1.01e4), (64, 428, 5.56e4)])

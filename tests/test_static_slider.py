@@ -5,8 +5,8 @@ import re
 import numpy as np
 
 from fpulib.ensemble import Setting
-from fpulib.static_slider import tolerance_slider
-from fpulib.widgets import run_draw
+from fpulib.viz.static_slider import tolerance_slider
+from fpulib.viz.widgets import run_draw
 
 
 def test_static_slider_embeds_one_real_frame_per_tolerance_and_draw():

@@ -21,9 +21,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fpulib import analysis, book, design
+from fpulib import analysis, design
 from fpulib import claims as C
 from fpulib.ensemble import Setting, ensemble
+from fpulib.viz import book
+from fpulib.viz.claims import verdict_table
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((ROOT / "book").glob("*.ipynb"))
@@ -77,19 +79,19 @@ def test_every_claim_is_in_exactly_one_chapter_table_and_in_the_ledger_chapter()
     ledger = "".join(src for _, src in code_cells(ROOT / "book" / "06_claims_ledger.ipynb"))
     # the ledger chapter's table is the whole default ledger
     assert "ledger = C.Ledger()" in ledger
-    assert "evaluations = ledger.evaluate_all()" in ledger and "C.claims_table(evaluations)" in ledger
+    assert "evaluations = ledger.evaluate_all()" in ledger and "VC.claims_table(evaluations)" in ledger
 
 
 def test_ledger_table_is_a_view_of_the_chapter(base):
     no_evidence = [c for c in C.CLAIMS if not c.evidence]  # evidence loaders run real computations
     ledger = C.Ledger(no_evidence, loader=lambda s: base)
-    t = ledger.table("05")
+    t = verdict_table(ledger, "05")
     ids = [c.id for c in C.CLAIMS if c.chapter == "05"]
     rows = t.splitlines()[2:]
     assert [r.split(" | ")[0].lstrip("| ") for r in rows] == ids
-    assert len(ledger.table().splitlines()) == len(no_evidence) + 2
+    assert len(verdict_table(ledger).splitlines()) == len(no_evidence) + 2
     with pytest.raises(ValueError, match="chapter must be one of"):
-        ledger.table("06")
+        verdict_table(ledger, "06")
     sub = ledger.subset(C.MAIN_CLAIMS)
     assert [c.id for c in sub.claims] == list(C.MAIN_CLAIMS)
 
@@ -246,7 +248,7 @@ def test_helpers_quote_the_one_median(diverging, monkeypatch):
     assert glued["x_median_R"] == analysis.median_R(diverging)
     assert design.recurrence_summary(diverging)[3] == analysis.median_R(diverging)
     ranked = np.sort(analysis.ranked_R(diverging))
-    assert analysis.ranked_R(diverging)[book.median_draw(diverging)] in ranked[2:4]  # a middle draw
+    assert analysis.ranked_R(diverging)[analysis.median_draw(diverging)] in ranked[2:4]  # a middle draw
 
 
 def test_design_grid_quantiles_use_the_one_definition(diverging):
@@ -374,4 +376,4 @@ def test_chapter_verdicts_glues_every_verdict_of_the_chapter(base, monkeypatch):
     md = book.chapter_verdicts("02", ledger)
     assert set(glued) == {f"{c.id}_verdict" for c in ledger.claims}
     assert all(glued[f"{c.id}_verdict"] == ledger.verdict(c.id) for c in ledger.claims)
-    assert md.data == ledger.table("02")
+    assert md.data == verdict_table(ledger, "02")

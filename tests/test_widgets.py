@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from fpulib.ensemble import Setting, draw_seed, ensemble
-from fpulib.widgets import explorer, run_draw
+from fpulib.viz.widgets import explorer, run_draw
 
 
 def test_run_draw_is_draw_d_of_the_chapter_ensemble():
