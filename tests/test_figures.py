@@ -440,7 +440,7 @@ def test_plot_claim_R_and_claims_figure():
             )
         return cache[setting]
 
-    ledger = C.Ledger(loader=loader)
+    ledger = C.Ledger(loader=loader).subset(C.MAIN_CLAIMS)  # the claims chapter 06 draws
     fig, _ = VC.claims_figure(ledger)
     assert_readable(fig)
     claim = max(ledger.claims, key=lambda c: len(c.settings))
@@ -451,7 +451,7 @@ def test_plot_claim_R_and_claims_figure():
 
 
 def test_plot_sensitivity():
-    ids = [c.id for c in C.CLAIMS]
+    ids = list(C.MAIN_CLAIMS)  # the claims of chapter 06's sensitivity study
     grids = [
         [C.Thresholds(recurrence=r, window=w) for r in (0.7, 0.8, 0.9) for w in (0.15, 0.25, 0.35)],
         [C.Thresholds(recurrence=float(r)) for r in np.round(np.arange(0.55, 0.951, 0.05), 2)],
