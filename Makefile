@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 NOTEBOOKS := $(wildcard book/*.ipynb)
 
-.PHONY: setup vendor book test lint unit notebooks browser clean clean-numba
+.PHONY: setup vendor book test lint unit notebooks browser soak clean clean-numba
 
 $(VENV)/.installed: requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -44,6 +44,13 @@ browser: setup
 # cache: its time is the README's build time), every chapter again through nbval (reusing the
 # cache), then the browser tests over the built book (screenshots land in _build/screenshots).
 test: lint unit book notebooks browser
+
+# Soak: every chapter with live widgets, 20 runs in a row as the book build executes them, while one
+# CPU burner per core keeps the machine busy; counts hangs (no cell reply within 300 s).  Summary in
+# _build/soak/summary.md.  Takes long on 2 cores (README, "Soak"); SOAK_ARGS="--runs 5" for a shorter one.
+SOAK_ARGS ?=
+soak: setup
+	$(BIN)/python tools/soak.py --load $(SOAK_ARGS)
 
 clean:
 	rm -rf _build

@@ -1,0 +1,297 @@
+"""Soak test of notebook execution: run chapters many times in a row, the way the book build does, and count hangs.
+
+``jupyter-book build`` executes a chapter through myst-nb's cache mode, which calls
+``jupyter_cache.executors.utils.single_nb_execution`` (an ``nbclient.NotebookClient`` with the
+``execute.timeout`` of ``_config.yml``, the notebook's kernel and the chapter's folder as working
+directory).  This script makes the same call, one fresh child process per run, and records:
+
+* ``ok``: every cell replied;
+* ``hang``: a cell sent no reply within ``--timeout`` seconds (nbclient's ``CellTimeoutError``), or the
+  whole run passed ``--run-timeout`` (the child is killed); notebook, cell index and elapsed time are kept;
+* ``error``: any other failure (a cell raised, the kernel died, ...).
+
+``--load`` starts one CPU burner process per core for the whole soak (each one ends on its own after
+``--load-seconds`` and is killed when the soak ends, also on Ctrl-C).  The load average is sampled
+before and after every run.  A JSON and a Markdown summary land in ``--out``.
+
+    .venv/bin/python tools/soak.py --load                      # every chapter with widgets, 20 runs each
+    .venv/bin/python tools/soak.py --chapters 06 09 --runs 5 --timeout 120
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import signal
+import subprocess
+import sys
+import time
+from importlib.metadata import version
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+BOOK = ROOT / "book"
+#: What marks a chapter that shows live widgets or progress bars (searched in its code cells).
+WIDGET_MARKERS = ("explorer(", "threshold_widget(", "probability_widget(", "tqdm", "ipywidgets")
+PACKAGES = ("ipykernel", "jupyter_client", "nbclient", "pyzmq", "tornado", "ipywidgets", "jupyter-cache", "myst-nb")
+
+
+def code_of(path: Path) -> str:
+    nb = json.loads(path.read_text())
+    return "\n".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "code")
+
+
+def widget_chapters() -> list[Path]:
+    """Chapters whose code cells create widgets or progress bars."""
+    return [p for p in sorted(BOOK.glob("*.ipynb")) if any(m in code_of(p) for m in WIDGET_MARKERS)]
+
+
+def resolve_chapters(names) -> list[Path]:
+    if not names:
+        return widget_chapters()
+    out = []
+    for name in names:
+        hits = sorted(BOOK.glob(f"{name}*.ipynb"))
+        if len(hits) != 1:
+            raise SystemExit(f"--chapters: {name!r} must match exactly one notebook in book/, got {len(hits)}")
+        out.append(hits[0])
+    return out
+
+
+# --- one run (child process) ------------------------------------------------------------------------
+
+
+def run_one(notebook: Path, timeout: int, result: Path) -> None:
+    """Execute ``notebook`` as myst-nb's cache mode does and write a JSON record to ``result``."""
+    import nbformat
+    from jupyter_cache.executors.utils import single_nb_execution
+    from nbclient.exceptions import CellTimeoutError, DeadKernelError
+
+    nb = nbformat.read(notebook, as_version=4)
+    cells: dict[int, dict] = {}
+    current = {"index": None, "start": None}
+
+    def on_start(cell, cell_index):
+        current.update(index=cell_index, start=time.monotonic())
+
+    def on_done(cell, cell_index, execute_reply):
+        cells[cell_index] = {"seconds": round(time.monotonic() - current["start"], 3)}
+
+    t0 = time.monotonic()
+    record = {"notebook": notebook.name, "status": "ok"}
+    try:
+        res = single_nb_execution(
+            nb,
+            cwd=str(notebook.parent),
+            timeout=timeout,
+            allow_errors=False,
+            meta_override=True,
+            on_cell_execute=on_start,
+            on_cell_executed=on_done,
+        )
+        err = res.err
+    except DeadKernelError as exc:  # not caught by jupyter-cache: the build would fail too
+        err = exc
+    if err is not None:
+        record["status"] = "hang" if isinstance(err, CellTimeoutError) else "error"
+        record["error"] = f"{type(err).__name__}: {str(err)[:400]}"
+        record["cell"] = current["index"]
+        record["cell_elapsed"] = round(time.monotonic() - current["start"], 1) if current["start"] else None
+    record["seconds"] = round(time.monotonic() - t0, 2)
+    # the widget models the kernel opened (nbclient stores their state in the notebook's metadata)
+    state = nb.metadata.get("widgets", {}).get("application/vnd.jupyter.widget-state+json", {}).get("state", {})
+    models: dict[str, int] = {}
+    for m in state.values():
+        models[m.get("model_name", "?")] = models.get(m.get("model_name", "?"), 0) + 1
+    record["widget_models"] = models
+    record["cells"] = {str(k): v["seconds"] for k, v in cells.items()}
+    result.write_text(json.dumps(record))
+
+
+# --- load ---------------------------------------------------------------------------------------------
+
+BURNER = "import time\nend = time.monotonic() + {seconds}\nwhile time.monotonic() < end:\n    pass\n"
+
+
+def start_load(seconds: float) -> list[subprocess.Popen]:
+    n = os.cpu_count() or 1
+    return [
+        subprocess.Popen([sys.executable, "-c", BURNER.format(seconds=float(seconds))], start_new_session=True)
+        for _ in range(n)
+    ]
+
+
+def stop(procs) -> None:
+    for p in procs:
+        if p.poll() is None:
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            p.wait(timeout=10)
+
+
+# --- the soak (parent) --------------------------------------------------------------------------------
+
+
+def soak(args) -> dict:
+    chapters = resolve_chapters(args.chapters)
+    out = Path(args.out)
+    logs = out / "logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    runs: list[dict] = []
+    children: list[subprocess.Popen] = []
+    burners = start_load(args.load_seconds) if args.load else []
+    started = time.time()
+
+    def summary() -> dict:
+        per = {}
+        for ch in chapters:
+            rs = [r for r in runs if r["notebook"] == ch.name]
+            per[ch.name] = {
+                "runs": len(rs),
+                **{s: sum(r["status"] == s for r in rs) for s in ("ok", "hang", "error")},
+                "seconds_median": sorted(r["seconds"] for r in rs)[len(rs) // 2] if rs else None,
+                "seconds_max": max((r["seconds"] for r in rs), default=None),
+                "widget_models": sum(
+                    next((r.get("widget_models", {}) for r in rs if r["status"] == "ok"), {}).values()
+                ),
+                "longest_cell": max(
+                    ((float(s), int(i)) for r in rs for i, s in r.get("cells", {}).items()), default=None
+                ),
+            }
+        loads = [x for r in runs for x in (r["load_before"], r["load_after"])]
+        return {
+            "git": subprocess.run(
+                ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True
+            ).stdout.strip(),
+            "started": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime(started)),
+            "wall_seconds": round(time.time() - started, 1),
+            "cpus": os.cpu_count(),
+            "python": platform.python_version(),
+            "versions": {p: version(p) for p in PACKAGES},
+            "options": {"runs": args.runs, "timeout": args.timeout, "run_timeout": args.run_timeout, "load": args.load},
+            "load_average_1min": {"min": min(loads), "mean": round(sum(loads) / len(loads), 2), "max": max(loads)}
+            if loads
+            else None,
+            "hangs": sum(r["status"] == "hang" for r in runs),
+            "errors": sum(r["status"] == "error" for r in runs),
+            "per_chapter": per,
+            "bad_runs": [r for r in runs if r["status"] != "ok"],
+        }
+
+    try:
+        for k in range(args.runs):
+            for ch in chapters:
+                result = logs / f"{ch.stem}-{k:02d}.json"
+                result.unlink(missing_ok=True)
+                log = logs / f"{ch.stem}-{k:02d}.log"
+                load_before = os.getloadavg()[0]
+                t0 = time.monotonic()
+                cmd = [
+                    sys.executable,
+                    __file__,
+                    "_one",
+                    str(ch),
+                    "--timeout",
+                    str(args.timeout),
+                    "--result",
+                    str(result),
+                ]
+                with open(log, "w") as fh:
+                    child = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, start_new_session=True)
+                    children[:] = [child]
+                    try:
+                        child.wait(timeout=args.run_timeout)
+                    except subprocess.TimeoutExpired:
+                        stop([child])
+                if result.exists():
+                    rec = json.loads(result.read_text())
+                else:
+                    rec = {
+                        "notebook": ch.name,
+                        "status": "hang" if child.returncode in (-signal.SIGKILL,) else "error",
+                        "error": f"run did not finish within --run-timeout {args.run_timeout} s (killed)"
+                        if child.returncode == -signal.SIGKILL
+                        else f"child exited with {child.returncode}",
+                        "seconds": round(time.monotonic() - t0, 2),
+                    }
+                rec.update(run=k, load_before=round(load_before, 2), load_after=round(os.getloadavg()[0], 2))
+                runs.append(rec)
+                print(
+                    f"[{time.strftime('%H:%M:%S')}] run {k + 1}/{args.runs} {ch.name}: {rec['status']} "
+                    f"{rec['seconds']:.1f} s, load {rec['load_before']:.2f}->{rec['load_after']:.2f}"
+                    + (f" cell {rec.get('cell')}: {rec.get('error')}" if rec["status"] != "ok" else ""),
+                    flush=True,
+                )
+                write(out, summary())
+    finally:
+        stop(children)
+        stop(burners)
+        write(out, summary())
+    return summary()
+
+
+def write(out: Path, s: dict) -> None:
+    (out / "summary.json").write_text(json.dumps(s, indent=1))
+    lines = [
+        f"# Soak {s['started']} (git {s['git']}, {s['cpus']} CPUs, wall {s['wall_seconds']:.0f} s)",
+        "",
+        f"Options: {s['options']}; load average (1 min) {s['load_average_1min']}",
+        f"Versions: {', '.join(f'{k} {v}' for k, v in s['versions'].items())}",
+        "",
+        f"**hangs: {s['hangs']}**, errors: {s['errors']}",
+        "",
+        "| chapter | runs | ok | hang | error | median s | max s | longest cell (s, index) | widget models |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, p in s["per_chapter"].items():
+        lines.append(
+            f"| {name} | {p['runs']} | {p['ok']} | {p['hang']} | {p['error']} | {p['seconds_median']} | "
+            f"{p['seconds_max']} | {p['longest_cell']} | {p['widget_models']} |"
+        )
+    for r in s["bad_runs"]:
+        lines.append(f"- {r['notebook']} run {r['run']}: {r['status']}, cell {r.get('cell')}, {r.get('error')}")
+    (out / "summary.md").write_text("\n".join(lines) + "\n")
+
+
+def positive(kind):
+    def parse(text):
+        value = kind(text)
+        if value <= 0:
+            raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+        return value
+
+    return parse
+
+
+def main(argv=None) -> int:
+    if argv is None:
+        argv = sys.argv[1:]
+    if argv[:1] == ["_one"]:
+        p = argparse.ArgumentParser()
+        p.add_argument("notebook", type=Path)
+        p.add_argument("--timeout", type=positive(int), required=True)
+        p.add_argument("--result", type=Path, required=True)
+        a = p.parse_args(argv[1:])
+        run_one(a.notebook, a.timeout, a.result)
+        return 0
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--chapters", nargs="*", help="chapter prefixes such as 06 09 (default: every chapter with widgets)")
+    p.add_argument("--runs", type=positive(int), default=20, help="runs of each chapter (default 20)")
+    p.add_argument("--timeout", type=positive(int), default=300, help="seconds without a cell's reply = hang (300)")
+    p.add_argument("--run-timeout", type=positive(float), default=1800.0, help="bound on one whole run, s (1800)")
+    p.add_argument("--load", action="store_true", help="keep every core busy with a CPU burner process")
+    p.add_argument("--load-seconds", type=positive(float), default=4 * 3600.0, help="each burner ends after this (4 h)")
+    p.add_argument("--out", default=str(ROOT / "_build" / "soak"), help="folder for summary.json/.md and logs")
+    a = p.parse_args(argv)
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # run the finally blocks (kill the burners)
+    s = soak(a)
+    print(f"hangs: {s['hangs']}, errors: {s['errors']} (summary: {a.out}/summary.md)")
+    return 1 if s["hangs"] or s["errors"] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
