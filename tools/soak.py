@@ -48,6 +48,28 @@ def widget_chapters() -> list[Path]:
     return [p for p in sorted(BOOK.glob("*.ipynb")) if any(m in code_of(p) for m in WIDGET_MARKERS)]
 
 
+#: ``--probe``: a small notebook that sends far more widget traffic than any chapter (the ensemble's
+#: ``tqdm.auto`` bar from its worker-thread loop, a bar with thousands of updates, the explorer).
+PROBE_CELLS = (
+    "from tqdm.auto import tqdm\n\nfrom fpulib.ensemble import Setting, ensemble\nfrom fpulib.widgets import explorer",
+    "ens = ensemble(Setting(n=16, percent=1.0), draws=40, seed=1, progress=True)  # computed, not cached\nens.R.size",
+    "for _ in tqdm(range(3000), mininterval=0, miniters=1):\n    pass",
+    'explorer(n=16, controls=("percent", "draw"))',
+)
+
+
+def probe_notebook(folder: Path) -> Path:
+    import nbformat
+
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell(c) for c in PROBE_CELLS]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "probe_widgets.ipynb"
+    nbformat.write(nb, path)
+    return path
+
+
 def resolve_chapters(names) -> list[Path]:
     if not names:
         return widget_chapters()
@@ -137,7 +159,9 @@ def stop(procs) -> None:
 
 
 def soak(args) -> dict:
-    chapters = resolve_chapters(args.chapters)
+    chapters = [] if args.chapters == [] and args.probe else resolve_chapters(args.chapters)
+    if args.probe:
+        chapters.append(probe_notebook(Path(args.out)))
     out = Path(args.out)
     logs = out / "logs"
     logs.mkdir(parents=True, exist_ok=True)
@@ -279,10 +303,15 @@ def main(argv=None) -> int:
         run_one(a.notebook, a.timeout, a.result)
         return 0
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--chapters", nargs="*", help="chapter prefixes such as 06 09 (default: every chapter with widgets)")
+    p.add_argument(
+        "--chapters",
+        nargs="*",
+        help="chapter prefixes such as 06 09 (default: every chapter with widgets; none: --probe only)",
+    )
     p.add_argument("--runs", type=positive(int), default=20, help="runs of each chapter (default 20)")
     p.add_argument("--timeout", type=positive(int), default=300, help="seconds without a cell's reply = hang (300)")
     p.add_argument("--run-timeout", type=positive(float), default=1800.0, help="bound on one whole run, s (1800)")
+    p.add_argument("--probe", action="store_true", help="also run a widget-heavy probe notebook (tqdm, threads)")
     p.add_argument("--load", action="store_true", help="keep every core busy with a CPU burner process")
     p.add_argument("--load-seconds", type=positive(float), default=4 * 3600.0, help="each burner ends after this (4 h)")
     p.add_argument("--out", default=str(ROOT / "_build" / "soak"), help="folder for summary.json/.md and logs")
