@@ -23,8 +23,9 @@ _vendor/mathjax/tex-chtml.js: tools/vendor/package.json tools/vendor/package-loc
 vendor: _vendor/mathjax/tex-chtml.js
 
 # Build the HTML book (executes every chapter; expensive ensembles come from the results cache).
+# tools/nbexec.py is jupyter-book with a bounded wait on the kernel's sockets (README, "Soak").
 book: setup vendor
-	time $(BIN)/jupyter-book build . --warningiserror --nitpick --keep-going
+	time $(BIN)/python tools/nbexec.py build . --warningiserror --nitpick --keep-going
 
 lint: setup
 	$(BIN)/ruff check .

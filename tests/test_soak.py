@@ -84,3 +84,12 @@ def test_widget_models_are_counted(tmp_path):
     rec = json.loads((tmp_path / "r.json").read_text())
     assert rec["status"] == "ok"
     assert rec["widget_models"]["IntSliderModel"] == 2 and rec["widget_models"]["VBoxModel"] == 1
+
+
+@pytest.mark.timeout(120)
+def test_a_cell_that_passes_only_at_the_timeout_is_a_hang(tmp_path):
+    # the stall of the build: the reply is seen at the poll's deadline and the cell "passes" late
+    path = notebook(tmp_path, "import time\ntime.sleep(4.5)")
+    soak.run_one(path, 5, tmp_path / "r.json")
+    rec = json.loads((tmp_path / "r.json").read_text())
+    assert rec["status"] == "hang" and rec["cell"] == 1 and "timeout" in rec["error"]

@@ -3,11 +3,14 @@
 ``jupyter-book build`` executes a chapter through myst-nb's cache mode, which calls
 ``jupyter_cache.executors.utils.single_nb_execution`` (an ``nbclient.NotebookClient`` with the
 ``execute.timeout`` of ``_config.yml``, the notebook's kernel and the chapter's folder as working
-directory).  This script makes the same call, one fresh child process per run, and records:
+directory), with ``tools/nbexec.py``'s fix installed as ``make book`` does (``--no-fix``: without it).
+This script makes the same call, one fresh child process per run, and records:
 
 * ``ok``: every cell replied;
-* ``hang``: a cell sent no reply within ``--timeout`` seconds (nbclient's ``CellTimeoutError``), or the
-  whole run passed ``--run-timeout`` (the child is killed); notebook, cell index and elapsed time are kept;
+* ``hang``: a cell sent no reply within ``--timeout`` seconds (nbclient's ``CellTimeoutError``), or its
+  reply was seen only at that timeout (the cell took the whole timeout and then passed: the stall of
+  the build, see ``tools/nbexec.py``), or the whole run passed ``--run-timeout`` (the child is killed);
+  notebook, cell index and elapsed time are kept;
 * ``error``: any other failure (a cell raised, the kernel died, ...).
 
 ``--load`` starts one CPU burner process per core for the whole soak (each one ends on its own after
@@ -85,12 +88,20 @@ def resolve_chapters(names) -> list[Path]:
 # --- one run (child process) ------------------------------------------------------------------------
 
 
-def run_one(notebook: Path, timeout: int, result: Path) -> None:
-    """Execute ``notebook`` as myst-nb's cache mode does and write a JSON record to ``result``."""
+def run_one(notebook: Path, timeout: int, result: Path, *, fix: bool = True) -> None:
+    """Execute ``notebook`` as myst-nb's cache mode does and write a JSON record to ``result``.
+
+    ``fix``: with the sliced socket wait of ``tools/nbexec.py``, as ``make book`` runs jupyter-book.
+    """
     import nbformat
     from jupyter_cache.executors.utils import single_nb_execution
     from nbclient.exceptions import CellTimeoutError, DeadKernelError
 
+    if fix:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        import nbexec
+
+        nbexec.install()
     nb = nbformat.read(notebook, as_version=4)
     cells: dict[int, dict] = {}
     current = {"index": None, "start": None}
@@ -121,6 +132,16 @@ def run_one(notebook: Path, timeout: int, result: Path) -> None:
         record["error"] = f"{type(err).__name__}: {str(err)[:400]}"
         record["cell"] = current["index"]
         record["cell_elapsed"] = round(time.monotonic() - current["start"], 1) if current["start"] else None
+    # a reply seen only at the poll's deadline: the cell "passed" after exactly the timeout (a stall)
+    stalled = [i for i, c in cells.items() if c["seconds"] >= timeout - 1]
+    if err is None and stalled:
+        record["status"] = "hang"
+        record["error"] = f"reply seen only at the {timeout} s timeout (missed wake-up), cell passed late"
+        record["cell"] = stalled[0]
+        record["cell_elapsed"] = cells[stalled[0]]["seconds"]
+    record["fix"] = fix
+    if fix:
+        record["late_wakeups"] = nbexec.LATE["count"]
     record["seconds"] = round(time.monotonic() - t0, 2)
     # the widget models the kernel opened (nbclient stores their state in the notebook's metadata)
     state = nb.metadata.get("widgets", {}).get("application/vnd.jupyter.widget-state+json", {}).get("state", {})
@@ -196,7 +217,13 @@ def soak(args) -> dict:
             "cpus": os.cpu_count(),
             "python": platform.python_version(),
             "versions": {p: version(p) for p in PACKAGES},
-            "options": {"runs": args.runs, "timeout": args.timeout, "run_timeout": args.run_timeout, "load": args.load},
+            "options": {
+                "runs": args.runs,
+                "timeout": args.timeout,
+                "run_timeout": args.run_timeout,
+                "load": args.load,
+                "fix": not args.no_fix,
+            },
             "load_average_1min": {"min": min(loads), "mean": round(sum(loads) / len(loads), 2), "max": max(loads)}
             if loads
             else None,
@@ -224,6 +251,7 @@ def soak(args) -> dict:
                     "--result",
                     str(result),
                 ]
+                cmd += ["--no-fix"] if args.no_fix else []
                 with open(log, "w") as fh:
                     child = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, start_new_session=True)
                     children[:] = [child]
@@ -299,8 +327,9 @@ def main(argv=None) -> int:
         p.add_argument("notebook", type=Path)
         p.add_argument("--timeout", type=positive(int), required=True)
         p.add_argument("--result", type=Path, required=True)
+        p.add_argument("--no-fix", action="store_true")
         a = p.parse_args(argv[1:])
-        run_one(a.notebook, a.timeout, a.result)
+        run_one(a.notebook, a.timeout, a.result, fix=not a.no_fix)
         return 0
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument(
@@ -311,6 +340,7 @@ def main(argv=None) -> int:
     p.add_argument("--runs", type=positive(int), default=20, help="runs of each chapter (default 20)")
     p.add_argument("--timeout", type=positive(int), default=300, help="seconds without a cell's reply = hang (300)")
     p.add_argument("--run-timeout", type=positive(float), default=1800.0, help="bound on one whole run, s (1800)")
+    p.add_argument("--no-fix", action="store_true", help="without tools/nbexec.py's sliced wait (the old build)")
     p.add_argument("--probe", action="store_true", help="also run a widget-heavy probe notebook (tqdm, threads)")
     p.add_argument("--load", action="store_true", help="keep every core busy with a CPU burner process")
     p.add_argument("--load-seconds", type=positive(float), default=4 * 3600.0, help="each burner ends after this (4 h)")
