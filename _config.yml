@@ -10,7 +10,11 @@ execute:
   # Notebooks run at build time; jupyter-cache skips unchanged ones.  The expensive
   # ensembles go through fpulib's own results cache (fpulib/cache.py), shared with nbval.
   execute_notebooks: cache
-  timeout: 1800
+  # Seconds a cell may run before the build fails, naming the notebook and showing the cell.  The
+  # longest cell of a cold build (09, design_grid) is under 136 s on a quiet 2-core machine: 600 s
+  # leaves it 4x for a loaded machine.  `make book` waits on the kernel in 1 s slices
+  # (tools/nbexec.py), so a missed socket wake-up no longer turns into a stall of this length.
+  timeout: 600
   allow_errors: false
   stderr_output: remove-warn
 
