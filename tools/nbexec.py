@@ -21,11 +21,15 @@ import sys
 import time
 from queue import Empty
 
+import zmq
+
 #: Longest single wait on a kernel socket (s): the most a missed wake-up can cost.
 SLICE = 1.0
 #: Messages seen only by a slice's final check, after its whole wait (missed wake-ups that the slice
 #: caught; on a loaded machine a late but not missed wake-up can also land here).  Read by tools/soak.py.
 LATE = {"count": 0}
+#: Which channel a socket serves, by its type (nbclient waits on shell and iopub only).
+_KINDS = {zmq.SUB: "iopub", zmq.DEALER: "shell"}
 
 
 async def get_msg(self, timeout: float | None = None):
@@ -36,7 +40,9 @@ async def get_msg(self, timeout: float | None = None):
         start = time.monotonic()
         if await self.socket.poll(int(wait * 1000)):
             if wait > 0 and time.monotonic() - start >= wait:
+                kind = _KINDS.get(getattr(self.socket, "type", None), "other")
                 LATE["count"] += 1
+                LATE[kind] = LATE.get(kind, 0) + 1
             return await self._recv()
         if deadline is not None and time.monotonic() >= deadline:
             raise Empty

@@ -142,6 +142,7 @@ def run_one(notebook: Path, timeout: int, result: Path, *, fix: bool = True) -> 
     record["fix"] = fix
     if fix:
         record["late_wakeups"] = nbexec.LATE["count"]
+        record["late_by_channel"] = {k: v for k, v in nbexec.LATE.items() if k != "count"}
     record["seconds"] = round(time.monotonic() - t0, 2)
     # the widget models the kernel opened (nbclient stores their state in the notebook's metadata)
     state = nb.metadata.get("widgets", {}).get("application/vnd.jupyter.widget-state+json", {}).get("state", {})
