@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 NOTEBOOKS := $(wildcard book/*.ipynb)
 
-.PHONY: setup vendor book test lint unit notebooks browser clean clean-numba
+.PHONY: setup vendor book test lint unit notebooks browser soak clean clean-numba
 
 $(VENV)/.installed: requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -23,8 +23,9 @@ _vendor/mathjax/tex-chtml.js: tools/vendor/package.json tools/vendor/package-loc
 vendor: _vendor/mathjax/tex-chtml.js
 
 # Build the HTML book (executes every chapter; expensive ensembles come from the results cache).
+# tools/nbexec.py is jupyter-book with a bounded wait on the kernel's sockets (README, "Soak").
 book: setup vendor
-	time $(BIN)/jupyter-book build . --warningiserror --nitpick --keep-going
+	time $(BIN)/python tools/nbexec.py build . --warningiserror --nitpick --keep-going
 
 lint: setup
 	$(BIN)/ruff check .
@@ -44,6 +45,13 @@ browser: setup
 # cache: its time is the README's build time), every chapter again through nbval (reusing the
 # cache), then the browser tests over the built book (screenshots land in _build/screenshots).
 test: lint unit book notebooks browser
+
+# Soak: every chapter with live widgets, 20 runs in a row as the book build executes them, while one
+# CPU burner per core keeps the machine busy; counts hangs (no cell reply within 300 s).  Summary in
+# _build/soak/summary.md.  Takes long on 2 cores (README, "Soak"); SOAK_ARGS="--runs 5" for a shorter one.
+SOAK_ARGS ?=
+soak: setup
+	$(BIN)/python tools/soak.py --load $(SOAK_ARGS)
 
 clean:
 	rm -rf _build
