@@ -1,0 +1,572 @@
+"""Sweeps: ensembles over a grid of settings on Dask distributed, as a labelled, resumable dataset.
+
+:func:`sweep` splits a grid of settings (:class:`SweepGrid`: N × τ × terms × coupling, and α,
+amplitude, mode where they vary) times ``draws`` into *tasks*, each one setting and a contiguous
+range of draws, runs them on a :class:`distributed.Client` and returns an :class:`xarray.Dataset`
+with the grid's varying coordinates and ``draw`` as dims.
+
+Bit-identity: a task runs its draws with the same per-draw runner as :func:`fpulib.ensemble.ensemble`
+(``fpulib.ensemble._run_draw`` on the same resolved plan), so draw ``d`` of setting ``s`` with master
+seed ``S`` is :meth:`fpulib.ensemble.Setting.draw` ``(S, draws, d)`` whatever the split into tasks
+and the number of workers: ``sweep(...)["R"].sel(<s>)[d] == ensemble(s, draws, S).R[d]`` bit for bit.
+
+Where it runs: ``client=`` an existing Client; else ``scheduler=`` (or ``$FPULIB_SCHEDULER``) the
+address of a running scheduler; else an embedded :class:`distributed.LocalCluster` (processes, one
+thread each, :func:`os.cpu_count` workers, no dashboard) that is closed when the sweep ends, also
+on an error or Ctrl-C.
+
+The store (``store=``, a zarr folder) is written incrementally: after each task returns, the
+driver writes its region (the task's draws of its setting; the ``draw`` chunks are aligned to the
+task boundaries, so no two tasks share a chunk), then marks it in the manifest (``task_writes``
++1 before the region, ``done`` = True after it; both over the grid × ``task``).  A sweep started
+again with the same arguments computes only the tasks not ``done`` and ends identical to an
+uninterrupted run.  The store is keyed like the results cache (:mod:`fpulib.cache`): on the
+checked arguments and :func:`fpulib.cache.source_fingerprint` of the engine; a store made with
+other arguments or another engine is refused, never mixed.  It is *not* a second cache of
+ensembles: nothing looks a store up by its arguments, it is the output file of one sweep.
+
+Batch size (draws per task): by default the smallest power of two whose cost (the cost model
+:func:`draw_seconds`) reaches :data:`TASK_SECONDS`, at most ``draws``.  The overhead of one task
+on a LocalCluster (submit, schedule, send the plan, return and write the result) measured here is
+about :data:`TASK_OVERHEAD_SECONDS`; a task of 0.5 s keeps it near 2 % of the work.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+import subprocess
+import uuid
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from ._interrupt import StopToken
+from ._validate import ParameterTypeError, check_bool, check_choice, check_int, check_real
+from .ensemble import MAX_DRAWS, Setting, _check_arguments, _plan, _run_draw
+from .recurrence import CLASSES, WINDOW
+from .simulate import DEFAULT_METHOD, METHODS
+
+__all__ = [
+    "COST_C",
+    "GRID_KEYS",
+    "SERIES_MODES",
+    "TASK_SECONDS",
+    "SweepGrid",
+    "draw_seconds",
+    "estimate",
+    "open_sweep",
+    "sweep",
+]
+
+#: The grid's coordinates, in the order they become dims (those with more than one value).
+GRID_KEYS = ("n", "percent", "terms", "coupling", "alpha", "amplitude", "mode")
+#: Mode energies kept in the decimated series (``keep_series=True``): E_1..E_4 (fewer if N < 4).
+SERIES_MODES = 4
+#: Default number of samples of the decimated series, spread evenly over the run.
+SERIES_POINTS = 256
+#: Default length of each run as a multiple of T_R (ensemble's default t_end = 1.5 T_R).
+DEFAULT_SPAN = 1.5
+#: Target cost of one task (s of one core), used to choose the default batch.
+TASK_SECONDS = 0.5
+#: Measured overhead of one task on a 2-worker LocalCluster (s), see ``benchmarks/sweep_benchmark.py``.
+TASK_OVERHEAD_SECONDS = 0.01
+#: Cost model of one draw: ``COST_C * N**3.5 * span`` s of one core (span = t_end / T_R).  Measured
+#: on this project's 2-core Xeon: one draw of N = 64, span 1.5, bm6 dt 0.5 takes 75 ms
+#: (issue 11; ``benchmarks/sweep_benchmark.py`` re-measures it), so COST_C = 0.075 / (64**3.5 * 1.5).
+COST_C = 0.075 / (64**3.5 * 1.5)
+#: How long to wait for a scheduler or an embedded cluster to come up (s).
+CONNECT_SECONDS = 60
+#: The store's attribute holding the sweep's key and arguments.
+STORE_KEY_ATTR = "fpulib_sweep"
+
+_LABEL_CODES = {label: i for i, label in enumerate(CLASSES)}
+
+
+@dataclass(frozen=True)
+class SweepGrid:
+    """A grid of settings: each key of :data:`GRID_KEYS` takes one value or a list of values.
+
+    Keys left out take :class:`fpulib.ensemble.Setting`'s default.  Keys with more than one value
+    are the dims of the sweep's dataset, in the order of :data:`GRID_KEYS`; the others are scalar
+    coordinates.  Checked up front: an unknown key, an empty or repeated list, or a value that
+    :class:`Setting` refuses raises naming the key and the allowed values.
+    """
+
+    values: dict
+
+    def __init__(self, values=None, **kwargs):
+        if values is not None and not isinstance(values, dict):
+            raise ParameterTypeError(f"grid must be a dict of {', '.join(GRID_KEYS)} -> value or list of values")
+        given = {**(values or {}), **kwargs}
+        unknown = [k for k in given if k not in GRID_KEYS]
+        if unknown:
+            raise ValueError(f"grid key {unknown[0]!r} is not allowed; allowed keys: {', '.join(GRID_KEYS)}")
+        defaults = Setting().as_dict()
+        checked = {}
+        for key in GRID_KEYS:
+            raw = given.get(key, defaults[key])
+            vals = list(raw) if isinstance(raw, list | tuple | np.ndarray) else [raw]
+            if not vals:
+                raise ValueError(f"grid[{key!r}] must hold at least one value, got an empty list")
+            vals = [_check_value(key, v) for v in vals]
+            if len(set(vals)) != len(vals):
+                raise ValueError(f"grid[{key!r}] must not repeat a value, got {vals}")
+            checked[key] = tuple(vals)
+        object.__setattr__(self, "values", checked)
+        for combo in self._combos():  # every setting must be valid (mode <= n, ...), before any work
+            try:
+                Setting(**combo)
+            except (ValueError, TypeError) as exc:
+                raise ValueError(f"grid setting {combo} is invalid: {exc}") from exc
+
+    def _combos(self):
+        for vals in itertools.product(*(self.values[k] for k in GRID_KEYS)):
+            yield dict(zip(GRID_KEYS, vals, strict=True))
+
+    @property
+    def dims(self) -> tuple[str, ...]:
+        return tuple(k for k in GRID_KEYS if len(self.values[k]) > 1)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(self.values[k]) for k in self.dims)
+
+    def settings(self):
+        """``(index, Setting)`` for every point of the grid; ``index`` is a tuple over :attr:`dims`."""
+        ranges = [range(len(self.values[k])) for k in self.dims]
+        for index in itertools.product(*ranges):
+            combo = {k: self.values[k][0] for k in GRID_KEYS}
+            combo.update({k: self.values[k][i] for k, i in zip(self.dims, index, strict=True)})
+            yield index, Setting(**combo)
+
+    def as_dict(self) -> dict:
+        return {k: list(v) for k, v in self.values.items()}
+
+
+def _check_value(key: str, value):
+    """One grid value, type-checked for ``key`` (ranges are :class:`Setting`'s)."""
+    try:
+        if key in ("n", "mode"):
+            return check_int(f"grid[{key!r}]", value, minimum=1)
+        if key in ("terms", "coupling"):
+            from .models import COUPLINGS, TERMS
+
+            return check_choice(f"grid[{key!r}]", value, TERMS if key == "terms" else COUPLINGS)
+        out = check_real(f"grid[{key!r}]", value)
+        Setting(**{key: out})
+        return out
+    except (ValueError, TypeError) as exc:
+        if isinstance(exc, ParameterTypeError):
+            raise
+        raise ValueError(f"grid[{key!r}]: {exc}") from exc
+
+
+def draw_seconds(n: int, span: float = 1.5) -> float:
+    """Cost model of one draw, in seconds of one core: ``COST_C * n**3.5 * span`` (see :data:`COST_C`)."""
+    return COST_C * float(n) ** 3.5 * float(span)
+
+
+def _default_batch(n: int, span: float, draws: int) -> int:
+    batch = 1
+    while batch < draws and batch * draw_seconds(n, span) < TASK_SECONDS:
+        batch *= 2
+    return min(batch, draws)
+
+
+@dataclass(frozen=True)
+class _Task:
+    slot: tuple  # grid index + (task number,)
+    setting_index: int
+    start: int
+    stop: int
+
+
+def _tasks(batches: list[int], draws: int, index_list: list[tuple]) -> tuple[list[_Task], int]:
+    ntask = max(math.ceil(draws / b) for b in batches)
+    tasks = []
+    for s, (index, b) in enumerate(zip(index_list, batches, strict=True)):
+        for j in range(math.ceil(draws / b)):
+            tasks.append(_Task((*index, j), s, j * b, min((j + 1) * b, draws)))
+    return tasks, ntask
+
+
+def _run_task(plan, start: int, stop: int, series):
+    """Draws ``start..stop-1`` of one setting: per-draw scalars (and series); a pure function of its inputs."""
+    stop_token = StopToken()
+    count = stop - start
+    out = {
+        "R": np.empty(count),
+        "t_peak": np.empty(count),
+        "depth": np.empty(count),
+        "class_code": np.empty(count, dtype=np.int8),
+        "t_stop": np.empty(count),
+        "diverged": np.empty(count, dtype=bool),
+    }
+    if series is not None:
+        series_index, modes = series
+        out["E"] = np.full((count, modes, series_index.size), np.nan)
+    for i, d in enumerate(range(start, stop)):
+        _chain, e, res, m = _run_draw(plan, d, stop_token)
+        out["R"][i], out["t_peak"][i], out["depth"][i] = m.R, m.t_peak, m.depth
+        out["class_code"][i] = _LABEL_CODES[m.label]
+        out["t_stop"][i] = res.t_stop
+        out["diverged"][i] = m.label == "diverged"
+        if series is not None:
+            valid = series_index < e.shape[0]  # a diverged draw has fewer samples: NaN after its stop
+            out["E"][i][:, valid] = e[series_index[valid], :modes].T
+    return out
+
+
+def _git_hash() -> str | None:
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=False,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
+
+
+def _checked(grid, draws, seed, batch, span, t_end, sample_every, window, method, dt, keep_series, series_points):
+    if not isinstance(grid, SweepGrid):
+        grid = SweepGrid(grid)
+    args = {
+        "grid": grid.as_dict(),
+        "draws": check_int("draws", draws, minimum=1, maximum=MAX_DRAWS),
+        "seed": check_int("seed", seed, minimum=0),
+        "batch": None if batch is None else check_int("batch", batch, minimum=1, maximum=MAX_DRAWS),
+        "span": None if span is None else check_real("span", span, minimum=1.0, maximum=1e3, min_inclusive=False),
+        "t_end": None if t_end is None else check_real("t_end", t_end, minimum=0.0, maximum=1e9, min_inclusive=False),
+        "sample_every": None
+        if sample_every is None
+        else check_real("sample_every", sample_every, minimum=0.0, min_inclusive=False),
+        "window": check_real("window", window, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False),
+        "method": str(check_choice("method", method, METHODS)),
+        "dt": None if dt is None else check_real("dt", dt, minimum=0.0, min_inclusive=False),
+        "keep_series": check_bool("keep_series", keep_series),
+        "series_points": check_int("series_points", series_points, minimum=2, maximum=100_000),
+    }
+    if args["span"] is not None and args["t_end"] is not None:
+        raise ValueError("give span (t_end as a multiple of T_R) or t_end, not both")
+    if args["span"] is None and args["t_end"] is None:
+        args["span"] = DEFAULT_SPAN
+    return grid, args
+
+
+def estimate(grid, draws: int, *, span: float = DEFAULT_SPAN, batch: int | None = None) -> dict:
+    """Task count and cost (core-hours, from :func:`draw_seconds`) of a sweep, without running it."""
+    grid, args = _checked(grid, draws, 0, batch, span, None, None, WINDOW, DEFAULT_METHOD, None, False, SERIES_POINTS)
+    settings = [s for _, s in grid.settings()]
+    batches = [args["batch"] or _default_batch(s.n, span, args["draws"]) for s in settings]
+    tasks = sum(math.ceil(args["draws"] / b) for b in batches)
+    seconds = sum(draw_seconds(s.n, span) * args["draws"] for s in settings)
+    return {
+        "settings": len(settings),
+        "tasks": tasks,
+        "draws": len(settings) * args["draws"],
+        "core_hours": seconds / 3600,
+    }
+
+
+@contextmanager
+def _connect(client, scheduler, workers):
+    """The Client to run on: the given one, one to ``scheduler``/``$FPULIB_SCHEDULER``, or an embedded LocalCluster."""
+    if client is not None:
+        yield client
+        return
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    address = scheduler or os.environ.get("FPULIB_SCHEDULER") or None
+    if address:
+        with Client(address, timeout=CONNECT_SECONDS) as own:
+            yield own
+        return
+    n_workers = check_int("workers", os.cpu_count() or 1 if workers is None else workers, minimum=1, maximum=256)
+    with (
+        LocalCluster(
+            n_workers=n_workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+            timeout=CONNECT_SECONDS,
+        ) as cluster,
+        Client(cluster, timeout=CONNECT_SECONDS) as own,
+    ):
+        yield own
+
+
+def _key(args: dict) -> str:
+    from .cache import _digest, source_fingerprint
+
+    return _digest("sweep", args, source_fingerprint())
+
+
+def _coords(grid: SweepGrid, draws: int) -> dict:
+    coords = {
+        k: (() if k not in grid.dims else (k,), np.array(v if k in grid.dims else v[0])) for k, v in grid.values.items()
+    }
+    coords["draw"] = ("draw", np.arange(draws))
+    return coords
+
+
+def _template(grid, args, plans, batches, ntask, series, key, fingerprint):
+    """The empty dataset (lazy, dask-backed) whose metadata is written to the store first."""
+    import dask.array as da
+    import xarray as xr
+
+    from . import __version__
+
+    draws, dims, shape = args["draws"], grid.dims, grid.shape
+    chunk = math.gcd(*batches)
+    one = (1,) * len(dims)
+    data = {}
+    for name, dtype, fill in (
+        ("R", float, np.nan),
+        ("t_peak", float, np.nan),
+        ("depth", float, np.nan),
+        ("class_code", np.int8, -1),
+        ("t_stop", float, np.nan),
+        ("diverged", bool, False),
+    ):
+        arr = da.full((*shape, draws), fill, dtype=dtype, chunks=(*one, chunk))
+        data[name] = ((*dims, "draw"), arr)
+    t_rec = np.array([p.t_recurrence for p in plans]).reshape(shape)
+    data["t_recurrence"] = (dims, t_rec)
+    data["batch"] = (dims, np.array(batches).reshape(shape))
+    data["done"] = ((*dims, "task"), da.zeros((*shape, ntask), dtype=bool, chunks=(*one, ntask)))
+    data["task_writes"] = ((*dims, "task"), da.zeros((*shape, ntask), dtype=np.int32, chunks=(*one, ntask)))
+    coords = _coords(grid, draws)
+    if args["keep_series"]:
+        m, points = series[0][1], args["series_points"]
+        data["E"] = (
+            (*dims, "draw", "energy_mode", "sample"),
+            da.full((*shape, draws, m, points), np.nan, chunks=(*one, chunk, m, points)),
+        )
+        t_series = np.array([p.times[i] for p, (i, _) in zip(plans, series, strict=True)]).reshape((*shape, points))
+        data["t_series"] = ((*dims, "sample"), t_series)
+        coords["energy_mode"] = ("energy_mode", np.arange(1, m + 1))
+    attrs = {
+        "fpulib_version": __version__,
+        "git_hash": _git_hash() or "unknown",
+        "engine_fingerprint": fingerprint,
+        "method": args["method"],
+        "dt": "default" if args["dt"] is None else args["dt"],
+        "master_seed": args["seed"],
+        "draws": draws,
+        "window": args["window"],
+        "span": "none (t_end given)" if args["span"] is None else args["span"],
+        "t_end": "span * t_recurrence" if args["t_end"] is None else args["t_end"],
+        "classes": json.dumps(list(CLASSES)),
+        STORE_KEY_ATTR: json.dumps({"key": key, "args": args}),
+    }
+    return xr.Dataset(data, coords={k: v for k, v in coords.items()}, attrs=attrs)
+
+
+def _open_or_create(store, template, key, args):
+    """Create the store from ``template``, or check that an existing one belongs to this sweep."""
+    import zarr
+
+    exists = not isinstance(store, str | os.PathLike) or Path(store).exists()
+    if exists:
+        try:
+            root = zarr.open_group(store, mode="r")
+            stored = json.loads(root.attrs[STORE_KEY_ATTR])
+        except Exception:
+            if isinstance(store, str | os.PathLike):
+                raise ValueError(
+                    f"store {store} exists and is not a sweep store of fpulib; give a new path or remove it"
+                ) from None
+            stored = None
+        if stored is not None:
+            if stored["key"] != key:
+                diff = [k for k in args if stored["args"].get(k) != args[k]]
+                why = (
+                    f"arguments differ: {', '.join(diff)}"
+                    if diff
+                    else "the engine (fpulib.cache.source_fingerprint) differs"
+                )
+                raise ValueError(
+                    f"store {store} holds another sweep ({why}); refusing to mix results: "
+                    "use a new store, or the same arguments and engine to resume"
+                )
+            return zarr.open_group(store, mode="r+")
+    template.to_zarr(store, mode="w-", compute=False, consolidated=False)
+    return zarr.open_group(store, mode="r+")
+
+
+def _write_region(root, task: _Task, dims: tuple, out: dict) -> None:
+    """Write one task's region, counting the write in the manifest first and marking it done after."""
+    grid_index = task.slot[:-1]
+    root["task_writes"][task.slot] = int(root["task_writes"][task.slot]) + 1
+    region = (*grid_index, slice(task.start, task.stop))
+    for name, value in out.items():
+        root[name][region] = value
+    root["done"][task.slot] = True
+
+
+def open_sweep(store):
+    """The dataset of a sweep store, loaded, with ``class`` decoded to label strings."""
+    import xarray as xr
+
+    ds = xr.open_zarr(store, consolidated=False).load()
+    codes = ds["class_code"].values
+    labels = np.array([*CLASSES, ""], dtype=object)[np.where(codes < 0, len(CLASSES), codes)]
+    ds["class"] = (ds["class_code"].dims, labels.astype(str))
+    ds["class"].attrs["description"] = "draw class; '' for a draw not computed"
+    return ds
+
+
+def sweep(
+    grid,
+    draws: int,
+    seed: int = 0,
+    *,
+    batch: int | None = None,
+    client=None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    store=None,
+    span: float | None = None,
+    t_end: float | None = None,
+    sample_every: float | None = None,
+    window: float = WINDOW,
+    method: str = DEFAULT_METHOD,
+    dt: float | None = None,
+    keep_series: bool = False,
+    series_points: int = SERIES_POINTS,
+    progress: bool = True,
+):
+    """Run ``draws`` tolerance draws of every setting of ``grid`` on Dask; return an :class:`xarray.Dataset`.
+
+    Parameters
+    ----------
+    grid : SweepGrid or dict
+        ``{"n": [64, 128], "percent": [0.5, 1, 2], ...}`` (keys :data:`GRID_KEYS`).
+    draws, seed
+        As in :func:`fpulib.ensemble.ensemble`: draw ``d`` of every setting is ``Setting.draw(seed, draws, d)``.
+    batch : int, optional
+        Draws per task; default per setting from the cost model (module docstring).  Results do not depend on it.
+    client, scheduler, workers
+        Where to run (module docstring); ``workers`` sizes the embedded LocalCluster only.
+    store : path or zarr store, optional
+        Write incrementally there and resume from it (module docstring); default an in-memory store.
+    span, t_end
+        Length of each run, as a multiple of T_R (default 1.5, as ensemble) or absolute (not both).
+    sample_every, window, method, dt
+        As in :func:`fpulib.ensemble.ensemble`.
+    keep_series, series_points
+        Also keep E_1..E_4 at ``series_points`` samples evenly spread over each run (variable ``E``
+        over ``energy_mode`` and ``sample``, times in ``t_series``).
+    progress : bool
+        A tqdm bar over draws.
+
+    Everything is checked before a cluster starts or a store is touched.
+    """
+    grid, args = _checked(
+        grid, draws, seed, batch, span, t_end, sample_every, window, method, dt, keep_series, series_points
+    )
+    progress = check_bool("progress", progress)
+    draws = args["draws"]
+    index_list, settings = zip(*grid.settings(), strict=True)
+    the_span = DEFAULT_SPAN if args["span"] is None else args["span"]
+    batches = [args["batch"] or _default_batch(s.n, the_span, draws) for s in settings]
+    batches = [min(b, draws) for b in batches]
+    plans = []
+    for s, b in zip(settings, batches, strict=True):
+        t_run = args["t_end"]
+        if t_run is None:
+            t_run = args["span"] * s.recurrence_time()
+        ens_args = _check_arguments(
+            s,
+            b,  # the memory check of one task's arrays; the plan then gets the sweep's draws (the seeds)
+            args["seed"],
+            t_end=t_run,
+            sample_every=args["sample_every"],
+            keep_modes=min(SERIES_MODES, s.n),
+            window=args["window"],
+            method=args["method"],
+            dt=args["dt"],
+            workers=1,
+            progress=False,
+        )
+        plans.append(replace(_plan(ens_args), draws=draws))
+    if args["keep_series"]:
+        smallest = min(p.times.size for p in plans)
+        if args["series_points"] > smallest:
+            raise ValueError(
+                f"series_points must be <= {smallest} (the fewest samples of any setting's run), got {args['series_points']}"
+            )
+    tasks, ntask = _tasks(batches, draws, list(index_list))
+    from .cache import source_fingerprint
+
+    fingerprint = source_fingerprint()
+    key = _key(args)
+    series_modes = min(SERIES_MODES, *(s.n for s in settings))
+    series = (
+        [
+            (np.round(np.linspace(0, p.times.size - 1, args["series_points"])).astype(np.int64), series_modes)
+            for p in plans
+        ]
+        if args["keep_series"]
+        else [None] * len(plans)
+    )
+    template = _template(grid, args, plans, batches, ntask, series, key, fingerprint)
+    if store is None:
+        import zarr
+
+        store = zarr.storage.MemoryStore()
+    root = _open_or_create(store, template, key, args)
+    done = np.asarray(root["done"][...])
+    pending = [t for t in tasks if not done[t.slot]]
+    if pending:
+        _run_pending(root, grid.dims, pending, plans, series, client, scheduler, workers, progress, draws * len(plans))
+    return open_sweep(store)
+
+
+def _run_pending(root, dims, pending, plans, series, client, scheduler, workers, progress, total):
+    from distributed import as_completed
+
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=total, initial=total - sum(t.stop - t.start for t in pending), desc="sweep", leave=False)
+    run = uuid.uuid4().hex[:8]
+    with _connect(client, scheduler, workers) as c:
+        futures = {}
+        try:
+            for i, t in enumerate(pending):
+                fut = c.submit(
+                    _run_task,
+                    plans[t.setting_index],
+                    t.start,
+                    t.stop,
+                    series[t.setting_index],
+                    key=f"fpulib-sweep-{run}-{i}",
+                    pure=False,
+                )
+                futures[fut.key] = (fut, t)
+            for fut in as_completed([f for f, _ in futures.values()]):
+                out = fut.result()
+                t = futures[fut.key][1]
+                _write_region(root, t, dims, out)
+                fut.release()
+                if bar is not None:
+                    bar.update(t.stop - t.start)
+        finally:
+            c.cancel([f for f, _ in futures.values()])
+            if bar is not None:
+                bar.close()
