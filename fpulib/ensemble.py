@@ -46,6 +46,8 @@ __all__ = ["MAX_DRAWS", "MAX_ENSEMBLE_BYTES", "MAX_N", "EnsembleResult", "Settin
 #: units, which must stay within :func:`fpulib.simulate`'s ``t_end <= 1e9``; 4096 keeps a wide
 #: margin and is far beyond what an ensemble of such chains could run.
 MAX_N = 4096
+#: Default length of each run as a multiple of ``T_R``: ``t_end = DEFAULT_SPAN * T_R``.
+DEFAULT_SPAN = 1.5
 #: Largest ``draws`` of one ensemble.
 MAX_DRAWS = 100_000
 #: Largest estimated memory of one ensemble (its arrays plus one run per worker), in bytes: 2 GiB.
@@ -273,7 +275,7 @@ def _plan(args: dict) -> _Plan:
     if args["dt"] is not None:
         check_real("dt", args["dt"], minimum=0.0, maximum=min(sample_every, 2.0), min_inclusive=False)
     t_rec = setting.recurrence_time()
-    t_end = 1.5 * t_rec if args["t_end"] is None else args["t_end"]
+    t_end = DEFAULT_SPAN * t_rec if args["t_end"] is None else args["t_end"]
     if t_end < (1.0 + window) * t_rec:
         raise ValueError(
             f"t_end must be >= (1 + window) * T_R = {(1 + window) * t_rec:.6g} so that the recurrence window is covered"

@@ -33,6 +33,7 @@ about :data:`TASK_OVERHEAD_SECONDS`; a task of 0.5 s keeps it near 2 % of the wo
 
 from __future__ import annotations
 
+import inspect
 import itertools
 import json
 import math
@@ -47,7 +48,7 @@ import numpy as np
 
 from ._interrupt import StopToken
 from ._validate import ParameterTypeError, check_bool, check_choice, check_int, check_real
-from .ensemble import MAX_DRAWS, Setting, _check_arguments, _plan, _run_draw
+from .ensemble import DEFAULT_SPAN, MAX_DRAWS, MAX_N, Setting, _check_arguments, _plan, _run_draw
 from .recurrence import CLASSES, WINDOW
 from .simulate import DEFAULT_METHOD, METHODS
 
@@ -57,6 +58,7 @@ __all__ = [
     "SERIES_MODES",
     "TASK_SECONDS",
     "SweepGrid",
+    "check_arguments",
     "draw_seconds",
     "estimate",
     "open_sweep",
@@ -69,8 +71,6 @@ GRID_KEYS = ("n", "percent", "terms", "coupling", "alpha", "amplitude", "mode")
 SERIES_MODES = 4
 #: Default number of samples of the decimated series, spread evenly over the run.
 SERIES_POINTS = 256
-#: Default length of each run as a multiple of T_R (ensemble's default t_end = 1.5 T_R).
-DEFAULT_SPAN = 1.5
 #: Target cost of one task (s of one core), used to choose the default batch.
 TASK_SECONDS = 0.5
 #: Measured overhead of one task on a 2-worker LocalCluster (s), see ``benchmarks/sweep_benchmark.py``.
@@ -149,24 +149,25 @@ class SweepGrid:
 
 
 def _check_value(key: str, value):
-    """One grid value, type-checked for ``key`` (ranges are :class:`Setting`'s)."""
+    """One grid value, checked for ``key`` (the ranges are :class:`Setting`'s); errors name ``grid[key]``."""
+    from .models import COUPLINGS, TERMS
+
+    name = f"grid[{key!r}]"
+    if key == "n":
+        return check_int(name, value, minimum=2, maximum=MAX_N)
+    if key == "mode":
+        return check_int(name, value, minimum=1, maximum=MAX_N)
+    if key in ("terms", "coupling"):
+        return check_choice(name, value, TERMS if key == "terms" else COUPLINGS)
+    out = check_real(name, value)
     try:
-        if key in ("n", "mode"):
-            return check_int(f"grid[{key!r}]", value, minimum=1)
-        if key in ("terms", "coupling"):
-            from .models import COUPLINGS, TERMS
-
-            return check_choice(f"grid[{key!r}]", value, TERMS if key == "terms" else COUPLINGS)
-        out = check_real(f"grid[{key!r}]", value)
         Setting(**{key: out})
-        return out
-    except (ValueError, TypeError) as exc:
-        if isinstance(exc, ParameterTypeError):
-            raise
-        raise ValueError(f"grid[{key!r}]: {exc}") from exc
+    except ValueError as exc:
+        raise ValueError(f"{name}: {exc}") from exc
+    return out
 
 
-def draw_seconds(n: int, span: float = 1.5) -> float:
+def draw_seconds(n: int, span: float = DEFAULT_SPAN) -> float:
     """Cost model of one draw, in seconds of one core: ``COST_C * n**3.5 * span`` (see :data:`COST_C`)."""
     return COST_C * float(n) ** 3.5 * float(span)
 
@@ -261,6 +262,34 @@ def _checked(grid, draws, seed, batch, span, t_end, sample_every, window, method
     if args["span"] is None and args["t_end"] is None:
         args["span"] = DEFAULT_SPAN
     return grid, args
+
+
+def check_arguments(grid, draws, seed=0, **options) -> dict:
+    """The arguments of :func:`sweep` checked and normalised (as ``sweep`` checks them before any work).
+
+    An unknown option raises ``TypeError`` naming it; a bad value the error of :func:`sweep`.
+    """
+    allowed = [p for p in inspect.signature(sweep).parameters if p not in ("grid", "draws", "seed")]
+    unknown = [k for k in options if k not in allowed]
+    if unknown:
+        raise ParameterTypeError(f"{unknown[0]!r} is not an option of sweep; allowed: {', '.join(allowed)}")
+    bound = inspect.signature(sweep).bind(grid, draws, seed, **options)
+    bound.apply_defaults()
+    a = bound.arguments
+    return _checked(
+        a["grid"],
+        a["draws"],
+        a["seed"],
+        a["batch"],
+        a["span"],
+        a["t_end"],
+        a["sample_every"],
+        a["window"],
+        a["method"],
+        a["dt"],
+        a["keep_series"],
+        a["series_points"],
+    )[1]
 
 
 def estimate(grid, draws: int, *, span: float = DEFAULT_SPAN, batch: int | None = None) -> dict:

@@ -1,0 +1,153 @@
+"""Command line of fpulib: ``python -m fpulib sweep CONFIG.yaml --out results.zarr``.
+
+The config is a YAML mapping with the keys of :data:`CONFIG_KEYS`::
+
+    grid:                 # fpulib.sweep.GRID_KEYS -> a value or a list of values
+      n: [64, 128]
+      percent: [0.5, 1.0, 2.0]
+      coupling: [symmetric, asymmetric]
+    draws: 100
+    seed: 0
+    span: 1.5             # t_end / T_R (or t_end: absolute)
+    method: bm6
+    # batch, t_end, sample_every, window, dt, keep_series, series_points: as fpulib.sweep.sweep
+
+``--dry-run`` checks the config and prints the task count and the estimated core-hours of the cost
+model :func:`fpulib.sweep.draw_seconds`, without starting a cluster.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+#: Keys a sweep config may hold (``grid`` and ``draws`` are required).
+CONFIG_KEYS = (
+    "grid",
+    "draws",
+    "seed",
+    "batch",
+    "span",
+    "t_end",
+    "sample_every",
+    "window",
+    "method",
+    "dt",
+    "keep_series",
+    "series_points",
+)
+REQUIRED_KEYS = ("grid", "draws")
+
+
+class ConfigError(ValueError):
+    """A sweep config that cannot run; the message names the key and the allowed values."""
+
+
+def load_config(path) -> dict:
+    """Read and check a sweep config (YAML); :class:`ConfigError` names the bad key."""
+    import yaml
+
+    try:
+        with open(path, encoding="utf-8") as f:
+            config = yaml.safe_load(f)
+    except OSError as exc:
+        raise ConfigError(f"cannot read config {path}: {exc.strerror}") from exc
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"config {path} is not valid YAML: {exc}") from exc
+    if not isinstance(config, dict):
+        raise ConfigError(f"config {path} must be a mapping with keys {', '.join(CONFIG_KEYS)}")
+    unknown = [k for k in config if k not in CONFIG_KEYS]
+    if unknown:
+        raise ConfigError(f"config key {unknown[0]!r} is not allowed; allowed keys: {', '.join(CONFIG_KEYS)}")
+    missing = [k for k in REQUIRED_KEYS if k not in config]
+    if missing:
+        raise ConfigError(f"config key {missing[0]!r} is required (required keys: {', '.join(REQUIRED_KEYS)})")
+    if not isinstance(config["grid"], dict):
+        from .sweep import GRID_KEYS
+
+        raise ConfigError(f"config key 'grid' must be a mapping of {', '.join(GRID_KEYS)} -> value or list")
+    return config
+
+
+def _sweep_args(config: dict) -> dict:
+    from .sweep import SweepGrid
+
+    try:
+        grid = SweepGrid(config["grid"])
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"config key 'grid': {exc}") from exc
+    return {**{k: v for k, v in config.items() if k != "grid"}, "grid": grid}
+
+
+def _cmd_sweep(ns) -> int:
+    from .sweep import check_arguments, estimate, sweep
+
+    config = load_config(ns.config)
+    args = _sweep_args(config)
+    opts = {k: v for k, v in args.items() if k not in ("grid", "draws", "seed")}
+    try:  # every option checked before any work (the same checks as sweep())
+        check_arguments(args["grid"], args["draws"], args.get("seed", 0), **opts)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"config: {exc}") from exc
+    span = opts.get("span")
+    est = estimate(args["grid"], args["draws"], batch=opts.get("batch"), **({"span": span} if span else {}))
+    print(
+        f"{est['settings']} settings x {args['draws']} draws = {est['draws']} draws in {est['tasks']} tasks; "
+        f"estimated {est['core_hours']:.3g} core-hours (cost model fpulib.sweep.draw_seconds)"
+    )
+    if ns.dry_run:
+        return 0
+    if ns.out is None:
+        raise ConfigError("--out is required unless --dry-run")
+    ds = sweep(
+        args["grid"],
+        args["draws"],
+        args.get("seed", 0),
+        store=ns.out,
+        scheduler=ns.scheduler,
+        workers=ns.workers,
+        progress=not ns.no_progress,
+        **opts,
+    )
+    done = int(ds["done"].sum())
+    print(f"wrote {ns.out}: {done} tasks done; classes: {_class_counts(ds)}")
+    return 0
+
+
+def _class_counts(ds) -> str:
+    import numpy as np
+
+    labels, counts = np.unique(ds["class"].values, return_counts=True)
+    return ", ".join(f"{lab or 'missing'} {c}" for lab, c in zip(labels, counts, strict=True))
+
+
+def parser() -> argparse.ArgumentParser:
+    top = argparse.ArgumentParser(prog="python -m fpulib", description="fpulib command line")
+    sub = top.add_subparsers(dest="command", required=True)
+    p = sub.add_parser(
+        "sweep",
+        help="run a grid of ensembles on Dask into a zarr store",
+        description="Run a sweep (fpulib.sweep.sweep) described by a YAML config into a zarr store; "
+        "run it again with the same config and store to resume.",
+    )
+    p.add_argument("config", help="YAML config: keys " + ", ".join(CONFIG_KEYS))
+    p.add_argument("--out", help="zarr store to write (and resume from)")
+    p.add_argument("--scheduler", help="address of a running dask scheduler (default $FPULIB_SCHEDULER, else local)")
+    p.add_argument("--workers", type=int, help="workers of the embedded LocalCluster (default: all cores)")
+    p.add_argument("--dry-run", action="store_true", help="check the config, print task count and core-hours, exit")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_sweep)
+    return top
+
+
+def main(argv=None) -> int:
+    ns = parser().parse_args(argv)
+    try:
+        return ns.func(ns)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
