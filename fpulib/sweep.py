@@ -344,9 +344,18 @@ def _key(args: dict) -> str:
 
 
 def _coords(grid: SweepGrid, draws: int) -> dict:
-    coords = {
-        k: (() if k not in grid.dims else (k,), np.array(v if k in grid.dims else v[0])) for k, v in grid.values.items()
-    }
+    """The grid's coordinates (dims for the varying keys, scalars for the others) and ``draw``.
+
+    Strings are stored as variable-length UTF-8 (object arrays), which zarr v3 specifies; fixed-width
+    NumPy strings are not in its spec.
+    """
+    coords = {}
+    for key, values in grid.values.items():
+        dtype = object if isinstance(values[0], str) else None
+        if key in grid.dims:
+            coords[key] = ((key,), np.array(values, dtype=dtype))
+        else:
+            coords[key] = ((), np.array(values[0], dtype=dtype))
     coords["draw"] = ("draw", np.arange(draws))
     return coords
 
