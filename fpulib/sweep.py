@@ -26,9 +26,12 @@ other arguments or another engine is refused, never mixed.  It is *not* a second
 ensembles: nothing looks a store up by its arguments, it is the output file of one sweep.
 
 Batch size (draws per task): by default the smallest power of two whose cost (the cost model
-:func:`draw_seconds`) reaches :data:`TASK_SECONDS`, at most ``draws``.  The overhead of one task
-on a LocalCluster (submit, schedule, send the plan, return and write the result) measured here is
-about :data:`TASK_OVERHEAD_SECONDS`; a task of 0.5 s keeps it near 2 % of the work.
+:func:`draw_seconds`) reaches :data:`TASK_SECONDS`, at most ``draws``.  Measured with
+``benchmarks/sweep_benchmark.py`` (2026-12-16, 2-core Xeon shared with other jobs, load average ~9):
+one task costs 0.16 worker-seconds of overhead on 1 worker and 0.37 on 2 (scheduling, pickling the
+plan and the result, and the driver's zarr region write, ~20 ms; on 2 cores the driver and the
+scheduler take CPU from the workers).  A task of 2 s of work (batch 32 at N = 64) keeps that overhead
+per draw at about 4 % of a draw at N = 64 under that load, and near 1 % on a quiet machine.
 """
 
 from __future__ import annotations
@@ -71,10 +74,8 @@ GRID_KEYS = ("n", "percent", "terms", "coupling", "alpha", "amplitude", "mode")
 SERIES_MODES = 4
 #: Default number of samples of the decimated series, spread evenly over the run.
 SERIES_POINTS = 256
-#: Target cost of one task (s of one core), used to choose the default batch.
-TASK_SECONDS = 0.5
-#: Measured overhead of one task on a 2-worker LocalCluster (s), see ``benchmarks/sweep_benchmark.py``.
-TASK_OVERHEAD_SECONDS = 0.01
+#: Target cost of one task (s of one core), used to choose the default batch (module docstring).
+TASK_SECONDS = 2.0
 #: Cost model of one draw: ``COST_C * N**3.5 * span`` s of one core (span = t_end / T_R).  Measured
 #: on this project's 2-core Xeon: one draw of N = 64, span 1.5, bm6 dt 0.5 takes 75 ms
 #: (issue 11; ``benchmarks/sweep_benchmark.py`` re-measures it), so COST_C = 0.075 / (64**3.5 * 1.5).

@@ -91,10 +91,14 @@ def test_sweep_equals_serial_ensemble_bit_for_bit(client, serial, batch):
 
 
 @pytest.mark.timeout(240)
-def test_sweep_on_one_worker_equals_two(serial):
-    """One worker and the default batch: the same numbers."""
-    with _cluster(1) as cluster, Client(cluster) as c:
-        ds = S.sweep(GRID, DRAWS, SEED, client=c, progress=False)
+def test_sweep_on_one_worker_equals_two(serial, monkeypatch):
+    """One worker, the default batch, reached through $FPULIB_SCHEDULER: the same numbers."""
+    with _cluster(1) as cluster, Client(cluster) as watcher:
+        monkeypatch.setenv("FPULIB_SCHEDULER", cluster.scheduler_address)
+        with get_task_stream(watcher) as ts:
+            ds = S.sweep(GRID, DRAWS, SEED, progress=False)
+    assert _sweep_tasks(ts) == 8  # the default batch at N = 8, 16 covers the 5 draws: one task per setting
+    assert len({rec["worker"] for rec in ts.data}) == 1
     _assert_matches_ensemble(ds, serial)
 
 
