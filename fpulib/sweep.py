@@ -418,7 +418,11 @@ def _open_or_create(store, template, key, args):
     """Create the store from ``template``, or check that an existing one belongs to this sweep."""
     import zarr
 
-    exists = not isinstance(store, str | os.PathLike) or Path(store).exists()
+    if isinstance(store, str | os.PathLike):
+        path = Path(store)
+        exists = path.exists() and not (path.is_dir() and not any(path.iterdir()))  # an empty folder is new
+    else:
+        exists = True  # a zarr store object: opened below, created if it holds no sweep
     if exists:
         try:
             root = zarr.open_group(store, mode="r")
@@ -442,7 +446,9 @@ def _open_or_create(store, template, key, args):
                     "use a new store, or the same arguments and engine to resume"
                 )
             return zarr.open_group(store, mode="r+")
-    template.to_zarr(store, mode="w-", compute=False, consolidated=False)
+    template.to_zarr(
+        store, mode="a" if isinstance(store, str | os.PathLike) else "w-", compute=False, consolidated=False
+    )
     return zarr.open_group(store, mode="r+")
 
 

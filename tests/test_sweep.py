@@ -137,7 +137,7 @@ def test_resume_after_failure_runs_only_missing_tasks(client, tmp_path, monkeypa
 def test_cli_killed_with_sigkill_resumes(client, tmp_path):
     """`python -m fpulib sweep` SIGKILLed (with its cluster) after some tasks; run again: complete and identical."""
     config = tmp_path / "c.yaml"
-    config.write_text("grid:\n  n: 64\ndraws: 16\nseed: 3\nbatch: 1\n")
+    config.write_text("grid:\n  n: 64\ndraws: 24\nseed: 3\nbatch: 1\n")
     store = tmp_path / "k.zarr"
     cmd = [sys.executable, "-m", "fpulib", "sweep", str(config), "--out", str(store), "--workers", "1", "--no-progress"]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -159,14 +159,14 @@ def test_cli_killed_with_sigkill_resumes(client, tmp_path):
         proc.wait(timeout=30)
     partial = xr.open_zarr(store, consolidated=False)
     got = int(partial["done"].sum())
-    assert 2 <= got < 16, f"kill landed at {got} of 16 tasks"
+    assert 2 <= got < 24, f"kill landed at {got} of 24 tasks"
     with get_task_stream(client) as ts:
-        resumed = S.sweep({"n": 64}, 16, 3, batch=1, client=client, store=store, progress=False)
-    assert _sweep_tasks(ts) == 16 - got
+        resumed = S.sweep({"n": 64}, 24, 3, batch=1, client=client, store=store, progress=False)
+    assert _sweep_tasks(ts) == 24 - got
     assert bool(resumed["done"].all())
     # a kill between a task's write count and its done mark leaves that one task counted twice, no other
-    assert int(resumed["task_writes"].sum()) in (16, 17) and int(resumed["task_writes"].max()) <= 2
-    ref = ensemble(Setting(n=64), 16, 3, workers=1, progress=False)
+    assert int(resumed["task_writes"].sum()) in (24, 25) and int(resumed["task_writes"].max()) <= 2
+    ref = ensemble(Setting(n=64), 24, 3, workers=1, progress=False)
     assert resumed["R"].values.tobytes() == ref.R.tobytes()
     assert list(resumed["class"].values) == list(ref.labels)
 
@@ -174,8 +174,8 @@ def test_cli_killed_with_sigkill_resumes(client, tmp_path):
 @pytest.mark.timeout(300)
 def test_killed_worker_result_complete_and_written_once(monkeypatch):
     """SIGKILL a worker process while it runs a task: dask reruns it; every region is written exactly once."""
-    setting = Setting(n=32)
-    draws, batch = 12, 2
+    setting = Setting(n=64)  # tasks of ~0.15 s on a quiet machine: the first write finds a busy worker
+    draws, batch = 8, 2
     with _cluster(2) as cluster, Client(cluster) as c:
         pids = c.run(os.getpid)
         killed = {}
@@ -197,7 +197,7 @@ def test_killed_worker_result_complete_and_written_once(monkeypatch):
                 time.sleep(0.005)
 
         monkeypatch.setattr(S, "_write_region", write_and_kill)
-        ds = S.sweep({"n": 32}, draws, 1, batch=batch, client=c, progress=False)
+        ds = S.sweep({"n": 64}, draws, 1, batch=batch, client=c, progress=False)
         c.wait_for_workers(2, timeout=60)
         assert killed, "no worker was busy with a task to kill"
         assert set(c.run(os.getpid).values()) != set(pids.values())  # the nanny started a new worker
