@@ -323,7 +323,7 @@ def _connect(client, scheduler, workers):
         with Client(address, timeout=CONNECT_SECONDS) as own:
             yield own
         return
-    n_workers = check_int("workers", os.cpu_count() or 1 if workers is None else workers, minimum=1, maximum=256)
+    n_workers = (os.cpu_count() or 1) if workers is None else workers
     with (
         LocalCluster(
             n_workers=n_workers,
@@ -524,6 +524,10 @@ def sweep(
         grid, draws, seed, batch, span, t_end, sample_every, window, method, dt, keep_series, series_points
     )
     progress = check_bool("progress", progress)
+    if workers is not None:
+        workers = check_int("workers", workers, minimum=1, maximum=256)
+    if scheduler is not None and not isinstance(scheduler, str):
+        raise ParameterTypeError(f"scheduler must be an address string such as 'tcp://host:8786', got {scheduler!r}")
     draws = args["draws"]
     index_list, settings = zip(*grid.settings(), strict=True)
     the_span = DEFAULT_SPAN if args["span"] is None else args["span"]

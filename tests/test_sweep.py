@@ -251,6 +251,8 @@ def test_other_arguments_or_engine_into_a_store_are_refused(client, tmp_path, mo
         ({"span": 2.0, "t_end": 100.0}, "not both"),
         ({"method": "euler"}, "method must be one of"),
         ({"keep_series": 1}, "keep_series must be True or False"),
+        ({"workers": 0}, "workers must be >= 1"),
+        ({"scheduler": 8786}, "scheduler must be an address string"),
     ],
 )
 def test_bad_arguments_refused_before_any_work(kwargs, message, monkeypatch):
@@ -328,3 +330,28 @@ def test_store_key_covers_the_engine_fingerprint(monkeypatch):
     monkeypatch.setattr("fpulib.cache.source_fingerprint", lambda: "other")
     assert S._key(args) != key
     assert json.loads(json.dumps(args)) == args  # stored as JSON in the store's attributes
+
+
+@pytest.mark.timeout(120)
+def test_embedded_cluster_closed_after_ctrl_c(monkeypatch):
+    """Ctrl-C in the driver (here: raised from the first region write) closes the embedded LocalCluster."""
+    psutil = pytest.importorskip("psutil")
+    me = psutil.Process()
+    before = {p.pid for p in me.children(recursive=True)}
+    seen = {}
+
+    def interrupt(*a, **kw):
+        new = [p for p in me.children(recursive=True) if p.pid not in before]
+        # multiprocessing's resource tracker lives as long as this process: not part of the cluster
+        seen["workers"] = {p.pid for p in new if "resource_tracker" not in " ".join(p.cmdline())}
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(S, "_write_region", interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        S.sweep({"n": 8}, 4, 0, batch=1, workers=1, progress=False)
+    assert len(seen["workers"]) == 1, "workers=1 must start exactly one worker process"
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline and any(psutil.pid_exists(p) for p in seen["workers"]):
+        time.sleep(0.1)
+    alive = [p for p in seen["workers"] if psutil.pid_exists(p) and psutil.Process(p).status() != "zombie"]
+    assert not alive, [psutil.Process(p).cmdline() for p in alive]
