@@ -76,9 +76,12 @@ SERIES_MODES = 4
 SERIES_POINTS = 256
 #: Target cost of one task (s of one core), used to choose the default batch (module docstring).
 TASK_SECONDS = 2.0
-#: Cost model of one draw: ``COST_C * N**3.5 * span`` s of one core (span = t_end / T_R).  Measured
-#: on this project's 2-core Xeon: one draw of N = 64, span 1.5, bm6 dt 0.5 takes 75 ms
-#: (issue 11; ``benchmarks/sweep_benchmark.py`` re-measures it), so COST_C = 0.075 / (64**3.5 * 1.5).
+#: Cost model of one draw: ``COST_C * N**3.5 * span`` s of one core (span = t_end / T_R; T_R grows like
+#: N**2.5 and a step costs O(N)).  The constant comes from the quiet-machine benchmark of
+#: ``benchmarks/results.md`` (2026-12-13, 2-core Xeon): 100 draws of N = 64, 1.5 T_R, bm6 dt 0.5 in
+#: 7.5 s on one worker, i.e. 75 ms a draw, so COST_C = 0.075 / (64**3.5 * 1.5) = 2.4e-8.  The exponent
+#: was checked by ``benchmarks/sweep_benchmark.py`` (``sweep_results.md``): c at N = 64 and N = 128
+#: agree within 2 % (at N = 32 it is 1.6x higher: fixed per-draw costs matter there).
 COST_C = 0.075 / (64**3.5 * 1.5)
 #: How long to wait for a scheduler or an embedded cluster to come up (s).
 CONNECT_SECONDS = 60
