@@ -80,7 +80,7 @@ def _sweep_args(config: dict) -> dict:
 
 
 def _cmd_sweep(ns) -> int:
-    from .sweep import check_arguments, estimate, sweep
+    from .sweep import StoreMismatchError, check_arguments, estimate, sweep
 
     config = load_config(ns.config)
     args = _sweep_args(config)
@@ -99,16 +99,21 @@ def _cmd_sweep(ns) -> int:
         return 0
     if ns.out is None:
         raise ConfigError("--out is required unless --dry-run")
-    ds = sweep(
-        args["grid"],
-        args["draws"],
-        args.get("seed", 0),
-        store=ns.out,
-        scheduler=ns.scheduler,
-        workers=ns.workers,
-        progress=not ns.no_progress,
-        **opts,
-    )
+    if ns.workers is not None and not 1 <= ns.workers <= 256:
+        raise ConfigError(f"--workers must be 1..256, got {ns.workers}")
+    try:
+        ds = sweep(
+            args["grid"],
+            args["draws"],
+            args.get("seed", 0),
+            store=ns.out,
+            scheduler=ns.scheduler,
+            workers=ns.workers,
+            progress=not ns.no_progress,
+            **opts,
+        )
+    except StoreMismatchError as exc:
+        raise ConfigError(str(exc)) from exc
     done = int(ds["done"].sum())
     print(f"wrote {ns.out}: {done} tasks done; classes: {_class_counts(ds)}")
     return 0

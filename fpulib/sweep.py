@@ -60,6 +60,7 @@ __all__ = [
     "GRID_KEYS",
     "SERIES_MODES",
     "TASK_SECONDS",
+    "StoreMismatchError",
     "SweepGrid",
     "check_arguments",
     "draw_seconds",
@@ -89,6 +90,10 @@ CONNECT_SECONDS = 60
 STORE_KEY_ATTR = "fpulib_sweep"
 
 _LABEL_CODES = {label: i for i, label in enumerate(CLASSES)}
+
+
+class StoreMismatchError(ValueError):
+    """The store holds another sweep (other arguments or another engine), or is not a sweep store."""
 
 
 @dataclass(frozen=True)
@@ -432,7 +437,7 @@ def _open_or_create(store, template, key, args):
             stored = json.loads(root.attrs[STORE_KEY_ATTR])
         except Exception:
             if isinstance(store, str | os.PathLike):
-                raise ValueError(
+                raise StoreMismatchError(
                     f"store {store} exists and is not a sweep store of fpulib; give a new path or remove it"
                 ) from None
             stored = None
@@ -444,7 +449,7 @@ def _open_or_create(store, template, key, args):
                     if diff
                     else "the engine (fpulib.cache.source_fingerprint) differs"
                 )
-                raise ValueError(
+                raise StoreMismatchError(
                     f"store {store} holds another sweep ({why}); refusing to mix results: "
                     "use a new store, or the same arguments and engine to resume"
                 )

@@ -355,3 +355,26 @@ def test_embedded_cluster_closed_after_ctrl_c(monkeypatch):
         time.sleep(0.1)
     alive = [p for p in seen["workers"] if psutil.pid_exists(p) and psutil.Process(p).status() != "zombie"]
     assert not alive, [psutil.Process(p).cmdline() for p in alive]
+
+
+@pytest.mark.timeout(120)
+def test_cli_refuses_another_sweeps_store(client, tmp_path, capsys, monkeypatch):
+    store = tmp_path / "s.zarr"
+    S.sweep({"n": 8}, 3, 0, client=client, store=store, progress=False)
+    monkeypatch.setattr(S, "_connect", lambda *a: pytest.fail("a refused store started a cluster"))
+    config = tmp_path / "c.yaml"
+    config.write_text("grid:\n  n: 8\ndraws: 4\n")
+    assert main(["sweep", str(config), "--out", str(store), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "arguments differ: draws" in err
+
+
+def test_cli_needs_out_and_sane_workers(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(S, "_connect", lambda *a: pytest.fail("started a cluster"))
+    config = tmp_path / "c.yaml"
+    config.write_text("grid:\n  n: 8\ndraws: 4\n")
+    assert main(["sweep", str(config)]) == 2
+    assert "--out is required" in capsys.readouterr().err
+    assert main(["sweep", str(config), "--out", str(tmp_path / "o.zarr"), "--workers", "0"]) == 2
+    assert "--workers must be 1..256, got 0" in capsys.readouterr().err
+    assert not (tmp_path / "o.zarr").exists()
