@@ -29,6 +29,7 @@ book: setup vendor
 
 lint: setup
 	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
 	$(BIN)/python tools/notebooks.py check $(NOTEBOOKS)
 
 unit: setup

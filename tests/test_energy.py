@@ -56,7 +56,9 @@ def test_hand_hamiltonian_generates_the_equations_of_motion(name):
         xp[i] += h
         xm[i] -= h
         zero = [0.0] * chain.n
-        grad[i] = (_hand_hamiltonian(t, b, 0.25, list(xp), zero) - _hand_hamiltonian(t, b, 0.25, list(xm), zero)) / (2 * h)
+        grad[i] = (_hand_hamiltonian(t, b, 0.25, list(xp), zero) - _hand_hamiltonian(t, b, 0.25, list(xm), zero)) / (
+            2 * h
+        )
     np.testing.assert_allclose(E.mass_weighted_force(chain, x), -grad, atol=1e-8)
 
 
