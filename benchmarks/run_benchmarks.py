@@ -535,6 +535,7 @@ def run_numba_kernel(inp: KernelInput) -> tuple[float, int, int, int, float]:
         inp.proj,
         out_e,
         out_total,
+        np.zeros(1, dtype=np.uint8),  # the stop flag (fpulib._interrupt.StopToken), never set here
     )
     seconds = time.perf_counter() - start
     return seconds, int(status), int(written), int(pairs), float(out_e[written - 1, 0])

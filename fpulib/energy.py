@@ -20,8 +20,9 @@ positive masses ``M_i``, the force ``M a(x)`` is a gradient, i.e. when the mass-
 * Eq. 2 linear terms only (= Eq. 5 linear terms only), Eq. 2 nonlinear terms only and Eq. 5 both
   terms are not: no choice of masses makes their force a gradient.
 
-What this module provides (all read a :class:`~fpulib.simulate.SimulationResult`, a chain or an
-:class:`~fpulib.ensemble.EnsembleResult`; nothing here integrates):
+What this module provides (all but one read a :class:`~fpulib.simulate.SimulationResult`, a chain or
+an :class:`~fpulib.ensemble.EnsembleResult`; :func:`conserved_energy_run` alone runs
+:func:`fpulib.simulate.simulate`, on one draw of a Hamiltonian variant):
 
 * :func:`hamiltonian_series`, :func:`relative_drift`, :func:`harmonic_series` — the conserved
   ``H(t)`` of a run, its relative error, and the (not conserved) harmonic energy ``Σ_k E_k(t)`` of
