@@ -61,7 +61,8 @@ from ._validate import check_choice, check_int, check_real
 from .analysis import R_quantiles, median_R
 from .cache import cached_ensemble
 from .ensemble import EnsembleResult, Setting
-from .paper import BOOK_DRAWS, BOOK_SEED, paper_ensemble
+from .models import COUPLINGS
+from .paper import BOOK_DRAWS, BOOK_SEED, SIZES, paper_ensemble
 from .recurrence import EXCHANGE_THRESHOLD, RECURRENCE_THRESHOLD, classify
 from .stats import binomial_interval, crossing_tolerance, fit_logistic, fit_power_law, level_tolerance, logistic
 
@@ -86,12 +87,10 @@ __all__ = [
     "tolerance_levels",
 ]
 
-#: Array sizes of the grid.
-SIZES = (8, 16, 32, 64, 128)
+# The grid's sizes are the paper's (fpulib.paper.SIZES) and its couplings both of fpulib.models.COUPLINGS
+# (Eq. 2 and Eq. 5, tolerance in both terms); both are imported above, not defined again.
 #: Tolerances (percent) of the grid.
 PERCENTS = (0.1, 0.25, 0.5, 1.0, 2.0, 5.0, 10.0)
-#: Couplings of the grid: Eq. 2 and Eq. 5, tolerance in both terms.
-COUPLINGS = ("symmetric", "asymmetric")
 #: Draws of the new N = 128 cells (the other cells have the book's 100).
 DRAWS_128 = 50
 #: Run length (in T_R) of the new N = 128 cells; the window ends at (1 + WINDOW) T_R = 1.25 T_R.

@@ -12,12 +12,15 @@ from __future__ import annotations
 from .cache import cached_ensemble
 from .ensemble import EnsembleResult, Setting
 
-__all__ = ["BOOK_DRAWS", "BOOK_SEED", "paper_ensemble"]
+__all__ = ["BOOK_DRAWS", "BOOK_SEED", "SIZES", "paper_ensemble"]
 
 #: Master seed of every ensemble in the book.
 BOOK_SEED = 0
 #: Draws per setting, as in the paper.
 BOOK_DRAWS = 100
+#: The array sizes N of the paper's size study (Fig. 4 and 6): the claims, the design grid and the
+#: explorer's N slider all use these.
+SIZES = (8, 16, 32, 64, 128)
 
 
 def paper_ensemble(setting: Setting | None = None, **fields) -> EnsembleResult:

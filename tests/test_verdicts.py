@@ -163,7 +163,7 @@ def test_rule_higher_modes():
 def three(both, lin, non):
     return dict(
         zip(
-            C.PERCENTS,
+            C.FIG3_LEVELS,
             ({"both": b, "linear": li, "nonlinear": n} for b, li, n in zip(both, lin, non, strict=True)),
             strict=True,
         )

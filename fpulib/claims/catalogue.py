@@ -17,8 +17,8 @@ from .rules import (
     DECLINE_LEVELS,
     DESIGN_LEVEL,
     DIVERGENCE_LEVELS,
+    FIG3_LEVELS,
     NONCONSERVATIVE,
-    PERCENTS,
     SCAN_LEVELS,
     SCAN_SIZES,
     SIZES,
@@ -239,7 +239,7 @@ CLAIMS: tuple[Claim, ...] = (
         "One can observe that the system is not exhibiting full recurrence, though some partial recurrence "
         "does seem to be occurring.",
         "Linear versus nonlinear terms; Fig. 3D–F",
-        tuple((p, _s(percent=float(p), terms="linear")) for p in PERCENTS),
+        tuple((p, _s(percent=float(p), terms="linear")) for p in FIG3_LEVELS),
         stat_partial,
         verdict_partial,
         chapter="03",
@@ -250,7 +250,7 @@ CLAIMS: tuple[Claim, ...] = (
         "incorporating tolerance in only the nonlinear terms has, for a fixed amount of tolerance, a "
         "comparable effect to incorporating it in only linear terms",
         "Linear versus nonlinear terms; Fig. 3G–I",
-        tuple((f"{t} {p}", _s(percent=float(p), terms=t)) for t in ("nonlinear", "linear") for p in PERCENTS),
+        tuple((f"{t} {p}", _s(percent=float(p), terms=t)) for t in ("nonlinear", "linear") for p in FIG3_LEVELS),
         stat_comparable,
         verdict_comparable,
         chapter="03",
@@ -262,7 +262,7 @@ CLAIMS: tuple[Claim, ...] = (
         "severe breakdown of recurrence than incorporating tolerance in the linear parts. However, our "
         "observations suggest that this is not the case.",
         "Linear versus nonlinear terms",
-        tuple((f"{t} {p}", _s(percent=float(p), terms=t)) for t in TERMS for p in PERCENTS),
+        tuple((f"{t} {p}", _s(percent=float(p), terms=t)) for t in TERMS for p in FIG3_LEVELS),
         stat_nonlinear_not_worse,
         verdict_nonlinear_not_worse,
         chapter="03",
@@ -274,7 +274,9 @@ CLAIMS: tuple[Claim, ...] = (
         "transfer into the lower modes than in the above two scenarios ... This is particularly evident at "
         "larger tolerance values.",
         "Linear versus nonlinear terms; Fig. 3A–C vs 3D–I",
-        tuple((f"{t} {p}", _s(percent=float(p), terms=t)) for t in ("both", "linear", "nonlinear") for p in PERCENTS),
+        tuple(
+            (f"{t} {p}", _s(percent=float(p), terms=t)) for t in ("both", "linear", "nonlinear") for p in FIG3_LEVELS
+        ),
         stat_both_worse,
         verdict_both_worse,
         chapter="03",
@@ -286,7 +288,7 @@ CLAIMS: tuple[Claim, ...] = (
         "transfer into the lower modes than in the above two scenarios ... This is particularly evident at "
         "larger tolerance values.",
         "Linear versus nonlinear terms; Fig. 3A–C vs 3D–I",
-        tuple((f"{t} {p}", _s(percent=float(p), terms=t)) for t in TERMS for p in PERCENTS),
+        tuple((f"{t} {p}", _s(percent=float(p), terms=t)) for t in TERMS for p in FIG3_LEVELS),
         stat_lower_modes,
         verdict_lower_modes,
         chapter="03",
@@ -374,7 +376,7 @@ CLAIMS: tuple[Claim, ...] = (
         "significantly less impact than we expected, as we observe recurrence that is close to that of an "
         "ideal asymmetric system",
         "Asymmetric coupling; Fig. 5G–I",
-        tuple((p, _s(percent=float(p), terms="nonlinear", coupling="asymmetric")) for p in PERCENTS),
+        tuple((p, _s(percent=float(p), terms="nonlinear", coupling="asymmetric")) for p in FIG3_LEVELS),
         stat_asym_nonlinear,
         verdict_asym_nonlinear,
         chapter="05",

@@ -17,6 +17,8 @@ import numpy as np
 
 from ..analysis import compare_ensembles, mann_whitney, median_R, ranked_R
 from ..ensemble import EnsembleResult
+from ..models import TERMS
+from ..paper import SIZES
 from ..recurrence import RECURRENCE_THRESHOLD, WEAK_THRESHOLD, homogeneous_return
 from ..stats import binomial_interval
 
@@ -24,11 +26,11 @@ __all__ = [
     "DECLINE_LEVELS",
     "DESIGN_LEVEL",
     "DIVERGENCE_LEVELS",
+    "FIG3_LEVELS",
     "LITTLE",
     "LOOP_WORK_ZERO",
     "MAJORITY",
     "NONCONSERVATIVE",
-    "PERCENTS",
     "REASONABLE_TOLERANCE",
     "R_CLOSE",
     "SCAN_LEVELS",
@@ -227,12 +229,13 @@ def verdict_little(v) -> str:
 # --------------------------------------------------------------------------- claims 4-6: which terms
 
 
-PERCENTS = ("1", "5", "10")
+#: The tolerance levels (percent) of Fig. 3, as the keys of the claims' ensembles ("linear 5", ...).
+FIG3_LEVELS = ("1", "5", "10")
 
 
 def stat_partial(ensembles):
     """Linear-only at ±1/5/10 %: the recurrence and the weak ("partial recurrence") fractions."""
-    rows = {p: (_frac(ensembles[p], "recurrence"), _frac(ensembles[p], "weak")) for p in PERCENTS}
+    rows = {p: (_frac(ensembles[p], "recurrence"), _frac(ensembles[p], "weak")) for p in FIG3_LEVELS}
     text = "; ".join(f"±{p} %: recurrence {_ci_text(r)}, weak {_ci_text(w)}" for p, (r, w) in rows.items())
     return {"fractions": rows, "text": text}
 
@@ -247,7 +250,7 @@ def verdict_partial(v) -> str:
 def stat_comparable(ensembles):
     """Nonlinear-only vs linear-only at ±1/5/10 %: median R of each and the Mann–Whitney p-value."""
     rows = {}
-    for p in PERCENTS:
+    for p in FIG3_LEVELS:
         a, b = ensembles[f"nonlinear {p}"], ensembles[f"linear {p}"]
         rows[p] = (median_R(a), median_R(b), mann_whitney(a, b), _frac(a, "recurrence"), _frac(b, "recurrence"))
     text = "median R nonlinear / linear: " + "; ".join(
@@ -266,7 +269,7 @@ def verdict_comparable(v) -> str:
 def stat_both_worse(ensembles):
     """Both terms vs each term alone at ±1/5/10 %: median R of the three and Mann–Whitney p-values."""
     rows = {}
-    for p in PERCENTS:
+    for p in FIG3_LEVELS:
         b, lin, non = (ensembles[f"{t} {p}"] for t in ("both", "linear", "nonlinear"))
         rows[p] = (median_R(b), median_R(lin), median_R(non), mann_whitney(b, lin), mann_whitney(b, non))
     text = "median R both / linear / nonlinear: " + "; ".join(
@@ -333,7 +336,7 @@ def _stat_breakdown(ensembles, values, unit: str, name: str):
 
 
 TOLERANCE_LEVELS = (0.5, 1.0, 2.0, 5.0, 10.0)
-SIZES = (8, 16, 32, 64, 128)
+# The sizes are the paper's, fpulib.paper.SIZES.
 
 
 def stat_asym_tolerance(ensembles):
@@ -364,7 +367,7 @@ def verdict_breakdown(v) -> str:
 def stat_asym_nonlinear(ensembles):
     """Eq. 5, nonlinear only, at ±1/5/10 %: recurrence fraction and median R against the ideal chain's return."""
     rows = {}
-    for p in PERCENTS:
+    for p in FIG3_LEVELS:
         e = ensembles[p]
         rows[p] = (_frac(e, "recurrence"), median_R(e), homogeneous_return(e.setting.n, e.setting.alpha))
     ideal = next(iter(rows.values()))[2]
@@ -477,12 +480,9 @@ def verdict_higher_modes(v) -> str:
     return all_some_none([low["5"] < low["1"], high["5"] < high["1"]])
 
 
-TERMS = ("both", "linear", "nonlinear")
-
-
 def stat_nonlinear_not_worse(inputs):
     """At ±1/5/10 %: the median R of each term choice, and the one with the highest."""
-    meds = {p: {t: median_R(inputs[f"{t} {p}"]) for t in TERMS} for p in PERCENTS}
+    meds = {p: {t: median_R(inputs[f"{t} {p}"]) for t in TERMS} for p in FIG3_LEVELS}
     text = "term choice with the highest median R: " + ", ".join(
         f"{max((m[t], t) for t in TERMS)[1]} (±{p} %)" for p, m in meds.items()
     )
@@ -498,7 +498,7 @@ def verdict_nonlinear_not_worse(v) -> str:
 
 def stat_lower_modes(inputs):
     """At ±1/5/10 %: the peak share of modes 2–4 (median over draws) of each term choice."""
-    low = {p: {t: low_mode_peak(inputs[f"{t} {p}"]) for t in TERMS} for p in PERCENTS}
+    low = {p: {t: low_mode_peak(inputs[f"{t} {p}"]) for t in TERMS} for p in FIG3_LEVELS}
     text = "peak share of modes 2–4, both / linear / nonlinear: " + ", ".join(
         f"{m['both']:.0%} / {m['linear']:.0%} / {m['nonlinear']:.0%} (±{p} %)" for p, m in low.items()
     )

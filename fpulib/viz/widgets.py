@@ -16,6 +16,7 @@ import numpy as np
 from .._validate import ParameterTypeError, check_choice, check_int, check_real
 from ..ensemble import Setting, simulate_draw
 from ..models import COUPLINGS, TERMS
+from ..paper import SIZES
 from ..recurrence import WINDOW
 from .plot import plot_mode_energies
 
@@ -23,8 +24,7 @@ __all__ = ["ALPHA_RANGE", "CONTROLS", "MAX_DRAWS", "SIZES", "TOLERANCE_STEPS", "
 
 #: Tolerance values (percent) offered by the sliders.
 TOLERANCE_STEPS = (0.0, 0.1, 0.5, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0)
-#: Chain sizes N offered by the explorer's N slider.
-SIZES = (8, 16, 32, 64, 128)
+# The explorer's N slider offers the paper's sizes, fpulib.paper.SIZES.
 #: (min, max, step) of the explorer's α slider.
 ALPHA_RANGE = (0.05, 0.5, 0.05)
 #: Largest ensemble size ``draws`` the explorer accepts (its draw slider runs 0 .. draws - 1).
