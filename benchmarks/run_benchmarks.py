@@ -2,14 +2,18 @@
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/run_benchmarks.py           # full run, ~5 min on 2 cores, writes benchmarks/results.md
+    .venv/bin/python benchmarks/run_benchmarks.py           # full run, ~5 min on 2 cores, writes results.md and .json
+    .venv/bin/python benchmarks/run_benchmarks.py --sections a   # (a) only: results.json, section (a) of results.md
     .venv/bin/python benchmarks/run_benchmarks.py --quick   # smoke test, < 1 min, prints only
 
 Sections: (a) work–precision of every integrator on the paper's N = 64 chain over 1.2 T_R
 against a tight DOP853 reference; (b) the compiled kernel against a plain C twin of it
 (``benchmarks/c/fput_bm6.c``); (c) a 100-draw ensemble, and the numba compile time measured
 in a fresh process; (d) one slider-sized run of the widgets.  Progress goes to stderr, the
-report (markdown) to stdout and to ``--output``.
+report (markdown) to stdout and to ``--output``; the run's description and the rows of (a) also go
+to the same path with the suffix ``.json`` (:func:`fpulib.fidelity.write_benchmark_results`), which
+the solver-fidelity chapter reads.  The chain, the reference, SciPy's defaults, the best-of-N timing
+and the E_k error are :mod:`fpulib.fidelity`'s, shared with that chapter.
 """
 
 from __future__ import annotations
@@ -35,7 +39,21 @@ import scipy
 
 import fpulib as F
 from fpulib.ensemble import Setting, ensemble
-from fpulib.fidelity import machine
+from fpulib.fidelity import (
+    ALPHA,
+    ERROR_WINDOW,
+    MODES,
+    ONCE_ABOVE,
+    REFERENCE,
+    SCIPY_DEFAULT_ATOL,
+    SCIPY_DEFAULT_RTOL,
+    N,
+    best_of,
+    machine,
+    mode_energy_error,
+    scipy_atol,
+    write_benchmark_results,
+)
 from fpulib.forces import acceleration_into
 from fpulib.integrators.splitting import DEFAULT_DT, DEFAULT_SCHEME, SCHEMES, _integrate_kernel, interval_program
 from fpulib.modes import mode_frequencies, mode_matrix
@@ -46,11 +64,6 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 C_SOURCE = HERE / "c" / "fput_bm6.c"
 
-N, ALPHA = 64, 0.25  # the paper's chain
-MODES = 4  # E_1..E_4: what the error metric, the ensembles and the widgets look at
-SCIPY_DEFAULT_RTOL, SCIPY_DEFAULT_ATOL = 1e-3, 1e-6
-REFERENCE = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-14}
-ONCE_ABOVE = 2.0  # seconds: runs shorter than this are timed best of 3, longer ones once
 ENSEMBLE_REPEATS = 3  # (c): every ensemble is timed this many times (best and slowest reported)
 PROBE_FRACTION = 0.02  # share of the window a SciPy run is first probed on, to project its cost
 PIECES = 4  # windows of a probed / extrapolated SciPy run, spread over the run
@@ -74,7 +87,7 @@ class Config:
 SCIPY_TOLERANCES = (1e-3, 1e-6, 1e-8, 1e-10)
 FULL = Config(
     quick=False,
-    window=1.2,
+    window=ERROR_WINDOW,
     scheme_steps={
         "bm6": (0.25, 0.5, 0.75, 1.0),
         "bm4": (0.1, 0.25, 0.5),
@@ -113,20 +126,6 @@ def log(message: str) -> None:
     print(f"[{time.perf_counter() - _START:7.1f} s] {message}", file=sys.stderr, flush=True)
 
 
-def timed(fn, repeats: int = 3, once_above: float = ONCE_ABOVE):
-    """``(best seconds, runs, result of the best call)``: calls ``fn`` up to ``repeats`` times
-    while its calls take less than ``once_above`` seconds (use ``math.inf`` for always)."""
-    best, runs, out = math.inf, 0, None
-    while runs < repeats and (runs == 0 or best < once_above):
-        start = time.perf_counter()
-        result = fn()
-        seconds = time.perf_counter() - start
-        if seconds < best:
-            best, out = seconds, result
-        runs += 1
-    return best, runs, out
-
-
 def table(headers: list[str], rows: list[list[str]]) -> str:
     """A markdown pipe table."""
     lines = ["| " + " | ".join(headers) + " |", "|" + "|".join("---" for _ in headers) + "|"]
@@ -157,23 +156,43 @@ def command_output(args: list[str]) -> str:
         return "unknown"
 
 
-def header(cfg: Config, argv: list[str]) -> str:
+def run_info(argv: list[str], sections: str) -> dict:
+    """What identifies this run: date, command, machine, load at the start, versions, git revision."""
     python = os.path.relpath(sys.executable, ROOT) if sys.executable.startswith(str(ROOT)) else sys.executable
     script = os.path.relpath(Path(__file__).resolve(), ROOT)
     dirty = command_output(["git", "status", "--porcelain", "--", "fpulib"])
-    revision = command_output(["git", "rev-parse", "--short", "HEAD"]) + (
-        " + uncommitted fpulib changes" if dirty else ""
-    )
-    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    return {
+        "date": datetime.datetime.now().astimezone().isoformat(timespec="seconds"),
+        "command": " ".join([python, script, *argv]),
+        "sections": sections,
+        "machine": machine(),
+        "load_start": list(os.getloadavg()),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "scipy": scipy.__version__,
+        "fpulib": F.__version__,
+        "git": command_output(["git", "rev-parse", "--short", "HEAD"]),
+        "git_dirty": bool(dirty),
+        "gcc": command_output(["gcc", "--version"]).splitlines()[0],
+    }
+
+
+def revision(info: dict) -> str:
+    return info["git"] + (" + uncommitted fpulib changes" if info["git_dirty"] else "")
+
+
+def header(cfg: Config, info: dict) -> str:
+    load = ", ".join(f"{x:.2f}" for x in info["load_start"])
     lines = [
         "# fpulib benchmarks",
         "",
-        f"- date: {datetime.datetime.now().astimezone().isoformat(timespec='seconds')}",
-        f"- command: `{' '.join([python, script, *argv])}` (from the repository root)",
-        f"- CPU: {machine()}; load average (1, 5, 15 min) at start: {load}",
-        f"- Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}, "
-        f"scipy {scipy.__version__}, fpulib {F.__version__} (git {revision})",
-        f"- C compiler: {command_output(['gcc', '--version']).splitlines()[0]}",
+        f"- date: {info['date']}",
+        f"- command: `{info['command']}` (from the repository root)",
+        f"- CPU: {info['machine']}; load average (1, 5, 15 min) at start: {load}",
+        f"- Python {info['python']}, numpy {info['numpy']}, numba {info['numba']}, "
+        f"scipy {info['scipy']}, fpulib {info['fpulib']} (git {revision(info)})",
+        f"- C compiler: {info['gcc']}",
     ]
     if cfg.quick:
         lines += [
@@ -218,6 +237,31 @@ class Row:
     kind: str  # "scheme", "scipy" or "reference"
     note: str = ""
     nominal: float = math.nan  # nominal step of a splitting scheme
+    used_dt: float = math.nan  # the step it used
+    rtol: float = math.nan  # SciPy's tolerances
+    atol: float = math.nan
+
+    def as_json(self) -> dict:
+        """The row for ``results.json`` (keys: :data:`fpulib.fidelity.BENCHMARK_ROW_KEYS`)."""
+        scheme = self.kind == "scheme"
+        return {
+            "method": self.method.removesuffix(" (reference)"),
+            "kind": self.kind,
+            "setting": self.setting,
+            "dt": self.nominal if scheme else None,
+            "used_dt": self.used_dt if scheme else None,
+            "rtol": None if scheme else self.rtol,
+            "atol": None if scheme else self.atol,
+            "seconds": self.seconds,
+            "runs": self.runs,
+            "nfev": self.nfev,
+            "ek_error": self.error,
+            "h_error": self.h_error,
+            "share": self.share,
+            "growth": self.growth,
+            "extrapolated": "extrap" in self.note,
+            "note": self.note,
+        }
 
 
 def score(prob: Problem, x, v, start: int = 0, against=None) -> tuple[float, float, float, float]:
@@ -227,7 +271,7 @@ def score(prob: Problem, x, v, start: int = 0, against=None) -> tuple[float, flo
     """
     e = F.mode_energies(x, v, modes=MODES)
     target = prob.ref_e if against is None else against
-    error = float(np.max(np.abs(e - target[start : start + len(e)]))) / prob.e0
+    error = mode_energy_error(e, target[start : start + len(e)], prob.e0)
     h_error = float(np.max(np.abs(prob.chain.hamiltonian(x, v) / prob.h0 - 1.0)))
     if start:  # a piece of the run: the recurrence and the end of the run are not in it
         return error, h_error, math.nan, math.nan
@@ -267,15 +311,12 @@ def make_problem(cfg: Config) -> Problem:
 
 
 def scheme_row(prob: Problem, scheme: str, dt: float) -> Row:
-    seconds, runs, res = timed(partial(F.simulate, prob.chain, prob.t_end, prob.sample_every, method=scheme, dt=dt))
+    seconds, runs, res = best_of(partial(F.simulate, prob.chain, prob.t_end, prob.sample_every, method=scheme, dt=dt))
+    used_dt = res.options["dt"]
     if not res.success:
-        return Row(scheme, f"{dt:g}", seconds, runs, res.nfev, *([math.nan] * 4), "scheme", res.message, dt)
-    used = f"{dt:g} ({res.options['dt']:.4g})"
-    return Row(scheme, used, seconds, runs, res.nfev, *score(prob, res.x, res.v), "scheme", nominal=dt)
-
-
-def scipy_atol(rtol: float) -> float:
-    return SCIPY_DEFAULT_ATOL if rtol == SCIPY_DEFAULT_RTOL else rtol * 1e-2
+        return Row(scheme, f"{dt:g}", seconds, runs, res.nfev, *([math.nan] * 4), "scheme", res.message, dt, used_dt)
+    used = f"{dt:g} ({used_dt:.4g})"
+    return Row(scheme, used, seconds, runs, res.nfev, *score(prob, res.x, res.v), "scheme", nominal=dt, used_dt=used_dt)
 
 
 def scipy_pieces(prob: Problem, method: str, rtol: float, fraction: float):
@@ -308,13 +349,15 @@ def scipy_row(prob: Problem, method: str, rtol: float, cap: float) -> Row:
         run = partial(
             F.simulate, prob.chain, prob.t_end, prob.sample_every, method=method, rtol=rtol, atol=scipy_atol(rtol)
         )
-        seconds, runs, res = timed(run)
+        seconds, runs, res = best_of(run)
         note = "" if res.success else res.message
-        return Row(method, setting, seconds, runs, res.nfev, *score(prob, res.x, res.v), "scipy", note)
+        tol = {"rtol": rtol, "atol": scipy_atol(rtol)}
+        return Row(method, setting, seconds, runs, res.nfev, *score(prob, res.x, res.v), "scipy", note, **tol)
     fraction = min(0.5, max(PROBE_FRACTION, 0.25 * cap / projected))
     seconds, nfev, error, h_error, measured = scipy_pieces(prob, method, rtol, fraction)
     note = f"extrapolated from {measured:.1%} of the window (errors: lower bounds)"
-    return Row(method, setting, seconds, 1, nfev, error, h_error, math.nan, math.nan, "scipy", note)
+    tol = {"rtol": rtol, "atol": scipy_atol(rtol)}
+    return Row(method, setting, seconds, 1, nfev, error, h_error, math.nan, math.nan, "scipy", note, **tol)
 
 
 def reference_check(prob: Problem) -> tuple[Row, float]:
@@ -338,6 +381,8 @@ def reference_check(prob: Problem) -> tuple[Row, float]:
         growth,
         "reference",
         f"error against {DEFAULT_SCHEME} dt {DEFAULT_DT / 4:g}",
+        rtol=REFERENCE["rtol"],
+        atol=REFERENCE["atol"],
     )
     return row, fine_floor
 
@@ -359,7 +404,7 @@ def rhs_seconds(chain: F.FPUTChain, calls: int = 20_000) -> float:
         for _ in range(calls):
             rhs(0.0, state)
 
-    return timed(many, 3, math.inf)[0] / calls
+    return best_of(many, 3, math.inf)[0] / calls
 
 
 def work_precision(cfg: Config) -> tuple[str, dict]:
@@ -447,7 +492,21 @@ def work_precision(cfg: Config) -> tuple[str, dict]:
         ]
     )
     summary = {"wp_ratio": ratio, "default_error": default.error, "default_seconds": default.seconds}
-    return text, summary
+    problem = {
+        "n": N,
+        "alpha": ALPHA,
+        "window": cfg.window,
+        "t_recurrence": prob.t_rec,
+        "t1": prob.t1,
+        "t_end": prob.t_end,
+        "sample_every": prob.sample_every,
+        "samples": len(prob.ref_x),
+        "modes": MODES,
+        "reference": REFERENCE,
+        "default": {"method": DEFAULT_SCHEME, "dt": DEFAULT_DT},
+        "reference_floor": fine_floor,
+    }
+    return text, {**summary, "wp_problem": problem, "wp_rows": [r.as_json() for r in rows]}
 
 
 def wp_verdict(rows: list[Row], default: Row) -> tuple[str, float]:
@@ -780,7 +839,7 @@ def slider_speed(cfg: Config) -> tuple[str, dict]:
     setting = Setting(n=N, percent=1.0)
     run_draw(setting, 0)  # warm
     log(f"(d) run_draw, best of {cfg.draw_repeats}")
-    seconds, _, (run, metrics, inner) = timed(lambda: run_draw(setting, 0), cfg.draw_repeats, math.inf)
+    seconds, _, (run, metrics, inner) = best_of(lambda: run_draw(setting, 0), cfg.draw_repeats, math.inf)
     text = "\n".join(
         [
             f"## (d) Slider-sized run: `fpulib.viz.widgets.run_draw(Setting(n={N}, percent=1.0), 0)`",
@@ -800,9 +859,9 @@ def summary(res: dict, quick: bool) -> str:
             return [requirement, target, "not measured", "—"]
         return [requirement, target, shown, "—" if ok is None else ("yes" if ok(value) else "**no**")]
 
-    scaled = " (scaled from the quick run's draws)" if res["scaled"] else ""
-    wp, nc, agree = res["wp_ratio"], res["numba_over_c"], res["agree"]
-    ens, slider, comp = res["ensemble_100"], res["slider"], res["compile"]
+    scaled = " (scaled from the quick run's draws)" if res.get("scaled") else ""
+    wp, nc, agree = (res.get(k, math.nan) for k in ("wp_ratio", "numba_over_c", "agree"))
+    ens, slider, comp = (res.get(k, math.nan) for k in ("ensemble_100", "slider", "compile"))
     rows = [
         row(
             "SciPy wall time ÷ default's at equal E_k error (a)",
@@ -833,6 +892,45 @@ def summary(res: dict, quick: bool) -> str:
     return "\n".join(["## Summary", "", table(["requirement", "target", "measured", "met"], rows), "", note]).rstrip()
 
 
+SECTIONS = {"a": work_precision, "b": kernel_speed, "c": ensemble_speed, "d": slider_speed}
+
+
+def splice(old: str, new: str, sections: str, info: dict) -> str:
+    """``old`` (a full report) with the blocks of ``sections`` and their summary rows taken from ``new``.
+
+    The other sections, and the header of the full run, are kept; a header line says which
+    sections were rerun, when, at which revision and load.
+    """
+
+    def blocks(text: str) -> dict[str, str]:
+        parts = text.split("\n## ")
+        return {part.split("\n", 1)[0]: part for part in parts[1:]}
+
+    old_blocks, new_blocks = blocks(old), blocks(new)
+    out = old
+    for s in sections:
+        title_old = next((t for t in old_blocks if t.startswith(f"({s})")), None)
+        title_new = next(t for t in new_blocks if t.startswith(f"({s})"))
+        if title_old is None:
+            raise SystemExit(f"{s}: the report has no section ({s}) to replace: run the full benchmark")
+        out = out.replace("\n## " + old_blocks[title_old], "\n## " + new_blocks[title_new].rstrip("\n") + "\n", 1)
+    for line in new_blocks["Summary"].splitlines():  # summary rows of the rerun sections
+        cells = line.split(" | ")
+        if line.startswith("| ") and any(cells[0].endswith(f"({s})") for s in sections):
+            old_line = next((o for o in out.splitlines() if o.split(" | ")[0] == cells[0]), None)
+            if old_line is not None:
+                out = out.replace(old_line, line, 1)
+    lines = [ln for ln in out.splitlines() if not ln.startswith("- rerun of section")]
+    at = next(i for i, ln in enumerate(lines) if ln.startswith("- C compiler")) + 1
+    load = ", ".join(f"{x:.2f}" for x in info["load_start"])
+    lines.insert(
+        at,
+        f"- rerun of section{'s' if len(sections) > 1 else ''} {', '.join(f'({s})' for s in sections)} only: "
+        f"{info['date']}, `{info['command']}`, git {revision(info)}, load average at start {load}",
+    )
+    return "\n".join(lines).rstrip("\n") + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
@@ -842,27 +940,58 @@ def main(argv: list[str] | None = None) -> int:
         "--output",
         type=Path,
         default=None,
-        help="where to write the report (default: benchmarks/results.md for a full run, nothing for --quick)",
+        help="where to write the report (default: benchmarks/results.md for a full run, nothing for --quick); "
+        "the JSON goes beside it, with the suffix .json",
+    )
+    parser.add_argument(
+        "--sections",
+        default="abcd",
+        help="which sections to run, e.g. 'a' (default: abcd).  A partial run replaces only those sections "
+        "(and their summary rows) in an existing report; results.json is written when (a) runs",
     )
     args = parser.parse_args(argv)
     argv = sys.argv[1:] if argv is None else argv
+    sections = "".join(s for s in "abcd" if s in args.sections)
+    if not sections or set(args.sections) - set("abcd"):
+        parser.error(f"--sections must be letters of 'abcd', got {args.sections!r}")
     cfg = QUICK if args.quick else FULL
     output = args.output if args.output is not None else (None if cfg.quick else HERE / "results.md")
+    partial_run = sections != "abcd"
+    if partial_run and output is not None and not output.is_file():
+        parser.error(f"--sections {sections} replaces sections of an existing report, and {output} does not exist")
 
-    parts = [header(cfg, argv)]
+    info = run_info(argv, sections)
+    parts = [header(cfg, info)]
     results: dict = {}
-    for section in (work_precision, kernel_speed, ensemble_speed, slider_speed):
-        text, numbers = section(cfg)
+    for s in sections:
+        text, numbers = SECTIONS[s](cfg)
         parts.append(text)
         results.update(numbers)
     parts.append(summary(results, cfg.quick))
-    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    load_end = os.getloadavg()
+    load = ", ".join(f"{x:.2f}" for x in load_end)
     parts.append(f"Total benchmark time {time.perf_counter() - _START:.0f} s; load average at the end: {load}.")
     report = "\n\n".join(parts) + "\n"
     print(report)
-    if output is not None:
-        output.write_text(report)
-        log(f"report written to {output}")
+    if output is None:
+        return 0
+    if partial_run:
+        report = splice(output.read_text(), report, sections, info)
+    output.write_text(report)
+    log(f"report written to {output}")
+    if "a" in sections:
+        numbers = {k: v for k, v in results.items() if isinstance(v, int | float) and not isinstance(v, bool)}
+        meta = {
+            **info,
+            "quick": cfg.quick,
+            "load_end": list(load_end),
+            "seconds_total": time.perf_counter() - _START,
+            "report": output.name,
+            "summary": {k: (float(v) if math.isfinite(v) else None) for k, v in numbers.items()},
+            "work_precision": results["wp_problem"],
+        }
+        path = write_benchmark_results(output.with_suffix(".json"), meta, results["wp_rows"])
+        log(f"work–precision rows written to {path}")
     return 0
 
 

@@ -5,11 +5,13 @@ the homogeneous chain of Eq. 1 (``eq-fput-alpha`` in the book) from the paper's 
 (Eq. 3–4) with one method and one set of options, records what the book's recurrence
 measure and the work–precision comparison need, and scores the run against a tight reference.
 
-Definitions (the same as ``benchmarks/run_benchmarks.py``, section (a))
---------------------------------------------------------------------
+Definitions (``benchmarks/run_benchmarks.py``, section (a), imports them from here)
+-------------------------------------------------------------------------------
+chain
+    :data:`N` ``= 64`` oscillators, :data:`ALPHA` ``= 0.25``: the paper's chain, from Eq. 3–4.
 samples
     Every ``T_1/4`` (``T_1 = 2π/ω_1``), from 0 to ``t_end``.
-``E_k`` error
+``E_k`` error (:func:`mode_energy_error`)
     ``max over samples with t <= window·T_R and k = 1..4 of |E_k - E_k,ref| / Σ_k E_k(0)``:
     the largest error of the four lowest mode energies, relative to the total (harmonic)
     energy at ``t = 0``, against the reference run :data:`REFERENCE` (DOP853, rtol 1e-12,
@@ -26,18 +28,23 @@ tolerances
     :data:`RUN_LENGTH` ``= 1.26 T_R`` (the last sample must not fall short of 1.25 T_R); the ``E_k`` error is measured on the benchmark's window
     ``t <= 1.2 T_R`` (:data:`ERROR_WINDOW`), whose samples are the same.
 
-Wall times are measured inside :func:`run_solver` (best of 3 for runs under 2 s, one run
-otherwise; the numba kernels are compiled before timing).  :func:`cached_run` stores them with
+Wall times are measured inside :func:`run_solver` with :func:`best_of` (best of 3 for runs under
+:data:`ONCE_ABOVE` ``= 2 s``, one run otherwise; the numba kernels are compiled before timing).  :func:`cached_run` stores them with
 the run, so a wall time read from the cache is the one measured when the cache was filled.
+
+The benchmark's work–precision table is also written as JSON (:func:`write_benchmark_results`,
+``benchmarks/results.json``, schema :data:`BENCHMARK_SCHEMA`); :func:`read_benchmark_results` and
+:func:`benchmark_errors` read it back for the book.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import platform
-import re
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -53,34 +60,84 @@ from .recurrence import RecurrenceMetrics, recurrence_metrics, recurrence_time
 from .simulate import simulate
 
 __all__ = [
+    "ALPHA",
+    "BENCHMARK_ROW_KEYS",
+    "BENCHMARK_SCHEMA",
     "ERROR_WINDOW",
     "MODES",
+    "ONCE_ABOVE",
     "REFERENCE",
     "RUN_LENGTH",
     "SCIPY_DEFAULT_ATOL",
     "SCIPY_DEFAULT_RTOL",
     "FidelityRun",
+    "N",
     "benchmark_errors",
+    "best_of",
     "cached_run",
     "ek_error",
     "energy_error",
     "machine",
+    "mode_energy_error",
+    "read_benchmark_results",
+    "run_label",
     "run_solver",
     "scipy_atol",
+    "write_benchmark_results",
 ]
 
+#: The paper's chain of the comparison (chapter 08 and the benchmark): N oscillators, coupling α.
+N, ALPHA = 64, 0.25
 #: Mode energies kept: E_1..E_4, as in the benchmarks, the ensembles and the widgets.
 MODES = 4
 #: SciPy's own defaults of ``solve_ivp`` (MATLAB's ``ode45`` has the same RelTol/AbsTol defaults).
 SCIPY_DEFAULT_RTOL, SCIPY_DEFAULT_ATOL = 1e-3, 1e-6
-#: The reference solution, as in ``benchmarks/run_benchmarks.py``.
+#: The reference solution of chapter 08 and of the benchmark's section (a).
 REFERENCE = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-14}
 #: Run length in units of T_R: long enough for the book's R window (1 ± 0.25) T_R to end on a sample.
 RUN_LENGTH = 1.26
 #: The benchmark's work–precision window, in units of T_R: the E_k error is measured on t <= this.
 ERROR_WINDOW = 1.2
-#: Runs shorter than this many seconds are timed best of 3 (as in the benchmarks).
-_ONCE_ABOVE = 2.0
+#: Runs shorter than this many seconds are timed best of 3 (:func:`best_of`), longer ones once.
+ONCE_ABOVE = 2.0
+#: Version of the layout of ``benchmarks/results.json`` (:func:`write_benchmark_results`).
+BENCHMARK_SCHEMA = 1
+
+
+def best_of(fn: Callable[[], object], repeats: int = 3, once_above: float = ONCE_ABOVE) -> tuple[float, int, object]:
+    """``(best seconds, runs, result of the best call)`` of calling ``fn()`` up to ``repeats`` times.
+
+    The calls stop as soon as the best one took ``once_above`` seconds or more (``math.inf``:
+    always ``repeats`` calls).  Wall time by :func:`time.perf_counter`.
+    """
+    repeats = check_int("repeats", repeats, minimum=1, maximum=1000)
+    if once_above != math.inf:
+        once_above = check_real("once_above", once_above, minimum=0.0)
+    if not callable(fn):
+        raise ParameterTypeError(f"fn must be callable, got {type(fn).__name__}")
+    best, runs, out = math.inf, 0, None
+    while runs < repeats and (runs == 0 or best < once_above):
+        start = time.perf_counter()
+        result = fn()
+        seconds = time.perf_counter() - start
+        if seconds < best:
+            best, out = seconds, result
+        runs += 1
+    return best, runs, out
+
+
+def mode_energy_error(energies: np.ndarray, reference: np.ndarray, e0: float) -> float:
+    """The ``E_k`` error: ``max |energies - reference| / e0`` over samples and modes (same shapes).
+
+    ``e0`` is the reference's total energy ``Σ_k E_k(0)``.
+    """
+    energies, reference = np.asarray(energies), np.asarray(reference)
+    if energies.shape != reference.shape or energies.size == 0:
+        raise ValueError(
+            f"energies and reference must have the same non-empty shape, got {energies.shape} and {reference.shape}"
+        )
+    e0 = check_real("e0", e0, minimum=0.0, min_inclusive=False)
+    return float(np.max(np.abs(energies - reference))) / e0
 
 
 def scipy_atol(rtol: float) -> float:
@@ -150,14 +207,7 @@ def run_solver(
     repeats = check_int("repeats", repeats, minimum=1, maximum=10)
     if method in SCHEMES:  # compile the kernel before the clock starts
         simulate(chain, sample_every, sample_every, method=method, **options)
-    best, res, runs = math.inf, None, 0
-    while runs < repeats and (runs == 0 or best < _ONCE_ABOVE):
-        start = time.perf_counter()
-        out = simulate(chain, t_end, sample_every, method=method, **options)
-        seconds = time.perf_counter() - start
-        if seconds < best:
-            best, res = seconds, out
-        runs += 1
+    best, _, res = best_of(lambda: simulate(chain, t_end, sample_every, method=method, **options), repeats)
     return {
         "t": res.t,
         "energies": mode_energies(res.x, res.v, modes=min(MODES, chain.n)),
@@ -190,7 +240,10 @@ class FidelityRun:
     """One cached run of the ideal chain (see :func:`cached_run`)."""
 
     method: str
-    setting: str  # "dt 0.5" or "rtol 0.001"
+    dt: float | None  # nominal step of a splitting scheme (None for SciPy)
+    rtol: float | None  # SciPy's relative tolerance (None for a splitting scheme)
+    atol: float | None  # SciPy's absolute tolerance (None for a splitting scheme)
+    used_dt: float  # the step a splitting scheme actually used (NaN for SciPy)
     label: str  # legend text
     t: np.ndarray
     energies: np.ndarray  # (K, 4): E_1..E_4
@@ -206,12 +259,39 @@ class FidelityRun:
     t1: float
 
     @classmethod
-    def from_arrays(cls, arrays, chain, *, method: str, setting: str, label: str, t_recurrence: float, t1: float):
-        """A run from the arrays :func:`run_solver` returns (directly or from the cache)."""
+    def from_arrays(
+        cls,
+        arrays,
+        chain,
+        *,
+        method: str,
+        t_recurrence: float,
+        t1: float,
+        dt: float | None = None,
+        rtol: float | None = None,
+        atol: float | None = None,
+        label: str | None = None,
+    ):
+        """A run from the arrays :func:`run_solver` returns (directly or from the cache).
+
+        ``dt`` (a splitting scheme) or ``rtol`` and ``atol`` (SciPy) are the options the run was
+        made with; ``label`` defaults to :func:`run_label`.
+        """
+        method = check_choice("method", method, (*SCHEMES, *SCIPY_METHODS))
+        used_dt = float(arrays["used_dt"])
+        if method in SCHEMES:
+            if dt is None or rtol is not None or atol is not None:
+                raise ValueError(f"a {method!r} run needs dt and no rtol or atol, got {dt=}, {rtol=}, {atol=}")
+        elif dt is not None or rtol is None or atol is None:
+            raise ValueError(f"a {method!r} run needs rtol and atol and no dt, got {dt=}, {rtol=}, {atol=}")
+        options = {"dt": dt} if method in SCHEMES else {"rtol": rtol, "atol": atol}
         return cls(
             method=method,
-            setting=setting,
-            label=label,
+            dt=None if dt is None else float(dt),
+            rtol=None if rtol is None else float(rtol),
+            atol=None if atol is None else float(atol),
+            used_dt=used_dt,
+            label=run_label(method, options, used_dt) if label is None else label,
             t=arrays["t"],
             energies=arrays["energies"],
             total=arrays["total"],
@@ -225,6 +305,21 @@ class FidelityRun:
             t_recurrence=t_recurrence,
             t1=t1,
         )
+
+    @property
+    def parameter(self) -> str:
+        """The option that sets this run's accuracy: ``"dt"`` (splitting scheme) or ``"rtol"`` (SciPy)."""
+        return "dt" if self.method in SCHEMES else "rtol"
+
+    @property
+    def value(self) -> float:
+        """The value of :attr:`parameter`: the nominal step or the relative tolerance."""
+        return self.dt if self.method in SCHEMES else self.rtol
+
+    @property
+    def setting_label(self) -> str:
+        """Short legend text, e.g. ``"dt 0.5"`` or ``"rtol 0.001"`` (for display only; use the fields)."""
+        return f"{self.parameter} {self.value:g}"
 
     @property
     def share(self) -> np.ndarray:
@@ -247,11 +342,12 @@ class FidelityRun:
         return float(np.max(self.h_error))
 
 
-def _label(method: str, options: dict, used_dt: float) -> tuple[str, str]:
+def run_label(method: str, options: dict, used_dt: float) -> str:
+    """The legend text of a run: ``"bm6, dt 0.492"`` (the step used) or ``"RK45, rtol 0.001 (SciPy default)"``."""
     if method in SCHEMES:
-        return f"dt {options['dt']:g}", f"{method}, dt {used_dt:.3g}"
+        return f"{method}, dt {used_dt:.3g}"
     default = options["rtol"] == SCIPY_DEFAULT_RTOL and options["atol"] == SCIPY_DEFAULT_ATOL
-    return f"rtol {options['rtol']:g}", f"{method}, rtol {options['rtol']:g}" + (" (SciPy default)" if default else "")
+    return f"{method}, rtol {options['rtol']:g}" + (" (SciPy default)" if default else "")
 
 
 def cached_run(
@@ -260,8 +356,8 @@ def cached_run(
     dt: float | None = None,
     rtol: float | None = None,
     atol: float | None = None,
-    n: int = 64,
-    alpha: float = 0.25,
+    n: int = N,
+    alpha: float = ALPHA,
     length: float = RUN_LENGTH,
 ) -> FidelityRun:
     """:func:`run_solver` on the ideal chain (Eq. 1) from the paper's initial state, through the cache.
@@ -284,10 +380,7 @@ def cached_run(
         lambda: run_solver(chain, length * t_rec, t1 / 4, method, **options),
         modules=("fidelity.py",),
     )
-    setting, label = _label(method, options, float(arrays["used_dt"]))
-    return FidelityRun.from_arrays(
-        arrays, chain, method=method, setting=setting, label=label, t_recurrence=t_rec, t1=t1
-    )
+    return FidelityRun.from_arrays(arrays, chain, method=method, t_recurrence=t_rec, t1=t1, **options)
 
 
 def ek_error(run: FidelityRun, reference: FidelityRun, *, window: float = ERROR_WINDOW) -> float:
@@ -303,29 +396,121 @@ def ek_error(run: FidelityRun, reference: FidelityRun, *, window: float = ERROR_
     k = int(np.count_nonzero(reference.t <= t_max))
     if k > len(run.t) or k > len(reference.t) or not np.allclose(run.t[:k], reference.t[:k], rtol=1e-12, atol=0.0):
         raise ValueError("run and reference must share their sample times up to window·T_R")
-    return float(np.max(np.abs(run.energies[:k] - reference.energies[:k]))) / reference.e0
+    return mode_energy_error(run.energies[:k], reference.energies[:k], reference.e0)
 
 
-_ROW = re.compile(r"^\|\s*(RK45|LSODA|DOP853|bm6|bm4|aba864|yoshida4|leapfrog)\s*\|\s*([0-9.e+-]+)[^|]*\|(.*)$")
+# --------------------------------------------------------------------------- benchmarks/results.json
+
+#: Keys of every row of the work–precision table in ``results.json``, with their JSON types.
+BENCHMARK_ROW_KEYS = {
+    "method": str,
+    "kind": str,  # "scheme", "scipy" or "reference"
+    "setting": str,  # the table's text, e.g. "0.5 (0.4925)" or "0.001 (atol 1e-06, SciPy default)"
+    "dt": (float, type(None)),  # nominal step of a splitting scheme
+    "used_dt": (float, type(None)),
+    "rtol": (float, type(None)),
+    "atol": (float, type(None)),
+    "seconds": float,  # wall time (best of `runs`)
+    "runs": int,
+    "nfev": (int, float),  # force evaluations (extrapolated rows: a projection)
+    "ek_error": (float, type(None)),  # mode_energy_error against the reference (None: not measured)
+    "h_error": (float, type(None)),  # max |H/H0 - 1|
+    "share": (float, type(None)),  # max of the smoothed E_1/ΣE_k near T_R
+    "growth": (float, type(None)),  # ΣE(t_end)/ΣE(0)
+    "extrapolated": bool,  # True: time and force evaluations extrapolated, errors lower bounds
+    "note": str,
+}
 
 
-def benchmark_errors(path: str | Path) -> dict[tuple[str, float], float]:
-    """``{(method, rtol or nominal dt): E_k error}`` read from the work–precision table of a benchmark report.
+def _json_number(x):
+    """``x`` as a JSON value: NaN and ±inf become ``None`` (strict JSON has no NaN)."""
+    if isinstance(x, bool) or x is None or isinstance(x, str):
+        return x
+    if isinstance(x, int | np.integer):
+        return int(x)
+    x = float(x)
+    return x if math.isfinite(x) else None
 
-    ``path`` is ``benchmarks/results.md`` (written by ``benchmarks/run_benchmarks.py``).  Rows whose
-    error was extrapolated (a lower bound) are skipped; a missing file gives ``{}``.
+
+def write_benchmark_results(path: str | Path, meta: dict, rows: list[dict]) -> Path:
+    """Write the benchmark's run description ``meta`` and work–precision ``rows`` to ``path`` as JSON.
+
+    ``meta`` holds what identifies the run (date, git, machine, load, versions, sections, ...): any
+    JSON-able values.  Each row must have exactly the keys of :data:`BENCHMARK_ROW_KEYS`; NaN is
+    written as ``null``.  The file is written atomically; it carries ``"schema":``
+    :data:`BENCHMARK_SCHEMA`.  Returns the path.
+    """
+    path = Path(path)
+    if not isinstance(meta, dict):
+        raise ParameterTypeError(f"meta must be a dict, got {type(meta).__name__}")
+    clean = []
+    for i, row in enumerate(rows):
+        if not isinstance(row, dict) or set(row) != set(BENCHMARK_ROW_KEYS):
+            got = sorted(row) if isinstance(row, dict) else type(row).__name__
+            raise ValueError(f"rows[{i}] must have exactly the keys {sorted(BENCHMARK_ROW_KEYS)}, got {got}")
+        clean.append({k: _json_number(row[k]) for k in BENCHMARK_ROW_KEYS})
+    doc = {"schema": BENCHMARK_SCHEMA, **{k: v for k, v in meta.items() if k != "schema"}, "rows": clean}
+    _check_document(doc, path)
+    text = json.dumps(doc, indent=1, allow_nan=False) + "\n"
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+    return path
+
+
+def _check_document(doc, path: Path) -> dict:
+    if not isinstance(doc, dict):
+        raise ValueError(f"benchmark results {path}: expected a JSON object, got {type(doc).__name__}")
+    if doc.get("schema") != BENCHMARK_SCHEMA:
+        raise ValueError(
+            f"benchmark results {path} have schema {doc.get('schema')!r}, this fpulib reads schema "
+            f"{BENCHMARK_SCHEMA}: rerun benchmarks/run_benchmarks.py (--sections a is enough)"
+        )
+    rows = doc.get("rows")
+    if not isinstance(rows, list):
+        raise ValueError(f"benchmark results {path}: 'rows' must be a list")
+    for i, row in enumerate(rows):
+        if not isinstance(row, dict) or set(row) != set(BENCHMARK_ROW_KEYS):
+            raise ValueError(
+                f"benchmark results {path}: rows[{i}] must have exactly the keys {sorted(BENCHMARK_ROW_KEYS)}"
+            )
+        for k, kind in BENCHMARK_ROW_KEYS.items():
+            v = row[k]
+            if not isinstance(v, kind) or (kind is not bool and isinstance(v, bool)):
+                raise ValueError(f"benchmark results {path}: rows[{i}][{k!r}] = {v!r} has the wrong type")
+    return doc
+
+
+def read_benchmark_results(path: str | Path) -> dict:
+    """The document :func:`write_benchmark_results` wrote to ``path`` (``benchmarks/results.json``).
+
+    ``FileNotFoundError`` if it is missing; ``ValueError`` naming the file if it is not JSON, has
+    another ``schema`` than :data:`BENCHMARK_SCHEMA`, or a row with missing keys or wrong types.
     """
     path = Path(path)
     if not path.is_file():
-        return {}
+        raise FileNotFoundError(
+            f"benchmark results {path} not found: run benchmarks/run_benchmarks.py (it writes results.json "
+            "beside results.md)"
+        )
+    try:
+        doc = json.loads(path.read_text())
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"benchmark results {path} are not valid JSON: {exc}") from exc
+    return _check_document(doc, path)
+
+
+def benchmark_errors(path: str | Path) -> dict[tuple[str, float], float]:
+    """``{(method, nominal dt or rtol): E_k error}`` of the benchmark's work–precision table.
+
+    Read from ``path`` (``benchmarks/results.json``) by :func:`read_benchmark_results`.  The
+    reference's own row (its error is against bm6, not against itself) and rows whose error was
+    extrapolated (a lower bound) or not measured are left out.
+    """
     out = {}
-    for line in path.read_text().splitlines():
-        m = _ROW.match(line)
-        if not m or "extrapolated" in line:
+    for row in read_benchmark_results(path)["rows"]:
+        if row["kind"] == "reference" or row["extrapolated"] or row["ek_error"] is None:
             continue
-        cells = [c.strip() for c in m.group(3).split("|")]
-        try:  # columns after the setting: wall time, force evals, E_k error, ...
-            out[(m.group(1), float(m.group(2)))] = float(cells[2])
-        except (IndexError, ValueError):
-            continue
+        value = row["dt"] if row["kind"] == "scheme" else row["rtol"]
+        out[(row["method"], value)] = row["ek_error"]
     return out

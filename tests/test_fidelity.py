@@ -1,23 +1,36 @@
-"""Tests of fpulib.fidelity: the solver-fidelity runs, their energy error and their E_k error."""
+"""Tests of fpulib.fidelity: the solver-fidelity runs, their energy error and their E_k error, the
+definitions it shares with ``benchmarks/run_benchmarks.py`` and the benchmark's ``results.json``."""
 
 from __future__ import annotations
 
+import importlib.util
+import json
 import math
+import re
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import fpulib as F
+import fpulib.fidelity as FI
 from fpulib.fidelity import (
+    BENCHMARK_ROW_KEYS,
+    BENCHMARK_SCHEMA,
     REFERENCE,
     SCIPY_DEFAULT_ATOL,
     FidelityRun,
     benchmark_errors,
     ek_error,
     energy_error,
+    read_benchmark_results,
     run_solver,
     scipy_atol,
+    write_benchmark_results,
 )
+
+ROOT = Path(__file__).resolve().parents[1]
 
 N, ALPHA = 16, 0.25
 
@@ -88,8 +101,10 @@ def test_energy_error_refuses_non_conservative():
         energy_error(ch, ch.x0[None], ch.v0[None])
 
 
-def _as_run(out, chain, t_rec, t1, method):
-    return FidelityRun.from_arrays(out, chain, method=method, setting="", label=method, t_recurrence=t_rec, t1=t1)
+def _as_run(out, chain, t_rec, t1, method, **options):
+    if not options:
+        options = {"dt": 0.5} if method in ("bm6", "yoshida4") else {"rtol": 1e-3, "atol": 1e-6}
+    return FidelityRun.from_arrays(out, chain, method=method, t_recurrence=t_rec, t1=t1, **options)
 
 
 def test_tight_rk45_and_default_agree_with_dop853(chain, short):
@@ -135,13 +150,164 @@ def test_bad_options_raise(chain, short):
         run_solver(chain, t_end, every, "LSODA", rtol=0.0)
 
 
-def test_benchmark_errors_parses_report(tmp_path):
-    report = tmp_path / "results.md"
-    report.write_text(
-        "| method | step | wall | nfev | E_k error | H | f | g | x | note |\n|---|---|---|---|---|---|---|---|---|---|\n"
-        "| bm6 | 0.5 (0.4925) | 61.6 ms | 1,491,804 | 3.4e-09 | 2.1e-12 | 0.961 | 0.999 | 1.00× |  |\n"
-        "| RK45 | 0.001 (atol 1e-06, SciPy default) | 8.08 s | 856,448 | 2.6e-02 | 3.2e+00 | 0.291 | 4.167 | 131× |  |\n"
-        "| LSODA | 1e-10 | 85 s | 10 | 8.4e-06 | 3e-06 | — | — | 1× | extrapolated from 5% |\n"
+# --------------------------------------------------------------------------- structured settings
+
+
+def test_run_settings_are_fields(chain, short):
+    t_end, every = short
+    t1 = F.fundamental_period(N)
+    scheme = _as_run(run_solver(chain, t_end, every, "bm6", dt=0.25, repeats=1), chain, t_end, t1, "bm6", dt=0.25)
+    assert (scheme.parameter, scheme.value, scheme.dt, scheme.rtol, scheme.atol) == ("dt", 0.25, 0.25, None, None)
+    assert 0.24 < scheme.used_dt <= 0.25 and scheme.setting_label == "dt 0.25"
+    assert scheme.label == f"bm6, dt {scheme.used_dt:.3g}"
+    out = run_solver(chain, t_end, every, "RK45", rtol=1e-6, repeats=1)
+    scipy = _as_run(out, chain, t_end, t1, "RK45", rtol=1e-6, atol=1e-8)
+    assert (scipy.parameter, scipy.value, scipy.dt, scipy.atol) == ("rtol", 1e-6, None, 1e-8)
+    assert math.isnan(scipy.used_dt) and scipy.label == "RK45, rtol 1e-06"
+    default = _as_run(run_solver(chain, t_end, every, "RK45", repeats=1), chain, t_end, t1, "RK45")
+    assert default.label == "RK45, rtol 0.001 (SciPy default)"
+    with pytest.raises(ValueError, match="needs dt"):
+        _as_run(out, chain, t_end, t1, "bm6", rtol=1e-6, atol=1e-8)
+    with pytest.raises(ValueError, match="needs rtol and atol"):
+        _as_run(out, chain, t_end, t1, "RK45", rtol=1e-6)
+
+
+# --------------------------------------------------------------------------- one definition, shared
+
+
+@pytest.fixture(scope="module")
+def bench():
+    """``benchmarks/run_benchmarks.py`` imported as a module (nothing runs at import)."""
+    spec = importlib.util.spec_from_file_location("run_benchmarks", ROOT / "benchmarks" / "run_benchmarks.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["run_benchmarks"] = module  # dataclasses look their module up
+    try:
+        spec.loader.exec_module(module)
+    finally:
+        del sys.modules["run_benchmarks"]
+    return module
+
+
+def test_benchmark_and_chapter_share_the_definitions(bench):
+    for name in (
+        "N",
+        "ALPHA",
+        "MODES",
+        "REFERENCE",
+        "SCIPY_DEFAULT_RTOL",
+        "SCIPY_DEFAULT_ATOL",
+        "ONCE_ABOVE",
+        "best_of",
+        "mode_energy_error",
+        "scipy_atol",
+        "machine",
+        "write_benchmark_results",
+    ):
+        assert getattr(bench, name) is getattr(FI, name), name
+    assert bench.FULL.window == FI.ERROR_WINDOW
+    source = (ROOT / "benchmarks" / "run_benchmarks.py").read_text()
+    for own in ("def timed", "def scipy_atol", "REFERENCE = ", "MODES = ", "SCIPY_DEFAULT_RTOL, ", "ONCE_ABOVE = "):
+        assert own not in source, own
+    chapter = "".join(
+        "".join(c["source"])
+        for c in json.loads((ROOT / "book" / "08_solver_fidelity.ipynb").read_text())["cells"]
+        if c["cell_type"] == "code"
     )
-    assert benchmark_errors(report) == {("bm6", 0.5): 3.4e-09, ("RK45", 1e-3): 2.6e-02}
-    assert benchmark_errors(tmp_path / "missing.md") == {}
+    assert 'benchmark_errors("../benchmarks/results.json")' in chapter
+    assert ".setting" not in chapter.replace(".setting_label", "")  # the fields, not a parsed string
+
+
+def test_best_of_and_the_error_metric():
+    calls = []
+
+    def fn():
+        calls.append(1)
+        return len(calls)
+
+    seconds, runs, out = FI.best_of(fn, 3, math.inf)
+    assert runs == 3 and len(calls) == 3 and out in (1, 2, 3) and seconds >= 0.0
+    calls.clear()
+    assert FI.best_of(fn, 3, 0.0)[1:] == (1, 1)  # one call when the first already took >= once_above
+    with pytest.raises(ValueError, match="repeats must be >= 1"):
+        FI.best_of(fn, 0)
+    a = np.array([[1.0, 2.0], [3.0, 4.0]])
+    b = a + np.array([[0.0, -0.5], [0.25, 0.0]])
+    assert FI.mode_energy_error(a, b, 2.0) == 0.25
+    with pytest.raises(ValueError, match="same non-empty shape"):
+        FI.mode_energy_error(a, b[:1], 2.0)
+    with pytest.raises(ValueError, match="e0 must be > 0"):
+        FI.mode_energy_error(a, b, 0.0)
+
+
+# --------------------------------------------------------------------------- benchmarks/results.json
+
+
+def _rows(bench):
+    Row = bench.Row
+    nan = math.nan
+    return [
+        Row("bm6", "0.5 (0.4925)", 0.057, 3, 1491804, 3.4e-9, 2.1e-12, 0.961, 0.999, "scheme", "", 0.5, 0.4925),
+        Row("bm6", "1", 0.01, 1, 10, nan, nan, nan, nan, "scheme", "barrier crossed", 1.0, 0.98),
+        Row("RK45", "0.001 (atol 1e-06, SciPy default)", 7.8, 1, 856448, 2.6e-2, 3.2, 0.291, 4.167, "scipy", "", rtol=1e-3, atol=1e-6),
+        Row("LSODA", "1e-10", 85.0, 1, 1.2e7, 8.4e-6, 3e-6, nan, nan, "scipy", "extrapolated from 5% (errors: lower bounds)", rtol=1e-10, atol=1e-12),
+        Row("DOP853 (reference)", "1e-12 (atol 1e-14)", 14.2, 1, 1856489, 1.3e-10, 7e-11, 0.961, 0.999, "reference", "x", rtol=1e-12, atol=1e-14),
+    ]  # fmt: skip
+
+
+def test_results_json_round_trip_from_the_writer(tmp_path, bench):
+    path = write_benchmark_results(
+        tmp_path / "results.json", {"git": "abc", "schema": 99}, [r.as_json() for r in _rows(bench)]
+    )
+    doc = read_benchmark_results(path)
+    assert doc["schema"] == BENCHMARK_SCHEMA and doc["git"] == "abc"  # meta cannot override the schema
+    assert [r["method"] for r in doc["rows"]] == ["bm6", "bm6", "RK45", "LSODA", "DOP853"]
+    assert doc["rows"][1]["ek_error"] is None and doc["rows"][3]["extrapolated"] is True
+    assert doc["rows"][4]["kind"] == "reference" and doc["rows"][2]["atol"] == 1e-6 and doc["rows"][0]["rtol"] is None
+    # measured, not extrapolated, not the reference: keyed on (method, nominal dt or rtol)
+    assert benchmark_errors(path) == {("bm6", 0.5): 3.4e-9, ("RK45", 1e-3): 2.6e-2}
+    json.loads(path.read_text(), parse_constant=lambda c: pytest.fail(f"non-standard JSON constant {c}"))
+
+
+def test_results_json_refuses_bad_files(tmp_path, bench):
+    with pytest.raises(FileNotFoundError, match=r"missing\.json not found: run benchmarks/run_benchmarks\.py"):
+        benchmark_errors(tmp_path / "missing.json")
+    corrupt = tmp_path / "corrupt.json"
+    corrupt.write_text('{"schema": 1, "rows": [')
+    with pytest.raises(ValueError, match=r"corrupt\.json are not valid JSON"):
+        benchmark_errors(corrupt)
+    good = write_benchmark_results(tmp_path / "good.json", {}, [r.as_json() for r in _rows(bench)])
+    doc = json.loads(good.read_text())
+    for name, change, match in (
+        ("old", {"schema": BENCHMARK_SCHEMA - 1}, "schema 0, this fpulib reads schema 1"),
+        ("none", {"schema": None}, "schema None"),
+        ("norows", {"rows": {}}, "'rows' must be a list"),
+        ("key", {"rows": [{k: v for k, v in doc["rows"][0].items() if k != "ek_error"}]}, r"rows\[0\] must have"),
+        ("type", {"rows": [{**doc["rows"][0], "dt": "0.5"}]}, r"rows\[0\]\['dt'\] = '0.5' has the wrong type"),
+        ("bool", {"rows": [{**doc["rows"][0], "runs": True}]}, "wrong type"),
+    ):
+        bad = tmp_path / f"{name}.json"
+        bad.write_text(json.dumps({**doc, **change}))
+        with pytest.raises(ValueError, match=match):
+            benchmark_errors(bad)
+    (tmp_path / "list.json").write_text("[]")
+    with pytest.raises(ValueError, match="expected a JSON object"):
+        read_benchmark_results(tmp_path / "list.json")
+    with pytest.raises(ValueError, match="must have exactly the keys"):
+        write_benchmark_results(tmp_path / "w.json", {}, [{"method": "bm6"}])
+    assert set(_rows(bench)[0].as_json()) == set(BENCHMARK_ROW_KEYS)
+
+
+def test_committed_results_json_matches_the_report():
+    """The committed results.json and results.md come from one run: every E_k error agrees to the digits shown."""
+    doc = read_benchmark_results(ROOT / "benchmarks" / "results.json")
+    assert doc["report"] == "results.md" and not doc["quick"] and "a" in doc["sections"]
+    report = (ROOT / "benchmarks" / "results.md").read_text()
+    assert doc["date"] in report and doc["git"] in report
+    table = [line for line in report.split("## (a)")[1].split("## (b)")[0].splitlines() if line.startswith("| ")][2:]
+    assert len(table) == len(doc["rows"]) > 20
+    for line, row in zip(table, doc["rows"], strict=True):
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        assert cells[0].removesuffix(" (reference)") == row["method"] and cells[1] == row["setting"]
+        shown = "—" if row["ek_error"] is None else f"{row['ek_error']:.1e}"
+        assert re.sub("^≥ ", "", cells[4]) == shown, (cells, row)
+        assert cells[3] == f"{row['nfev']:,.0f}"
