@@ -9,6 +9,9 @@
 * Medians and quantiles of R: :func:`fpulib.analysis.median_R` / :func:`~fpulib.analysis.R_quantiles`
   are the only ones (a grep of fpulib/ and book/), and the helpers that quote a median agree with them
   on an ensemble with diverged draws.
+* Prose that states verdicts by hand (chapter 05's overview, chapter 06's hinge discussion and
+  summary) is checked, sentence by sentence, against the ledger's verdicts as chapter 06's check
+  cells print them (nbval re-runs those cells); chapter 04 glues its R_0 sentence from the ledger.
 """
 
 import io
@@ -377,3 +380,152 @@ def test_chapter_verdicts_glues_every_verdict_of_the_chapter(base, monkeypatch):
     assert set(glued) == {f"{c.id}_verdict" for c in ledger.claims}
     assert all(glued[f"{c.id}_verdict"] == ledger.verdict(c.id) for c in ledger.claims)
     assert md.data == verdict_table(ledger, "02")
+
+
+# --------------------------------------------------------------------------- hand-written verdict prose
+# Chapter 06's check cells print every claim's verdict and the sensitivity grid; nbval re-runs them
+# against the ledger on every CI run, so their committed outputs are the ledger's verdicts.  The
+# prose of chapters 05 and 06 that states verdicts is checked against those outputs here.
+
+SHORT = {v[:4]: v for v in C.VERDICTS}
+
+
+def prose(path) -> str:
+    nb = json.loads(path.read_text())
+    return " ".join(" ".join("".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "markdown").split())
+
+
+def check_output(path, marker: str) -> str:
+    """The committed output of the ``NBVAL_CHECK_OUTPUT`` cell whose source contains ``marker``."""
+    nb = json.loads(path.read_text())
+    (cell,) = [c for c in nb["cells"] if c["cell_type"] == "code" and "NBVAL_CHECK_OUTPUT" in "".join(c["source"])
+               and marker in "".join(c["source"])]  # fmt: skip
+    return "".join("".join(o.get("text", "")) for o in cell["outputs"])
+
+
+LEDGER_NB = ROOT / "book" / "06_claims_ledger.ipynb"
+
+
+def recorded_verdicts() -> dict[str, tuple[str, str]]:
+    """``{claim id: (verdict, statistic text)}`` as chapter 06 printed them."""
+    out = {}
+    for line in check_output(LEDGER_NB, "e.verdict").splitlines():
+        m = re.match(r"(\w+)\s+(agrees|partly|disagrees)\s+(.*)$", line)
+        if m:
+            out[m.group(1)] = (m.group(2), m.group(3))
+    assert set(out) == {c.id for c in C.CLAIMS}, sorted(out)
+    return out
+
+
+def recorded_sensitivity() -> list[dict]:
+    """Chapter 06's three sensitivity tables: ``[{"cols": [(recurrence, window)], "rows": {id: [verdict]}}]``."""
+    tables = []
+    for line in check_output(LEDGER_NB, "for cols, verdicts in").splitlines():
+        if line.startswith(" "):
+            cols = [tuple(float(x) for x in c.split("/")) for c in line.split()]
+            tables.append({"cols": cols, "rows": {}})
+        elif line.strip():
+            cid, *short = line.split()
+            assert len(short) == len(tables[-1]["cols"]), line
+            tables[-1]["rows"][cid] = [SHORT[s] for s in short]
+    assert len(tables) == 3
+    return tables
+
+
+def moved(table: dict, cid: str, default: str) -> dict:
+    """``{(recurrence, window): verdict}`` where claim ``cid`` differs from its ``default`` verdict."""
+    return {col: v for col, v in zip(table["cols"], table["rows"][cid], strict=True) if v != default}
+
+
+def chapter_06_violations(text: str, verdicts: dict, tables: list[dict]) -> list[str]:
+    """The sentences of chapter 06's hinge discussion and summary that the ledger's verdicts contradict."""
+    grid, scan_r, scan_w = tables
+    v = {cid: verdicts[cid][0] for cid in verdicts}
+    checks = {
+        # sentence of the chapter: whether the recorded verdicts bear it out
+        "On the required grid (panel A) every verdict is robust": all(not moved(grid, c, v[c]) for c in grid["rows"]),
+        "no verdict changes anywhere on the grid the book's choices sit in": all(
+            not moved(grid, c, v[c]) for c in grid["rows"]
+        ),
+        "C2 and C3 turn *partly* only at thresholds of 0.6 or lower": all(
+            moved(scan_r, c, v[c])
+            and set(moved(scan_r, c, v[c]).values()) == {"partly"}
+            and max(r for r, _ in moved(scan_r, c, v[c])) <= 0.6
+            for c in ("C2", "C3")
+        ),
+        "C8a is the one knife-edge: at threshold 0.85": moved(scan_r, "C8a", v["C8a"]) == {(0.85, 0.25): "agrees"}
+        and not moved(scan_w, "C8a", v["C8a"]),
+        "and the rule says *agrees*": dict(zip(scan_r["cols"], scan_r["rows"]["C8a"], strict=True))[0.85, 0.25]
+        == "agrees",
+        "C9 turns *partly* at 0.95": moved(scan_r, "C9", v["C9"]) == {(0.95, 0.25): "partly"},
+        "C5 and C6 compare $R$ distributions and do not depend on the threshold at all": all(
+            not moved(scan_r, c, v[c]) for c in ("C5", "C6")
+        ),
+        "their verdicts not at all": all(not moved(scan_w, c, v[c]) for c in ("C5", "C6")),
+        "C4 turns *disagrees* at the two extremes": moved(scan_r, "C4", v["C4"]) == {(0.55, 0.25): "disagrees"}
+        and moved(scan_w, "C4", v["C4"]) == {(0.8, 0.1): "disagrees"},
+        "the paper's qualitative picture stands": all(v[c] == "agrees" for c in ("C3", "C7", "C9")),
+        "are not supported at any threshold we tried, save C8a's single flip at 0.85": all(
+            [(col, c) for t in tables for col, x in zip(t["cols"], t["rows"][c], strict=True) if x == "agrees"]
+            == ([((0.85, 0.25), c)] if c == "C8a" else [])
+            for c in ("C2", "C5", "C8a", "C8b")
+        ),
+    }
+    return [s for s, holds in checks.items() if s not in text or not holds]
+
+
+def test_chapter_06_hinge_discussion_matches_the_ledger():
+    text, verdicts, tables = prose(LEDGER_NB), recorded_verdicts(), recorded_sensitivity()
+    assert [t["cols"][0] for t in tables] == [(0.7, 0.15), (0.55, 0.25), (0.8, 0.1)]
+    assert chapter_06_violations(text, verdicts, tables) == []
+
+
+def test_the_chapter_06_check_sees_a_changed_verdict():
+    text, verdicts, tables = prose(LEDGER_NB), recorded_verdicts(), recorded_sensitivity()
+    flipped = json.loads(json.dumps(tables))  # C9 no longer turns partly at threshold 0.95
+    for t in flipped:
+        t["cols"] = [tuple(c) for c in t["cols"]]
+    flipped[1]["rows"]["C9"][-1] = "agrees"
+    assert chapter_06_violations(text, verdicts, flipped) == ["C9 turns *partly* at 0.95"]
+    c3 = {**verdicts, "C3": ("partly", "")}
+    assert "the paper's qualitative picture stands" in chapter_06_violations(text, c3, tables)
+    assert chapter_06_violations(text.replace("C4 turns *disagrees*", "C4 turns"), verdicts, tables) == [
+        "C4 turns *disagrees* at the two extremes"
+    ]
+
+
+def chapter_05_violations(overview: str, verdicts: dict) -> list[str]:
+    ids = [c.id for c in C.CLAIMS if c.chapter == "05"]  # the overview's claims 1-4, in this order
+    v = {cid: verdicts[cid][0] for cid in ids}
+    same_edge = all(
+        (m := re.search(r"sym ([\d.]+)[ %]*, asym ([\d.]+)", verdicts[c][1])) and m.group(1) == m.group(2)
+        for c in ("C8a", "C8b")
+    )
+    checks = {
+        **{f"{{glue:text}}`{cid}_verdict`": True for cid in ids},  # each verdict glued from the ledger
+        "Claims 2 and 3 do not survive": ids == ["C8", "C8a", "C8b", "C9"]
+        and v["C8a"] == v["C8b"] == "disagrees"
+        and "disagrees" not in (v["C8"], v["C9"]),
+        "the two models lose recurrence at the same tolerances and the same sizes": same_edge,
+    }
+    return [s for s, holds in checks.items() if s not in overview or not holds]
+
+
+def test_chapter_05_overview_matches_the_ledger():
+    nb = json.loads((ROOT / "book" / "05_asymmetric_coupling.ipynb").read_text())
+    overview = " ".join("".join(nb["cells"][0]["source"]).split())
+    verdicts = recorded_verdicts()
+    assert chapter_05_violations(overview, verdicts) == []
+    assert chapter_05_violations(overview, {**verdicts, "C8b": ("partly", verdicts["C8b"][1])}) == [
+        "Claims 2 and 3 do not survive"
+    ]
+
+
+def test_chapter_04_glues_its_R0_verdicts_from_the_ledger():
+    path = ROOT / "book" / "04_array_size.ipynb"
+    text = prose(path)
+    assert "still stand" not in text.replace("{glue:text}`r0_verdicts`", "")
+    assert "the ledger finds that {glue:text}`r0_verdicts`" in text
+    code = "".join(src for _, src in code_cells(path))
+    assert 'Ledger(LEDGER.chapter("04"), loader=lambda s: by_initial_energy(paper_ensemble(s)))' in code
+    assert "initial_share_metrics(ens)" in code and '"r0_verdicts"' in code
