@@ -291,8 +291,6 @@ def median_of_R_calls():
 
 ALLOWED = (
     "analysis.py",  # median_R and R_quantiles themselves
-    # not owned by this change, reported for the owners to move to median_R:
-    "plot.py",  # plot_R_by_setting marks the median of the finite R only
     "ensemble.py",  # EnsembleResult.pick: the median of one class's R (finite by definition of the class)
 )
 

@@ -30,6 +30,7 @@ import numpy as np
 from matplotlib import ticker
 
 from .._validate import check_choice, check_real
+from ..analysis import median_R
 from ..recurrence import RECURRENCE_THRESHOLD, WEAK_THRESHOLD
 
 __all__ = [
@@ -270,18 +271,24 @@ def plot_class_fractions(ax, ensembles, labels, *, xlabel: str = "", title: str 
 
 
 def plot_R_by_setting(ax, ensembles, labels, *, xlabel: str = "", title: str | None = None):
-    """R of every draw, one column of points per ensemble, with the median marked and the thresholds drawn."""
+    """R of every draw, one column of points per ensemble, with the median marked and the thresholds drawn.
+
+    The median is :func:`fpulib.analysis.median_R` (diverged draws rank lowest); when at least half of
+    the draws diverged it is drawn just below 0, under the points.
+    """
     ensembles = list(ensembles)
     rng = np.random.default_rng(0)  # horizontal jitter only; fixed so figures are reproducible
+    below = False
     for i, e in enumerate(ensembles):
         r = e.R[np.isfinite(e.R)]
         ax.scatter(i + rng.uniform(-0.18, 0.18, r.size), r, s=7, color="#0072B2", alpha=0.6, lw=0)
-        if r.size:
-            ax.hlines(np.median(r), i - 0.3, i + 0.3, color="black", lw=1.5)
+        median = median_R(e)
+        below |= median < 0
+        ax.hlines(median if median >= 0 else -0.04, i - 0.3, i + 0.3, color="black", lw=1.5)
     for x, name in ((WEAK_THRESHOLD, "weak"), (RECURRENCE_THRESHOLD, "recurrence")):
         ax.axhline(x, color=CLASS_COLOURS[name], ls="--", lw=1)
     ax.set_xticks(np.arange(len(ensembles)), [str(x) for x in labels])
-    ax.set_ylim(0, 1.02)
+    ax.set_ylim(-0.08 if below else 0.0, 1.02)
     ax.set_ylabel("recurrence quality $R$")
     ax.set_xlabel(xlabel)
     if title:
