@@ -1,20 +1,23 @@
 """Monte Carlo ensembles: many independent tolerance draws of one paper setting.
 
 The paper studies "100 different sets of tolerance values" per setting.
-:func:`ensemble` runs ``draws`` of them in parallel threads (the compiled
-kernel releases the GIL) and returns the tolerance arrays, the downsampled
-mode-energy series and the per-draw recurrence metrics.
+:func:`ensemble` runs ``draws`` of them in batches of
+:data:`fpulib.integrators.splitting.LANES` consecutive draws, one batch per thread at a time
+(the compiled batch kernel advances a batch's draws in lockstep, one per vector lane, and
+releases the GIL), and returns the tolerance arrays, the downsampled mode-energy series and
+the per-draw recurrence metrics.
 
 Reproducibility: draw ``d`` of ``ensemble(setting, draws=D, seed=s)`` is
 :meth:`Setting.draw` ``(s, D, d)``, the chain of the generator
 ``default_rng(SeedSequence(s).spawn(D)[d])`` (built in O(1) by :func:`draw_seed`).
 That depends on neither the worker count nor the order in which threads
-finish, so the result is bit-identical for any ``workers``.
+finish, and each lane of the batch kernel is bit-identical to the scalar kernel's run of its
+draw, so the result is bit-identical for any ``workers`` and any batching.
 
 Interruption: Ctrl-C (``KeyboardInterrupt``) reaches the caller within about
 a second: the calling thread waits on the draws with short timeouts, sets a
 shared :class:`fpulib._interrupt.StopToken` that the workers check between
-draws and that every running draw's kernel polls once per step
+batches and that every running batch's kernel polls once per step
 (:func:`fpulib.simulate.simulate_mode_energies` ``stop=``), waits at most
 :data:`JOIN_SECONDS` for the running ones and re-raises.  The workers are
 daemon threads, so a script that dies of the interrupt exits at once.
@@ -32,11 +35,11 @@ import numpy as np
 
 from ._interrupt import StopToken
 from ._validate import ParameterTypeError, check_choice, check_int, check_real
-from .integrators.splitting import DEFAULT_DT, SCHEMES
+from .integrators.splitting import DEFAULT_DT, LANES, SCHEMES
 from .models import COUPLINGS, TERMS, FPUTChain, mode_initial_state, tolerant_chain
 from .modes import fundamental_period
 from .recurrence import CLASSES, WINDOW, class_fractions, classify, recurrence_metrics, recurrence_time
-from .simulate import DEFAULT_METHOD, METHODS, sample_times, simulate_mode_energies
+from .simulate import DEFAULT_METHOD, METHODS, sample_times, simulate_mode_energies, simulate_mode_energies_batch
 from .tolerances import MAX_PERCENT
 
 __all__ = [
@@ -292,7 +295,8 @@ def _plan(args: dict) -> _Plan:
     if sample_every > t_end:
         raise ValueError(f"sample_every must be <= t_end = {t_end:.6g}, got {sample_every}")
     samples = t_end / sample_every + 1  # estimate, before sample_times allocates them
-    series = draws * (keep_modes + 1) + args["workers"] * (max(keep_modes, setting.mode) + 1)
+    # each worker holds one batch of LANES runs twice (the kernel's lanes-innermost output and the per-draw copies)
+    series = draws * (keep_modes + 1) + args["workers"] * 2 * min(LANES, draws) * (max(keep_modes, setting.mode) + 1)
     size = 8.0 * samples * series
     if size > MAX_ENSEMBLE_BYTES:
         raise ValueError(
@@ -357,7 +361,12 @@ def _measure(setting, chain, t_end, sample_every, modes, t_recurrence, window, m
     res = simulate_mode_energies(chain, t_end, sample_every, modes, method=method, dt=dt, stop=stop)
     if stop is not None and stop.is_set():
         raise _Stopped
-    metrics = recurrence_metrics(
+    return res, _metrics(setting, res, t_recurrence, window)
+
+
+def _metrics(setting, res, t_recurrence, window):
+    """The recurrence metrics of one run (:func:`fpulib.recurrence.recurrence_metrics` on the share of ``mode``)."""
+    return recurrence_metrics(
         res.t,
         res.energies[:, setting.mode - 1] / res.total,
         t_recurrence,
@@ -366,39 +375,44 @@ def _measure(setting, chain, t_end, sample_every, modes, t_recurrence, window, m
         t_stop=res.t_stop,
         diverged=res.diverged,
     )
-    return res, metrics
 
 
-def _run_draw(plan: _Plan, d: int, stop: StopToken):
-    """Simulate and measure draw ``d``: ``(chain, E_1..E_keep, run, metrics)``."""
+def _run_batch(plan: _Plan, draws, stop: StopToken) -> list:
+    """Simulate and measure the draws ``draws`` (a range): ``[(chain, E_1..E_keep, run, metrics), ...]``.
+
+    The one per-draw runner of :func:`ensemble` and :func:`fpulib.sweep.sweep`: the draws run
+    together in the batch kernel (:func:`fpulib.simulate.simulate_mode_energies_batch`), each
+    bit-identical to its own run, so the results do not depend on how the draws are batched.
+    """
     if stop.is_set():
         raise _Stopped
     setting = plan.setting
-    chain = setting.draw(plan.seed, plan.draws, d)
+    chains = [setting.draw(plan.seed, plan.draws, d) for d in draws]
     modes = max(plan.keep_modes, setting.mode)
-    res, metrics = _measure(
-        setting,
-        chain,
-        plan.t_end,
-        plan.sample_every,
-        modes,
-        plan.t_recurrence,
-        plan.window,
-        plan.method,
-        plan.dt,
-        stop,
+    runs = simulate_mode_energies_batch(
+        chains, plan.t_end, plan.sample_every, modes, method=plan.method, dt=plan.dt, stop=stop
     )
-    return chain, res.energies[:, : plan.keep_modes], res, metrics
+    if stop.is_set():
+        raise _Stopped
+    return [
+        (chain, res.energies[:, : plan.keep_modes], res, _metrics(setting, res, plan.t_recurrence, plan.window))
+        for chain, res in zip(chains, runs, strict=True)
+    ]
+
+
+def _batches(count: int, lanes: int = LANES) -> list[range]:
+    """``range(count)`` cut into consecutive batches of at most ``lanes`` draws (the last may be shorter)."""
+    return [range(start, min(start + lanes, count)) for start in range(0, count, lanes)]
 
 
 def _run_parallel(job, count: int, workers: int, stop: StopToken, on_result) -> None:
-    """``job(d)`` for ``d = 0..count-1`` on ``workers`` daemon threads; ``on_result(d, out)`` in this thread.
+    """``job(j)`` for ``j = 0..count-1`` on ``workers`` daemon threads; ``on_result(j, out)`` in this thread.
 
     This thread only waits (in slices of :data:`POLL_SECONDS`), so Ctrl-C reaches it at once.  On
-    any exception (the interrupt, or a draw that raised) it sets ``stop`` (no new draw starts;
+    any exception (the interrupt, or a job that raised) it sets ``stop`` (no new job starts;
     the kernels poll the token and end the running ones), then it waits at most :data:`JOIN_SECONDS`
     for the workers and re-raises.  Not ``ThreadPoolExecutor``: its threads are not daemons,
-    so the interpreter's exit would wait for every running draw.
+    so the interpreter's exit would wait for every running job.
     """
     todo = iter(range(count))
     lock = threading.Lock()
@@ -494,13 +508,16 @@ def _run_draws(plan: _Plan) -> EnsembleResult:
         s = plan.setting
         bar = tqdm(total=plan.draws, desc=f"{s.coupling} {s.terms} ±{s.percent:g}% N={s.n}", leave=False)
 
-    def on_result(d, out):
-        collected.store(d, out)
+    batches = _batches(plan.draws)
+
+    def on_result(j, outs):  # a batch reports its draws when it is done
+        for d, out in zip(batches[j], outs, strict=True):
+            collected.store(d, out)
         if bar is not None:
-            bar.update()
+            bar.update(len(outs))
 
     try:
-        _run_parallel(lambda d: _run_draw(plan, d, stop), plan.draws, plan.workers, stop, on_result)
+        _run_parallel(lambda j: _run_batch(plan, batches[j], stop), len(batches), plan.workers, stop, on_result)
     finally:
         if bar is not None:
             bar.close()

@@ -18,7 +18,14 @@ from ._interrupt import StopToken, check_stop, run_interruptible
 from ._validate import ParameterTypeError, check_choice, check_int, check_real
 from .integrators.raw import RawRun
 from .integrators.scipy_ivp import DEFAULT_MAX_NFEV, SCIPY_METHODS, integrate_scipy
-from .integrators.splitting import DEFAULT_DT, DEFAULT_SCHEME, SCHEMES, integrate_splitting
+from .integrators.splitting import (
+    DEFAULT_DT,
+    DEFAULT_SCHEME,
+    LANES,
+    SCHEMES,
+    integrate_splitting,
+    integrate_splitting_batch,
+)
 from .models import FPUTChain
 from .modes import harmonic_energy, mode_energies
 from .status import MESSAGES, Status, diverged
@@ -38,6 +45,7 @@ __all__ = [
     "sample_times",
     "simulate",
     "simulate_mode_energies",
+    "simulate_mode_energies_batch",
 ]
 
 #: Every method :func:`simulate` accepts: the compiled splitting schemes and SciPy's solvers.
@@ -372,9 +380,12 @@ def simulate_mode_energies(
     times, method, options, steps = _validate(
         chain, t_end, sample_every, method, dt, rtol, atol, max_nfev, stop, width=width
     )
-    with np.errstate(over="ignore", invalid="ignore"):
-        reference = float(mode_energies(chain.x0, chain.v0).sum())
+    reference = _reference(chain)
     run = _run(chain, times, method, options, steps, modes, stop)
+    return _mode_energy_run(run, times, reference)
+
+
+def _mode_energy_run(run: RawRun, times: np.ndarray, reference: float) -> ModeEnergyRun:
     return ModeEnergyRun(
         t=times[: run.samples],
         energies=run.energies,
@@ -385,3 +396,53 @@ def simulate_mode_energies(
         t_stop=run.t_stop,
         nfev=run.nfev,
     )
+
+
+def _reference(chain: FPUTChain) -> float:
+    """``Σ_k E_k(0)`` of ``chain``, the :attr:`ModeEnergyRun.reference`."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return float(mode_energies(chain.x0, chain.v0).sum())
+
+
+def simulate_mode_energies_batch(
+    chains,
+    t_end: float,
+    sample_every: float,
+    modes: int,
+    *,
+    method: str = DEFAULT_METHOD,
+    dt: float | None = None,
+    stop: StopToken | None = None,
+) -> list[ModeEnergyRun]:
+    """:func:`simulate_mode_energies` of several chains with the same N and α: one result per chain, bit for bit.
+
+    A splitting method runs the chains :data:`~fpulib.integrators.splitting.LANES` at a time in
+    the batch kernel (:func:`~fpulib.integrators.splitting.integrate_splitting_batch`, one draw
+    per vector lane); a SciPy method runs them one by one.  What :func:`fpulib.ensemble.ensemble`
+    and :func:`fpulib.sweep.sweep` use.  Every chain is checked before any work.
+    """
+    chains = list(chains)
+    if not chains:
+        raise ValueError("chains must hold at least one FPUTChain, got none")
+    if not all(isinstance(c, FPUTChain) for c in chains):
+        raise ParameterTypeError("chains must be FPUTChain objects (see fpulib.models)")
+    if method not in SCHEMES:
+        return [simulate_mode_energies(c, t_end, sample_every, modes, method=method, dt=dt, stop=stop) for c in chains]
+    n, alpha = chains[0].n, chains[0].alpha
+    if any(c.n != n or c.alpha != alpha for c in chains):
+        raise ValueError("chains must share n and alpha (one setting's draws)")
+    if isinstance(modes, bool) or not isinstance(modes, numbers.Integral):
+        raise ParameterTypeError(f"modes must be an integer, got {type(modes).__name__} {modes!r}")
+    modes = check_int("modes", modes, minimum=1, maximum=n)
+    times, method, options, steps = _validate(
+        chains[0], t_end, sample_every, method, dt, 1e-10, 1e-12, DEFAULT_MAX_NFEV, stop, width=modes + 1
+    )
+    out = []
+    for start in range(0, len(chains), LANES):
+        part = chains[start : start + LANES]
+        runs = run_interruptible(
+            lambda token, part=part: integrate_splitting_batch(part, times, steps, options["dt"], method, modes, token),
+            stop,
+        )
+        out += [_mode_energy_run(run, times, _reference(c)) for run, c in zip(runs, part, strict=True)]
+    return out

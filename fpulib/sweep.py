@@ -5,8 +5,10 @@ amplitude, mode where they vary) times ``draws`` into *tasks*, each one setting 
 range of draws, runs them on a :class:`distributed.Client` and returns an :class:`xarray.Dataset`
 with the grid's varying coordinates and ``draw`` as dims.
 
-Bit-identity: a task runs its draws with the same per-draw runner as :func:`fpulib.ensemble.ensemble`
-(``fpulib.ensemble._run_draw`` on the same resolved plan), so draw ``d`` of setting ``s`` with master
+Bit-identity: a task runs its draws with the same runner as :func:`fpulib.ensemble.ensemble`
+(``fpulib.ensemble._run_batch`` on the same resolved plan, in batches of
+:data:`fpulib.integrators.splitting.LANES` draws of the batch kernel, each lane bit-identical to the
+scalar kernel's run of its draw), so draw ``d`` of setting ``s`` with master
 seed ``S`` is :meth:`fpulib.ensemble.Setting.draw` ``(S, draws, d)`` whatever the split into tasks
 and the number of workers: ``sweep(...)["R"].sel(<s>)[d] == ensemble(s, draws, S).R[d]`` bit for bit.
 
@@ -51,7 +53,7 @@ import numpy as np
 
 from ._interrupt import StopToken
 from ._validate import ParameterTypeError, check_bool, check_choice, check_int, check_real
-from .ensemble import DEFAULT_SPAN, MAX_DRAWS, MAX_N, Setting, _check_arguments, _plan, _run_draw
+from .ensemble import DEFAULT_SPAN, MAX_DRAWS, MAX_N, Setting, _batches, _check_arguments, _plan, _run_batch
 from .recurrence import CLASSES, WINDOW
 from .simulate import DEFAULT_METHOD, METHODS
 
@@ -220,8 +222,8 @@ def _run_task(plan, start: int, stop: int, series):
     if series is not None:
         series_index, modes = series
         out["E"] = np.full((count, modes, series_index.size), np.nan)
-    for i, d in enumerate(range(start, stop)):
-        _chain, e, res, m = _run_draw(plan, d, stop_token)
+    outs = [out for batch in _batches(count) for out in _run_batch(plan, range(start, stop)[batch], stop_token)]
+    for i, (_chain, e, res, m) in enumerate(outs):
         out["R"][i], out["t_peak"][i], out["depth"][i] = m.R, m.t_peak, m.depth
         out["class_code"][i] = _LABEL_CODES[m.label]
         out["t_stop"][i] = res.t_stop

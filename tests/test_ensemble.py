@@ -3,6 +3,7 @@ import pytest
 
 import fpulib as F
 from fpulib.ensemble import Setting, draw_seed, ensemble, simulate_draw
+from fpulib.integrators.splitting import LANES
 from fpulib.modes import fundamental_period
 
 
@@ -246,19 +247,20 @@ def test_a_negative_alpha_is_the_mirrored_potential():
 def test_a_failing_draw_stops_the_ensemble_and_raises(small, monkeypatch):
     from fpulib import ensemble as ens_mod
 
-    real = ens_mod.simulate_mode_energies
+    real = ens_mod.simulate_mode_energies_batch
     calls = []
 
-    def failing(*args, **kwargs):
+    def failing(*args, **kwargs):  # one call per batch of LANES draws
         calls.append(1)
         if len(calls) == 3:
             raise RuntimeError("draw failed (injected)")
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(ens_mod, "simulate_mode_energies", failing)
+    monkeypatch.setattr(ens_mod, "simulate_mode_energies_batch", failing)
+    batches = 20
     with pytest.raises(RuntimeError, match="injected"):
-        ensemble(small, draws=40, seed=0, workers=2, progress=False)
-    assert len(calls) < 10, "the other draws kept starting after one failed"
+        ensemble(small, draws=batches * LANES, seed=0, workers=2, progress=False)
+    assert len(calls) < 6, "the other batches kept starting after one failed"
 
 
 def test_simulate_draw_is_bit_for_bit_draw_d_of_the_ensemble():

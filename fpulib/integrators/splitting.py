@@ -53,7 +53,15 @@ from ..forces import (
 from ..status import Status, diverged
 from .raw import RawRun
 
-__all__ = ["DEFAULT_DT", "DEFAULT_SCHEME", "SCHEMES", "SplittingScheme", "integrate_splitting"]
+__all__ = [
+    "DEFAULT_DT",
+    "DEFAULT_SCHEME",
+    "LANES",
+    "SCHEMES",
+    "SplittingScheme",
+    "integrate_splitting",
+    "integrate_splitting_batch",
+]
 
 # The statuses the compiled kernel returns, as plain ints (numba freezes globals at compile time).
 _OK, _BARRIER, _NONFINITE, _INTERRUPTED = (
@@ -230,6 +238,27 @@ def _private_copy(a):
     return out
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _distinct_kicks(kicks):
+    """``(distinct, kick_row)``: the distinct kick coefficients in order of appearance and the row of each pair.
+
+    A scan (``np.unique`` would add 2 s of compile time); both kernels use it.
+    """
+    pairs = kicks.shape[0]
+    distinct = np.empty(pairs)
+    kick_row = _private(pairs, np.int64)
+    n_distinct = 0
+    for p in range(pairs):
+        c = 0
+        while c < n_distinct and distinct[c] != kicks[p]:
+            c += 1
+        if c == n_distinct:
+            distinct[c] = kicks[p]
+            n_distinct += 1
+        kick_row[p] = c
+    return distinct[:n_distinct], kick_row
+
+
 @nb.njit(cache=True, nogil=True, boundscheck=False)
 def _bond_forces(y, ratio, alpha_bonds, conservative, g):
     """The bond forces ``g`` of ``y`` (:mod:`fpulib.forces`), the fast form when ``conservative``."""
@@ -291,19 +320,7 @@ def _integrate_kernel(
     alpha_bonds = _private(n + 1, np.float64)
     for j in range(n + 1):
         alpha_bonds[j] = alpha * bonds[j]
-    # the distinct kick coefficients in order of appearance (a scan: np.unique would add 2 s of compile time)
-    distinct = np.empty(pairs)
-    kick_row = _private(pairs, np.int64)
-    n_distinct = 0
-    for p in range(pairs):
-        c = 0
-        while c < n_distinct and distinct[c] != kicks[p]:
-            c += 1
-        if c == n_distinct:
-            distinct[c] = kicks[p]
-            n_distinct += 1
-        kick_row[p] = c
-    distinct = distinct[:n_distinct]
+    distinct, kick_row = _distinct_kicks(kicks)
     kick_mass = _private(distinct.shape[0] * n, np.float64).reshape((distinct.shape[0], n))
     for c in range(distinct.shape[0]):
         for i in range(n):
@@ -383,63 +400,306 @@ def _integrate_kernel(
     return _OK, n_samples, done
 
 
+#: Lanes of the batch kernel (:func:`_integrate_batch_kernel`): draws advanced in lockstep by one
+#: thread, one AVX-512 register of doubles.  Chosen by the benchmark (``benchmarks/run_benchmarks.py``,
+#: section e, which also times 16 and 32 lanes).
+LANES = 8
+
+
+@intrinsic
+def _wide_vectors(typingctx):
+    """Let LLVM use 512-bit vectors in the function that calls this (no code of its own).
+
+    LLVM's x86 back end prefers 256-bit vectors on AVX-512 CPUs by default; the function
+    attribute ``"prefer-vector-width"="512"`` lifts that for the caller only.  Vectorising
+    across lanes does not reorder any lane's arithmetic, so the numbers are unchanged.
+    """
+    sig = types.none()
+
+    def codegen(context, builder, signature, args):
+        # llvmlite checks attribute names against LLVM's keyword list; a string attribute goes in as is
+        set.add(builder.function.attributes, '"prefer-vector-width"="512"')
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+# The batch kernel's arrays are flat, lanes innermost.  The per-site arrays of the hot loops
+# (y, w, the kick rows, ℓ/m) have a leading row for the left wall: item k = (i + 1) L + b is site i
+# of lane b, items 0..L-1 hold the wall (y = w = 0, ℓ/m = 1), and k - L is the same lane's left
+# neighbour (the wall for site 0, where the scalar code subtracts its 0.0 too).  The per-bond arrays
+# (g, α b) have no such row: item j L + b is bond j (bond i, left of site i, is item k - L).  The
+# loops over k index with unsigned integers: numba then emits no negative-index wraparound, the
+# addresses stay affine in k, and LLVM sees that the only dependence between iterations (on
+# k - L) is L items apart, which it vectorises L wide.  L = len(tag) is a compile-time constant
+# (tag is a tuple of L items).
+
+
+@nb.njit(cache=True, nogil=True, boundscheck=False)
+def _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, tag):
+    """The bond forces ``g`` of every lane of ``y``, with the operations of :mod:`fpulib.forces` per lane."""
+    _wide_vectors()
+    lanes = np.uint64(len(tag))
+    end = np.uint64(y.shape[0])  # (N + 1) L: the wall row and the N sites
+    if conservative:  # bond_forces_y_conservative (its y[0] is y[0] - 0.0 here: the same bits)
+        for k in range(lanes, end):
+            g[k - lanes] = bond_force(y[k] - y[k - lanes], alpha_bonds[k - lanes])
+        for k in range(end - lanes, end):
+            g[k] = bond_force(-y[k], alpha_bonds[k])
+    else:  # bond_forces_y_general
+        for k in range(lanes, end):
+            du = ratio[k] * y[k] - ratio[k - lanes] * y[k - lanes]
+            g[k - lanes] = bond_force_general(du, y[k] - y[k - lanes], alpha_bonds[k - lanes])
+        for k in range(end - lanes, end):
+            g[k] = bond_force_general(-ratio[k] * y[k], -y[k], alpha_bonds[k])
+
+
+@nb.njit(cache=True, nogil=True, boundscheck=False)
+def _batch_barrier(y, alpha_bonds, running_min, worst, tag):
+    """:func:`fpulib.forces.barrier_indicator` of every lane into ``worst``, with its operations per lane.
+
+    The minimum over the bonds runs along the sites, ``running_min[k] = min(running_min[k - L],
+    α b_k r_k)`` (Python's ``min``, as in the scalar code), so that it vectorises across lanes.
+    """
+    _wide_vectors()
+    lanes = np.uint64(len(tag))
+    end = np.uint64(y.shape[0])  # (N + 1) L: the wall row and the N sites
+    for b in range(lanes):  # bond 0: α b_0 y_0
+        running_min[b] = alpha_bonds[b] * y[lanes + b]
+    for k in range(2 * lanes, end):  # bonds 1..N-1, at the index of their right site
+        running_min[k - lanes] = min(running_min[k - 2 * lanes], alpha_bonds[k - lanes] * (y[k] - y[k - lanes]))
+    for k in range(end - lanes, end):  # bond N: -α b_N y_{N-1}
+        value = min(running_min[k - lanes], -alpha_bonds[k] * y[k])
+        worst[k - (end - lanes)] = -np.inf if value != value else value
+
+
+@nb.njit(cache=True, nogil=True, boundscheck=False)
+def _freeze(b, active, y, w, g, tag):
+    """Freeze lane ``b`` at rest: ``y = w = g = 0`` is a fixed point of every step (no overflow, no
+    subnormals), so a stopped lane costs the others nothing but its share of the vector."""
+    lanes = len(tag)
+    active[b] = False
+    for k in range(b, y.shape[0], lanes):
+        y[k] = 0.0
+        w[k] = 0.0
+    for k in range(b, g.shape[0], lanes):
+        g[k] = 0.0
+
+
+@nb.njit(cache=True, nogil=True, boundscheck=False)
+def _integrate_batch_kernel(
+    y0, w0, mass, ratio, bonds, alpha, conservative, h, program, n_samples, proj, out_e, out_total, stop, tag
+):
+    """:func:`_integrate_kernel` for ``L = len(tag)`` chains at once, lanes innermost: one draw per lane.
+
+    ``tag`` is a tuple of ``L`` items; only its length is used, which numba knows at compile
+    time (one kernel is compiled per ``L``).  Arrays are flat, lanes innermost: ``y0[i * L + b]``
+    is site ``i`` of lane ``b`` (``y0``, ``w0``, ``mass``, ``ratio``: ``N L`` items; ``bonds``:
+    ``(N + 1) L``); ``out_e`` has shape ``(n_samples, M, L)`` and ``out_total`` ``(n_samples, L)``,
+    ``M >= 1`` (``proj`` as in :func:`_integrate_kernel`).  ``alpha``, ``h``, ``program`` and
+    ``conservative`` are shared by the lanes.  The general path with ``ratio = 1`` gives the
+    bits of the conservative one (``1.0 * y == y``), so a batch that mixes the two runs the
+    general path.
+
+    Every lane does the operations of :func:`_integrate_kernel` in the same order on its own
+    numbers, so its results are bit-identical to it; only the order between lanes differs.  The
+    fused kick-drift-force loop runs over the flat index ``k``; the left neighbour ``k - L`` is
+    already drifted.  The projection at a sample is one ``(M, N) x (N, L)`` product, summed over
+    the sites in order.
+
+    Each lane stops on its own, where the scalar kernel would: BARRIER at ``t = 0`` or at the
+    end of a step, NONFINITE at a sample; it is then frozen (:func:`_freeze`) and the others go
+    on.  The stop flag is polled at the end of every step; when set, every running lane stops
+    INTERRUPTED.  Returns ``(status, written, done)``, arrays of ``L``: the scalar kernel's
+    ``(status, samples_written, pairs_done)`` per lane.  Row 0 of the outputs is not written.
+    """
+    _wide_vectors()
+    nl = len(tag)  # L as a signed integer, for the loops that are not hot
+    lanes = np.uint64(nl)  # L and the size N L as unsigned integers, for the hot loops (see above)
+    sz = mass.shape[0]
+    size = np.uint64(sz)
+    n = sz // nl
+    lead, kicks, drifts, check = program
+    n_modes = out_e.shape[1]
+    pairs = kicks.shape[0]
+    end = size + lanes  # the per-site arrays of the hot loops: a wall row, then the N sites
+    y = _private(sz + nl, np.float64)
+    w = _private(sz + nl, np.float64)
+    y[nl:] = y0
+    w[nl:] = w0
+    mass = _private_copy(mass)
+    ratio_wall = _private(sz + nl, np.float64)
+    ratio_wall[:nl] = 1.0
+    ratio_wall[nl:] = ratio
+    ratio = ratio_wall
+    drifts = _private_copy(drifts)
+    check = _private_copy(check)
+    alpha_bonds = _private(sz + nl, np.float64)
+    for k in range(sz + nl):
+        alpha_bonds[k] = alpha * bonds[k]
+    distinct, kick_row = _distinct_kicks(kicks)
+    kick_mass = _private(distinct.shape[0] * (sz + nl), np.float64).reshape((distinct.shape[0], sz + nl))
+    for c in range(distinct.shape[0]):
+        for k in range(sz):
+            kick_mass[c, nl + k] = distinct[c] * h * mass[k]
+    g = _private(sz + nl, np.float64)
+    running_min = _private(sz, np.float64)
+    x = _private(sz, np.float64)
+    v = _private(sz, np.float64)
+    q = _private(n_modes * nl, np.float64)
+    qdot = _private(n_modes * nl, np.float64)
+    total = _private(nl, np.float64)
+    worst = _private(nl, np.float64)
+    bad = _private(nl, np.bool_)
+    status = np.full(nl, _OK, np.int64)
+    written = np.full(nl, n_samples, np.int64)
+    pairs_done = np.zeros(nl, np.int64)
+    active = np.ones(nl, np.bool_)
+    running = nl
+    a0 = lead * h
+    done = 0
+    _batch_barrier(y, alpha_bonds, running_min, worst, tag)
+    for b in range(nl):
+        if worst[b] < -1.0:  # started past the barrier
+            status[b], written[b] = _BARRIER, 1
+            _freeze(b, active, y, w, g, tag)
+            running -= 1
+    if running == 0:
+        return status, written, pairs_done
+    _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, tag)
+    for s in range(1, n_samples):
+        if a0 != 0.0:
+            for k in range(lanes, end):
+                y[k] += a0 * w[k]
+            _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, tag)
+        for p in range(pairs):
+            kick = kick_mass[kick_row[p]]
+            a = drifts[p] * h
+            if a == 0.0:
+                for j in range(size):
+                    w[j + lanes] += kick[j + lanes] * (g[j + lanes] - g[j])
+            elif conservative:
+                # j = i L + b: site i of lane b is item j + L of y, w, kick; kick it with bonds i + 1
+                # and i (items j + L and j of g), drift it, then the new force of bond i from the new
+                # y of site i and of its left neighbour (item j of y)
+                for j in range(size):
+                    w[j + lanes] += kick[j + lanes] * (g[j + lanes] - g[j])
+                    yk = y[j + lanes] + a * w[j + lanes]
+                    y[j + lanes] = yk
+                    g[j] = bond_force(yk - y[j], alpha_bonds[j])
+                for k in range(end - lanes, end):  # bond N, to the right wall
+                    g[k] = bond_force(-y[k], alpha_bonds[k])
+            else:
+                for j in range(size):
+                    w[j + lanes] += kick[j + lanes] * (g[j + lanes] - g[j])
+                    yk = y[j + lanes] + a * w[j + lanes]
+                    y[j + lanes] = yk
+                    left = y[j]
+                    du = ratio[j + lanes] * yk - ratio[j] * left
+                    g[j] = bond_force_general(du, yk - left, alpha_bonds[j])
+                for k in range(end - lanes, end):
+                    g[k] = bond_force_general(-(ratio[k] * y[k]), -y[k], alpha_bonds[k])
+            done += 1
+            if check[p]:
+                _batch_barrier(y, alpha_bonds, running_min, worst, tag)
+                for b in range(nl):
+                    if active[b] and worst[b] < -1.0:
+                        status[b], written[b], pairs_done[b] = _BARRIER, s, done
+                        _freeze(b, active, y, w, g, tag)
+                        running -= 1
+                if running == 0:
+                    return status, written, pairs_done
+                if _load_flag(stop) != 0:
+                    for b in range(nl):
+                        if active[b]:
+                            status[b], written[b], pairs_done[b] = _INTERRUPTED, s, done
+                            _freeze(b, active, y, w, g, tag)
+                    return status, written, pairs_done
+        # the sample: x = y/m, v = w/m, the energies of the kept modes and the harmonic total, per lane
+        for k in range(sz):
+            x[k] = y[nl + k] / mass[k]
+            v[k] = w[nl + k] / mass[k]
+        for b in range(nl):
+            bad[b] = False
+        for k in range(sz):
+            if not (np.isfinite(x[k]) and np.isfinite(v[k])):
+                bad[k % nl] = True
+        for c in range(n_modes * nl):
+            q[c] = 0.0
+            qdot[c] = 0.0
+        for i in range(n):
+            for m in range(n_modes):
+                pim = proj[i, m]
+                for b in range(nl):
+                    q[m * nl + b] += pim * x[i * nl + b]
+                    qdot[m * nl + b] += pim * v[i * nl + b]
+        for m in range(n_modes):
+            for b in range(nl):
+                c = m * nl + b
+                energy = 0.5 * (qdot[c] * qdot[c] + proj[n, m] * q[c] * q[c])
+                out_e[s, m, b] = energy
+                if not np.isfinite(energy):
+                    bad[b] = True
+        for b in range(nl):
+            total[b] = 0.5 * (x[b] * x[b] + x[sz - nl + b] * x[sz - nl + b])
+        for k in range(sz):
+            total[k % nl] += 0.5 * v[k] * v[k]
+        for k in range(nl, sz):
+            total[k % nl] += 0.5 * (x[k] - x[k - nl]) ** 2
+        for b in range(nl):
+            out_total[s, b] = total[b]
+            if not np.isfinite(total[b]):
+                bad[b] = True
+        for b in range(nl):
+            if active[b] and bad[b]:
+                status[b], written[b], pairs_done[b] = _NONFINITE, s, done
+                _freeze(b, active, y, w, g, tag)
+                running -= 1
+        if running == 0:
+            return status, written, pairs_done
+    for b in range(nl):
+        if active[b]:
+            pairs_done[b] = done
+    return status, written, pairs_done
+
+
 _NO_STOP = np.zeros(1, dtype=np.uint8)  # the flag of a run nobody can stop
 
 
-def integrate_splitting(
-    chain, times: np.ndarray, steps_per_sample: int, h: float, scheme: str, modes: int = 0, stop=None
-) -> RawRun:
-    """Run a splitting scheme on ``chain`` through the sample times ``times = 0, Δ, 2Δ, …``.
+def _projection(n: int, modes: int) -> np.ndarray:
+    """The kernels' ``proj``: rows ``:N`` the sine vectors of modes ``1..modes``, row ``N`` their ``ω²``."""
+    from ..modes import mode_frequencies, mode_matrix
 
-    With ``modes == 0`` the :class:`RawRun` holds the states ``x, v`` at every sample.  With
-    ``modes = M > 0`` the states are not kept; the kernel projects each sample onto the first
-    M homogeneous modes: ``energies[s, k-1] = E_k`` and ``total[s] = Σ_k E_k`` over all N modes.
-    ``stop`` is a :class:`fpulib._interrupt.StopToken` or None.
-
-    ``t_stop``: ``times[-1]`` on success; 0 for a chain started past the barrier; the last
-    sample kept when interrupted; otherwise the end of the sample interval in which the run
-    diverged.  Arguments are assumed validated by the callers (:func:`fpulib.simulate`).
-    """
-    from ..modes import harmonic_energy, mode_energies, mode_frequencies, mode_matrix
-
-    n_samples = len(times)
-    program = interval_program(SCHEMES[scheme], int(steps_per_sample))
-    n = chain.n
-    m = np.ascontiguousarray(chain.nonlinear, dtype=np.float64)
-    rows = n_samples if modes == 0 else 0
-    out_x = np.empty((rows, n))
-    out_v = np.empty((rows, n))
     proj = np.empty((n + 1, modes))
     if modes:
         proj[:n] = mode_matrix(n)[:, :modes]
         proj[n] = mode_frequencies(n)[:modes] ** 2  # last row: ω_k²
-    out_e = np.full((n_samples if modes else 0, modes), np.nan)
-    out_total = np.full(n_samples if modes else 0, np.nan)
-    if rows:
-        out_x[0] = chain.x0
-        out_v[0] = chain.v0
-    if modes:
-        with np.errstate(over="ignore", invalid="ignore"):
-            out_e[0] = mode_energies(chain.x0, chain.v0, modes=modes)
-            out_total[0] = harmonic_energy(chain.x0, chain.v0)
-    status, written, nfev = _integrate_kernel(
+    return proj
+
+
+def _kernel_inputs(chain) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(y0, w0, m, ℓ/m, bonds)`` of ``chain`` for the kernels (``y = m x``, ``w = m v``)."""
+    m = np.ascontiguousarray(chain.nonlinear, dtype=np.float64)
+    return (
         m * chain.x0,
         m * chain.v0,
         m,
         np.ascontiguousarray(chain.linear / m),
         np.ascontiguousarray(chain.bonds, dtype=np.float64),
-        float(chain.alpha),
-        chain.is_conservative,
-        float(h),
-        program,
-        int(n_samples),
-        out_x,
-        out_v,
-        proj,
-        out_e,
-        out_total,
-        _NO_STOP if stop is None else stop.flag,
     )
+
+
+def _initial_energies(chain, modes: int, out_e: np.ndarray, out_total: np.ndarray) -> None:
+    """Sample 0 of a run that keeps ``modes`` mode energies (computed here, not by the kernel)."""
+    from ..modes import harmonic_energy, mode_energies
+
+    with np.errstate(over="ignore", invalid="ignore"):
+        out_e[0] = mode_energies(chain.x0, chain.v0, modes=modes)
+        out_total[0] = harmonic_energy(chain.x0, chain.v0)
+
+
+def _raw_run(status, written, nfev, times, modes, out_e, out_total, out_x=None, out_v=None) -> RawRun:
+    """The :class:`RawRun` of one kernel run (one lane of the batch kernel): status, cut and ``t_stop``."""
     status, written, nfev = Status(int(status)), int(written), int(nfev)
     if modes and not (np.isfinite(out_e[0]).all() and np.isfinite(out_total[0])):
         # the energies of the initial state overflow already: no sample is valid
@@ -457,3 +717,102 @@ def integrate_splitting(
     if modes:
         return RawRun(status, written, t_stop, nfev, energies=out_e[:written], total=out_total[:written])
     return RawRun(status, written, t_stop, nfev, x=out_x[:written], v=out_v[:written])
+
+
+def integrate_splitting(
+    chain, times: np.ndarray, steps_per_sample: int, h: float, scheme: str, modes: int = 0, stop=None
+) -> RawRun:
+    """Run a splitting scheme on ``chain`` through the sample times ``times = 0, Δ, 2Δ, …``.
+
+    With ``modes == 0`` the :class:`RawRun` holds the states ``x, v`` at every sample.  With
+    ``modes = M > 0`` the states are not kept; the kernel projects each sample onto the first
+    M homogeneous modes: ``energies[s, k-1] = E_k`` and ``total[s] = Σ_k E_k`` over all N modes.
+    ``stop`` is a :class:`fpulib._interrupt.StopToken` or None.
+
+    ``t_stop``: ``times[-1]`` on success; 0 for a chain started past the barrier; the last
+    sample kept when interrupted; otherwise the end of the sample interval in which the run
+    diverged.  Arguments are assumed validated by the callers (:func:`fpulib.simulate`).
+    """
+    n_samples = len(times)
+    program = interval_program(SCHEMES[scheme], int(steps_per_sample))
+    n = chain.n
+    rows = n_samples if modes == 0 else 0
+    out_x = np.empty((rows, n))
+    out_v = np.empty((rows, n))
+    proj = _projection(n, modes)
+    out_e = np.full((n_samples if modes else 0, modes), np.nan)
+    out_total = np.full(n_samples if modes else 0, np.nan)
+    if rows:
+        out_x[0] = chain.x0
+        out_v[0] = chain.v0
+    if modes:
+        _initial_energies(chain, modes, out_e, out_total)
+    status, written, nfev = _integrate_kernel(
+        *_kernel_inputs(chain),
+        float(chain.alpha),
+        chain.is_conservative,
+        float(h),
+        program,
+        int(n_samples),
+        out_x,
+        out_v,
+        proj,
+        out_e,
+        out_total,
+        _NO_STOP if stop is None else stop.flag,
+    )
+    return _raw_run(status, written, nfev, times, modes, out_e, out_total, out_x, out_v)
+
+
+def integrate_splitting_batch(
+    chains, times: np.ndarray, steps_per_sample: int, h: float, scheme: str, modes: int, stop=None, lanes: int = LANES
+) -> list[RawRun]:
+    """:func:`integrate_splitting` with ``modes >= 1`` for up to ``lanes`` chains in one batch-kernel call.
+
+    The chains share N, α, the scheme and the step; each gets the :class:`RawRun` that
+    :func:`integrate_splitting` would give it, bit for bit (:func:`_integrate_batch_kernel`).
+    A batch of fewer chains than ``lanes`` is padded with chains at rest.  Each value of
+    ``lanes`` compiles a kernel of its own; the engine uses :data:`LANES`.
+    """
+    count = len(chains)
+    if not 1 <= count <= lanes:
+        raise ValueError(f"chains must hold 1..{lanes} chains (lanes), got {count}")
+    n, alpha = chains[0].n, float(chains[0].alpha)
+    if any(c.n != n or float(c.alpha) != alpha for c in chains):
+        raise ValueError("the chains of a batch must share n and alpha")
+    if modes < 1:
+        raise ValueError(f"modes must be >= 1 for the batch kernel, got {modes}")
+    n_samples = len(times)
+    program = interval_program(SCHEMES[scheme], int(steps_per_sample))
+    inputs = [_kernel_inputs(c) for c in chains]
+    rest = (np.zeros(n), np.zeros(n), np.ones(n), np.ones(n), np.ones(n + 1))  # a padding lane: a chain at rest
+    inputs += [rest] * (lanes - count)
+    y0, w0, m, ratio, bonds = (
+        np.ascontiguousarray(np.stack(arrays, axis=1)).ravel() for arrays in zip(*inputs, strict=True)
+    )
+    out_e = np.full((n_samples, modes, lanes), np.nan)
+    out_total = np.full((n_samples, lanes), np.nan)
+    status, written, nfev = _integrate_batch_kernel(
+        y0,
+        w0,
+        m,
+        ratio,
+        bonds,
+        alpha,
+        all(c.is_conservative for c in chains),
+        float(h),
+        program,
+        int(n_samples),
+        _projection(n, modes),
+        out_e,
+        out_total,
+        _NO_STOP if stop is None else stop.flag,
+        (0,) * lanes,
+    )
+    runs = []
+    for b, chain in enumerate(chains):
+        e = np.ascontiguousarray(out_e[:, :, b])
+        total = np.ascontiguousarray(out_total[:, b])
+        _initial_energies(chain, modes, e, total)
+        runs.append(_raw_run(status[b], written[b], nfev[b], times, modes, e, total))
+    return runs
