@@ -55,7 +55,15 @@ from fpulib.fidelity import (
     write_benchmark_results,
 )
 from fpulib.forces import acceleration_into
-from fpulib.integrators.splitting import DEFAULT_DT, DEFAULT_SCHEME, SCHEMES, _integrate_kernel, interval_program
+from fpulib.integrators.splitting import (
+    DEFAULT_DT,
+    DEFAULT_SCHEME,
+    LANES,
+    SCHEMES,
+    _integrate_batch_kernel,
+    _integrate_kernel,
+    interval_program,
+)
 from fpulib.modes import mode_frequencies, mode_matrix
 from fpulib.recurrence import WINDOW, recurrence_time, smoothed_fraction
 from fpulib.viz.widgets import run_draw
@@ -852,6 +860,380 @@ def slider_speed(cfg: Config) -> tuple[str, dict]:
     return text, {"slider": seconds}
 
 
+# ----------------------------------------------------------------------------- (e) batch kernel
+C_BATCH_SOURCE = HERE / "c" / "fput_bm6_batch.c"
+C_PEAK_SOURCE = HERE / "c" / "peak_addmul.c"
+#: gcc flags of the C twin of the batch kernel: numba's rounding, and 512-bit vectors as numba's
+#: batch kernel asks LLVM for (``_wide_vectors``).
+C_BATCH_FLAGS = ["-O3", "-march=native", "-ffp-contract=off", "-mprefer-vector-width=512"]
+BATCH_LANES = (8, 16)  # lanes timed in (e); the engine's LANES is one of them
+BATCH_REPEATS = 5
+
+BATCH_COMPILE_PROBE = """
+import json, time
+import fpulib
+from fpulib.simulate import simulate_mode_energies, simulate_mode_energies_batch
+chains = [fpulib.eq1_homogeneous(8)] * 3
+def call(f):
+    start = time.perf_counter()
+    f()
+    return time.perf_counter() - start
+scalar = [call(lambda: simulate_mode_energies(chains[0], 10.0, 1.0, 2)) for _ in range(2)]
+batch = [call(lambda: simulate_mode_energies_batch(chains, 10.0, 1.0, 2)) for _ in range(2)]
+print(json.dumps({"scalar": scalar, "batch": batch}))
+"""
+
+
+def batch_inputs(inp: KernelInput, lanes: int):
+    """The batch kernel's flat, lanes-innermost inputs: ``lanes`` copies of the chain of ``inp``."""
+    stack = [np.repeat(a, lanes) for a in (inp.mass * inp.x0, inp.mass * inp.v0, inp.mass, np.ones(inp.n), inp.bonds)]
+    return stack
+
+
+def run_numba_batch(inp: KernelInput, lanes: int) -> tuple[float, int, int, int, float]:
+    """One call of the batch kernel on ``lanes`` copies of the chain: ``(CPU seconds, status, samples, pairs,
+    E_1 of lane 0 at the last sample)``; the CPU time of this thread (``time.thread_time``) around the call."""
+    y0, w0, m, ratio, bonds = batch_inputs(inp, lanes)
+    out_e = np.full((inp.n_samples, MODES, lanes), np.nan)
+    out_total = np.full((inp.n_samples, lanes), np.nan)
+    start = time.thread_time()
+    status, written, pairs = _integrate_batch_kernel(
+        y0,
+        w0,
+        m,
+        ratio,
+        bonds,
+        ALPHA,
+        True,
+        inp.h,
+        inp.program,
+        inp.n_samples,
+        inp.proj,
+        out_e,
+        out_total,
+        np.zeros(1, dtype=np.uint8),
+        (0,) * lanes,
+    )
+    seconds = time.thread_time() - start
+    return seconds, int(status[0]), int(written[0]), int(pairs[0]), float(out_e[written[0] - 1, 0, 0])
+
+
+def run_numba_scalar_cpu(inp: KernelInput) -> tuple[float, int, int, int, float]:
+    """:func:`run_numba_kernel` timed in CPU time of this thread, as the batch runs of (e)."""
+    out_e = np.full((inp.n_samples, MODES), np.nan)
+    out_total = np.full(inp.n_samples, np.nan)
+    empty = np.empty((0, inp.n))
+    start = time.thread_time()
+    status, written, pairs = _integrate_kernel(
+        inp.mass * inp.x0,
+        inp.mass * inp.v0,
+        inp.mass,
+        np.ones(inp.n),
+        inp.bonds,
+        ALPHA,
+        True,
+        inp.h,
+        inp.program,
+        inp.n_samples,
+        empty,
+        empty,
+        inp.proj,
+        out_e,
+        out_total,
+        np.zeros(1, dtype=np.uint8),
+    )
+    seconds = time.thread_time() - start
+    return seconds, int(status), int(written), int(pairs), float(out_e[written - 1, 0])
+
+
+def run_c_batch(exe: Path, input_file: Path) -> tuple[float, int, int, int, float]:
+    out = subprocess.run([str(exe), str(input_file), "1"], capture_output=True, text=True, check=True)
+    sec, status, written, pairs, e1 = out.stdout.split()
+    return float(sec), int(status), int(written), int(pairs), float(e1)
+
+
+def vector_mix() -> dict:
+    """The instruction mix of a fresh (uncached) compile of the batch kernel at LANES lanes: zmm arithmetic,
+    scalar arithmetic and FMA instructions in its assembly (numba shows no assembly of cached code)."""
+    import re
+
+    fresh = numba.njit(nogil=True, boundscheck=False)(_integrate_batch_kernel.py_func)
+    inp = kernel_input(2)
+    y0, w0, m, ratio, bonds = batch_inputs(inp, LANES)
+    out_e = np.full((inp.n_samples, MODES, LANES), np.nan)
+    out_total = np.full((inp.n_samples, LANES), np.nan)
+    fresh(
+        y0,
+        w0,
+        m,
+        ratio,
+        bonds,
+        ALPHA,
+        True,
+        inp.h,
+        inp.program,
+        inp.n_samples,
+        inp.proj,
+        out_e,
+        out_total,
+        np.zeros(1, dtype=np.uint8),
+        (0,) * LANES,
+    )
+    asm = "\n".join(fresh.inspect_asm().values())
+    count = lambda pattern: len(re.findall(pattern, asm))  # noqa: E731
+    return {
+        "zmm_arith": count(r"\bv(add|sub|mul|div|min)pd\s[^\n]*zmm"),
+        "ymm_arith": count(r"\bv(add|sub|mul|div|min)pd\s[^\n]*ymm"),
+        "scalar_arith": count(r"\bv(add|sub|mul|div|min)sd\b"),
+        "fma": count(r"\bvfn?m(add|sub)\d*[ps]d\b"),
+    }
+
+
+def peak_addmul(tmp: Path) -> dict | None:
+    """This CPU's peak of independent multiplies and adds (no FMA), from ``benchmarks/c/peak_addmul.c``."""
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        return None
+    exe = tmp / "peak_addmul"
+    subprocess.run([gcc, "-O2", "-march=native", "-ffp-contract=off", "-o", str(exe), str(C_PEAK_SOURCE)], check=True)
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
+    peaks = {}
+    for line in out.splitlines():
+        name, rest = line.split(":", 1)
+        peaks[name.strip()] = float(rest.split()[2])  # "0.182 ns/op 43.9 Gflop/s"
+    return peaks
+
+
+def scalar_ensemble(setting: Setting, draws: int, workers: int):
+    """The ensemble as it ran before the batch kernel: one draw per job and thread, the scalar kernel
+    (``fpulib.ensemble._measure``, what :func:`fpulib.ensemble.simulate_draw` runs), on ``workers`` threads."""
+    from fpulib import ensemble as E
+
+    plan = E._plan(
+        E._check_arguments(
+            setting,
+            draws,
+            0,
+            t_end=None,
+            sample_every=None,
+            keep_modes=4,
+            window=WINDOW,
+            method=DEFAULT_SCHEME,
+            dt=None,
+            workers=workers,
+            progress=False,
+        )
+    )
+    stop = E.StopToken()
+    collected = E._Collector(plan)
+
+    def job(d):
+        chain = setting.draw(plan.seed, plan.draws, d)
+        res, metrics = E._measure(
+            setting, chain, plan.t_end, plan.sample_every, 4, plan.t_recurrence, plan.window, plan.method, plan.dt, stop
+        )
+        return chain, res.energies[:, :4], res, metrics
+
+    E._run_parallel(job, draws, workers, stop, collected.store)
+    return collected.result(plan)
+
+
+def batch_speed(cfg: Config) -> tuple[str, dict]:
+    inp = kernel_input(max(cfg.kernel_intervals // 10, 100))  # a tenth of (b): the 16-lane runs do 16 draws' work
+    osc_steps = inp.steps * inp.n
+    with tempfile.TemporaryDirectory(prefix="fput_batch_") as tmp:
+        tmp = Path(tmp)
+        input_file = tmp / "input.txt"
+        write_c_input(input_file, inp)
+        runners = {"numba scalar kernel": (lambda: run_numba_scalar_cpu(inp), 1)}
+        for lanes in BATCH_LANES:
+            runners[f"numba batch kernel, {lanes} lanes"] = (partial(run_numba_batch, inp, lanes), lanes)
+        gcc = shutil.which("gcc")
+        if gcc is not None:
+            for lanes in BATCH_LANES:
+                exe = tmp / f"fput_bm6_batch_{lanes}"
+                subprocess.run(
+                    [gcc, *C_BATCH_FLAGS, f"-DLANES={lanes}", "-o", str(exe), str(C_BATCH_SOURCE), "-lm"], check=True
+                )
+                runners[f"plain C twin, {lanes} lanes"] = (partial(run_c_batch, exe, input_file), lanes)
+        for run, _ in runners.values():
+            run()  # compile / load from the cache
+        log(f"(e) scalar and batch kernels, {inp.steps:,} steps, best of {BATCH_REPEATS}")
+        best: dict = {}
+        for _ in range(BATCH_REPEATS):
+            for name, (run, _) in runners.items():
+                best[name] = min(best.get(name, (math.inf,)), run())
+        peaks = peak_addmul(tmp)
+    log("(e) instruction mix of a fresh compile of the batch kernel")
+    mix = vector_mix()
+    per_draw = {name: best[name][0] / (osc_steps * lanes) * 1e9 for name, (_, lanes) in runners.items()}
+    scalar = per_draw["numba scalar kernel"]
+    e1 = best["numba scalar kernel"][4]
+    engine = f"numba batch kernel, {LANES} lanes"
+    rows = []
+    for name, (_, lanes) in runners.items():
+        c_twin = f"plain C twin, {lanes} lanes"
+        over_c = (
+            per_draw[name] / per_draw[c_twin] if name.startswith("numba batch") and c_twin in per_draw else math.nan
+        )
+        rows.append(
+            [
+                name + (" (the engine's)" if name == engine else ""),
+                f"{best[name][0]:.3f} s",
+                f"{per_draw[name]:.2f}",
+                f"{scalar / per_draw[name]:.2f}×",
+                fmt_x(over_c),
+                "yes" if best[name][4] == e1 else f"**no** ({best[name][4]:.17g})",
+            ]
+        )
+    # roofline: operations counted from the kernel's loops (conservative path, bm6, as timed here)
+    pairs_per_step = len(inp.program[1]) / inp.steps_per_sample
+    flops_pair = 9  # per site: g diff, × kick, + w; × a, + y; y − left, × αb, × r, + r
+    flops_barrier = 4  # per site and step: y − left, × αb, min (compare + select counted as 1) ... and the store
+    flops_sample = 2 + 4 * MODES + 5  # per site and sample: 2 divisions, the projection, the harmonic total
+    flops = flops_pair * pairs_per_step + flops_barrier + flops_sample / inp.steps_per_sample
+    bytes_pair = 8 * (6 + 3)  # loads g[j+L], g[j], kick, w, y, αb; stores w, y, g (the left y stays in a register)
+    bytes_step = bytes_pair * pairs_per_step + 8 * 3
+    engine_ns = per_draw[engine]
+    gflops = flops / engine_ns
+    roof = ""
+    if peaks:
+        roof = (
+            f"This CPU's peak of independent multiplies and adds (`benchmarks/c/peak_addmul.c`, 8 chains of "
+            f"multiply-then-add, CPU time, best of 7): **{peaks['zmm']:.1f} Gflop/s with zmm**, {peaks['ymm']:.1f} with "
+            f"ymm, {peaks['scalar']:.1f} scalar (one core; FMA would double the flops but changes the rounding).  "
+            f"The batch kernel does about {flops:.0f} flops per oscillator-step ({flops_pair} per site and force "
+            f"evaluation × {pairs_per_step:.2f} evaluations per step, {flops_barrier} for the barrier test, "
+            f"{flops_sample / inp.steps_per_sample:.1f} for the samples) and moves about {bytes_step:.0f} bytes between "
+            f"registers and the L1 cache ({bytes_pair} per site and evaluation; the state of {LANES} lanes, "
+            f"{(inp.n + 1) * LANES * 8 * 4 / 1024:.0f} KiB plus the kick table, stays in L1/L2): "
+            f"{gflops:.1f} Gflop/s at {engine_ns:.2f} ns per oscillator-step, **{gflops / peaks['zmm']:.0%} of the zmm "
+            f"peak**; at that peak it would take {flops / peaks['zmm']:.2f} ns.  The scalar kernel "
+            f"({scalar:.2f} ns, {flops / scalar:.1f} Gflop/s) is already vectorised by LLVM across sites (4 doubles, "
+            f"the carried left neighbour as a first-order recurrence), at {flops / scalar / peaks['ymm']:.0%} of the "
+            f"ymm peak: the most the batch kernel can gain over it is the zmm ÷ ymm peak ratio, "
+            f"{peaks['zmm'] / peaks['ymm']:.2f}×."
+        )
+    text = "\n".join(
+        [
+            f"## (e) Batch kernel: {DEFAULT_SCHEME}, dt {inp.h:g}, N = {inp.n}, homogeneous chain, draws in vector lanes",
+            "",
+            f"{inp.steps:,} steps (sampled as in (b)), for 1 draw (the scalar kernel `_integrate_kernel`) and for "
+            f"L identical draws in the lanes of the batch kernel (`_integrate_batch_kernel`) and of its plain C twin "
+            f"(`benchmarks/c/fput_bm6_batch.c`, gcc {' '.join(C_BATCH_FLAGS)}).  Timed in **CPU time of the running thread** "
+            f"(`time.thread_time`, `CLOCK_THREAD_CPUTIME_ID`), best of {BATCH_REPEATS} runs taken in turns, because the "
+            "machine is shared: CPU time does not count the other jobs' time slices (it still counts their cache "
+            "pollution).  Per draw: the time ÷ L.",
+            "",
+            table(
+                [
+                    "kernel",
+                    "CPU time (all lanes)",
+                    "ns / oscillator-step / draw",
+                    "scalar ÷ this",
+                    "numba ÷ C twin",
+                    "E_1 of lane 0 = scalar's, bit for bit",
+                ],
+                rows,
+            ),
+            "",
+            f"Instruction mix of the batch kernel ({LANES} lanes, fresh compile, whole function): {mix['zmm_arith']} "
+            f"zmm arithmetic instructions, {mix['ymm_arith']} ymm, {mix['scalar_arith']} scalar, **{mix['fma']} FMA** "
+            "(no contraction: numba's default `fastmath=False`).  The fused kick-drift-force loop is one zmm loop of "
+            "9 arithmetic instructions per 8 lanes and site (`vsubpd`, `vmulpd`, `vaddpd`; the left neighbour carried "
+            "in a register).",
+            "",
+            roof,
+        ]
+    )
+    return text, {
+        "batch_ns": engine_ns,
+        "batch_ratio": scalar / engine_ns,
+        "batch_over_c": per_draw[engine] / per_draw.get(f"plain C twin, {LANES} lanes", math.nan),
+        "mix": mix,
+        "peaks": peaks,
+        "flops": flops,
+    }
+
+
+def batch_ensemble(cfg: Config) -> tuple[str, dict]:
+    setting = Setting(n=N, alpha=ALPHA, percent=1.0)
+    setting.recurrence_time()
+    ensemble(setting, draws=2, seed=0, progress=False)
+    scalar_ensemble(setting, 2, 2)
+    log(f"(e) ensemble of {cfg.draws} draws, 2 workers: scalar (before) and batch (after), {ENSEMBLE_REPEATS} rounds")
+    times = {"before: one draw per thread, scalar kernel": [], f"after: batches of {LANES} draws, batch kernel": []}
+    cpu = {k: [] for k in times}
+    results = {}
+    for _ in range(ENSEMBLE_REPEATS):
+        for name in times:
+            c0, t0 = time.process_time(), time.perf_counter()
+            if name.startswith("before"):
+                results[name] = scalar_ensemble(setting, cfg.draws, 2)
+            else:
+                results[name] = ensemble(setting, draws=cfg.draws, seed=0, progress=False, workers=2)
+            times[name].append(time.perf_counter() - t0)
+            cpu[name].append(time.process_time() - c0)
+    a, b = results.values()
+    same = np.array_equal(a.R, b.R, equal_nan=True) and np.array_equal(a.energies, b.energies, equal_nan=True)
+    comp = {}
+    with tempfile.TemporaryDirectory(prefix="numba_cache_") as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        for label in ("empty cache", "filled cache"):
+            log(f"(e) compile probe, fresh process, {label}")
+            res = subprocess.run(
+                [sys.executable, "-c", BATCH_COMPILE_PROBE],
+                capture_output=True,
+                text=True,
+                check=True,
+                cwd=ROOT,
+                env=env,
+            )
+            comp[label] = json.loads(res.stdout.strip().splitlines()[-1])
+    rows = []
+    for name, ts in times.items():
+        k = int(np.argmin(ts))
+        rows.append([name, fmt_s(ts[k]) + f" (best of {len(ts)})", fmt_s(max(ts)), f"{cpu[name][k] / ts[k]:.2f}"])
+    before, after = (min(ts) for ts in times.values())
+    compile_rows = [
+        [f"{kind} kernel, {label}", fmt_s(comp[label][kind][0] - comp[label][kind][1])]
+        for label in comp
+        for kind in ("scalar", "batch")
+    ]
+    text = "\n".join(
+        [
+            f"### Ensemble, `ensemble(Setting(n={N}, alpha={ALPHA}, percent=1.0), draws={cfg.draws}, seed=0, workers=2)`",
+            "",
+            "Before: the ensemble's old runner (one draw per job, the scalar kernel), rebuilt in the benchmark "
+            "from `fpulib.ensemble._measure` and `_run_parallel`; after: `ensemble` itself.  Wall time, the two "
+            f"taken in turns, {ENSEMBLE_REPEATS} rounds.",
+            "",
+            table(["run", "wall time", "slowest", "CPU ÷ wall"], rows),
+            "",
+            f"After ÷ before: **{after / before:.2f}** (speed-up {before / after:.2f}×).  R and every E_k series "
+            f"identical before and after: {'yes' if same else '**no**'}.",
+            "",
+            "numba compile time, fresh process (first call − second call of `simulate_mode_energies` for the "
+            "scalar kernel, then `simulate_mode_energies_batch` for the batch kernel; the scalar one includes the "
+            "shared helpers):",
+            "",
+            table(["kernel, cache", "time"], compile_rows),
+        ]
+    )
+    cold = comp["empty cache"]
+    return text, {
+        "ensemble_before": before,
+        "ensemble_after": after,
+        "batch_compile": cold["batch"][0] - cold["batch"][1],
+    }
+
+
+def batch_section(cfg: Config) -> tuple[str, dict]:
+    text1, n1 = batch_speed(cfg)
+    text2, n2 = batch_ensemble(cfg)
+    return text1 + "\n\n" + text2, {**n1, **n2}
+
+
 # ----------------------------------------------------------------------------- summary and main
 def summary(res: dict, quick: bool) -> str:
     def row(requirement: str, target: str, value: float, shown: str, ok) -> list[str]:
@@ -888,11 +1270,37 @@ def summary(res: dict, quick: bool) -> str:
         row("slider-sized run_draw (d)", "≤ 0.3 s", slider, fmt_s(slider), lambda x: x <= 0.3),
         row("numba compile time, fresh process, empty cache (c)", "reported", comp, fmt_s(comp), None),
     ]
+    bns, bratio, bc = (res.get(k, math.nan) for k in ("batch_ns", "batch_ratio", "batch_over_c"))
+    before, after, bcomp = (res.get(k, math.nan) for k in ("ensemble_before", "ensemble_after", "batch_compile"))
+    rows += [
+        row(
+            "batch kernel, ns per oscillator-step per draw, N = 64, bm6 dt 0.5 (e)",
+            "≤ 2.5 (aim ≤ 1.9)",
+            bns,
+            f"{bns:.2f} ({bratio:.2f}× the scalar kernel, CPU time)",
+            lambda x: x <= 2.5,
+        ),
+        row("batch kernel ÷ its plain C twin (e)", "≤ 1.0×", bc, f"{bc:.2f}×", lambda x: x <= 1.0),
+        row(
+            "100-draw ensemble, N = 64, ±1 %, 1.5 T_R, 2 workers, batch kernel (e)",
+            "≤ 1.5 s",
+            after,
+            f"{fmt_s(after)} (scalar runner beside it: {fmt_s(before)})" + scaled,
+            lambda x: x <= 1.5,
+        ),
+        row(
+            "numba compile time of the batch kernel, fresh process, empty cache (e)",
+            "< 10 s",
+            bcomp,
+            fmt_s(bcomp),
+            lambda x: x < 10.0,
+        ),
+    ]
     note = "Quick smoke run: not a measurement." if quick else ""
     return "\n".join(["## Summary", "", table(["requirement", "target", "measured", "met"], rows), "", note]).rstrip()
 
 
-SECTIONS = {"a": work_precision, "b": kernel_speed, "c": ensemble_speed, "d": slider_speed}
+SECTIONS = {"a": work_precision, "b": kernel_speed, "c": ensemble_speed, "d": slider_speed, "e": batch_section}
 
 
 def splice(old: str, new: str, sections: str, info: dict) -> str:
@@ -911,8 +1319,9 @@ def splice(old: str, new: str, sections: str, info: dict) -> str:
     for s in sections:
         title_old = next((t for t in old_blocks if t.startswith(f"({s})")), None)
         title_new = next(t for t in new_blocks if t.startswith(f"({s})"))
-        if title_old is None:
-            raise SystemExit(f"{s}: the report has no section ({s}) to replace: run the full benchmark")
+        if title_old is None:  # a section the report does not have yet goes before the summary
+            out = out.replace("\n## Summary", "\n## " + new_blocks[title_new].rstrip("\n") + "\n\n## Summary", 1)
+            continue
         out = out.replace("\n## " + old_blocks[title_old], "\n## " + new_blocks[title_new].rstrip("\n") + "\n", 1)
     for line in new_blocks["Summary"].splitlines():  # summary rows of the rerun sections
         cells = line.split(" | ")
@@ -920,6 +1329,9 @@ def splice(old: str, new: str, sections: str, info: dict) -> str:
             old_line = next((o for o in out.splitlines() if o.split(" | ")[0] == cells[0]), None)
             if old_line is not None:
                 out = out.replace(old_line, line, 1)
+            else:  # a new row: after the last row of the summary table
+                rows = [o for o in out.split("\n## Summary", 1)[1].splitlines() if o.startswith("| ")]
+                out = out.replace(rows[-1], rows[-1] + "\n" + line, 1)
     lines = [ln for ln in out.splitlines() if not ln.startswith("- rerun of section")]
     at = next(i for i, ln in enumerate(lines) if ln.startswith("- C compiler")) + 1
     load = ", ".join(f"{x:.2f}" for x in info["load_start"])
@@ -945,18 +1357,18 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--sections",
-        default="abcd",
-        help="which sections to run, e.g. 'a' (default: abcd).  A partial run replaces only those sections "
+        default="abcde",
+        help="which sections to run, e.g. 'a' (default: abcde).  A partial run replaces only those sections "
         "(and their summary rows) in an existing report; results.json is written when (a) runs",
     )
     args = parser.parse_args(argv)
     argv = sys.argv[1:] if argv is None else argv
-    sections = "".join(s for s in "abcd" if s in args.sections)
-    if not sections or set(args.sections) - set("abcd"):
-        parser.error(f"--sections must be letters of 'abcd', got {args.sections!r}")
+    sections = "".join(s for s in "abcde" if s in args.sections)
+    if not sections or set(args.sections) - set("abcde"):
+        parser.error(f"--sections must be letters of 'abcde', got {args.sections!r}")
     cfg = QUICK if args.quick else FULL
     output = args.output if args.output is not None else (None if cfg.quick else HERE / "results.md")
-    partial_run = sections != "abcd"
+    partial_run = sections != "abcde"
     if partial_run and output is not None and not output.is_file():
         parser.error(f"--sections {sections} replaces sections of an existing report, and {output} does not exist")
 

@@ -222,7 +222,9 @@ def _run_task(plan, start: int, stop: int, series):
     if series is not None:
         series_index, modes = series
         out["E"] = np.full((count, modes, series_index.size), np.nan)
-    outs = [out for batch in _batches(count) for out in _run_batch(plan, range(start, stop)[batch], stop_token)]
+    outs = [
+        out for b in _batches(count) for out in _run_batch(plan, range(start + b.start, start + b.stop), stop_token)
+    ]
     for i, (_chain, e, res, m) in enumerate(outs):
         out["R"][i], out["t_peak"][i], out["depth"][i] = m.R, m.t_peak, m.depth
         out["class_code"][i] = _LABEL_CODES[m.label]
