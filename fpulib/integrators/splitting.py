@@ -458,19 +458,20 @@ def _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, tag):
 def _batch_barrier(y, alpha_bonds, running_min, worst, tag):
     """:func:`fpulib.forces.barrier_indicator` of every lane into ``worst``, with its operations per lane.
 
-    The minimum over the bonds runs along the sites, ``running_min[k] = min(running_min[k - L],
-    α b_k r_k)`` (Python's ``min``, as in the scalar code), so that it vectorises across lanes.
+    The minimum over the bonds runs along the sites, ``running_min[j] = min(running_min[j - L],
+    α b_j r_j)`` for bond item ``j`` (Python's ``min``, as in the scalar code), so that it vectorises
+    across lanes like the fused loop.
     """
     _wide_vectors()
     lanes = np.uint64(len(tag))
-    end = np.uint64(y.shape[0])  # (N + 1) L: the wall row and the N sites
+    size = np.uint64(running_min.shape[0])  # N L: bonds 0..N-1 (bond N is done below)
     for b in range(lanes):  # bond 0: α b_0 y_0
         running_min[b] = alpha_bonds[b] * y[lanes + b]
-    for k in range(2 * lanes, end):  # bonds 1..N-1, at the index of their right site
-        running_min[k - lanes] = min(running_min[k - 2 * lanes], alpha_bonds[k - lanes] * (y[k] - y[k - lanes]))
-    for k in range(end - lanes, end):  # bond N: -α b_N y_{N-1}
-        value = min(running_min[k - lanes], -alpha_bonds[k] * y[k])
-        worst[k - (end - lanes)] = -np.inf if value != value else value
+    for j in range(lanes, size):  # bond j // L between sites j // L - 1 and j // L: items j and j + L of y
+        running_min[j] = min(running_min[j - lanes], alpha_bonds[j] * (y[j + lanes] - y[j]))
+    for b in range(lanes):  # bond N: -α b_N y_{N-1}
+        value = min(running_min[size - lanes + b], -alpha_bonds[size + b] * y[size + b])
+        worst[b] = -np.inf if value != value else value
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
@@ -546,9 +547,14 @@ def _integrate_batch_kernel(
     running_min = _private(sz, np.float64)
     x = _private(sz, np.float64)
     v = _private(sz, np.float64)
-    q = _private(n_modes * nl, np.float64)
-    qdot = _private(n_modes * nl, np.float64)
-    total = _private(nl, np.float64)
+    proj_lanes = _private(n_modes * sz, np.float64).reshape((n_modes, sz))  # proj[i, m] at item i L + b
+    for m in range(n_modes):
+        for k in range(sz):
+            proj_lanes[m, k] = proj[k // nl, m]
+    q_run = _private(sz, np.float64)
+    qdot_run = _private(sz, np.float64)
+    total_run = _private(sz, np.float64)
+    stretch_run = _private(sz, np.float64)
     worst = _private(nl, np.float64)
     bad = _private(nl, np.bool_)
     status = np.full(nl, _OK, np.int64)
@@ -615,40 +621,45 @@ def _integrate_batch_kernel(
                             status[b], written[b], pairs_done[b] = _INTERRUPTED, s, done
                             _freeze(b, active, y, w, g, tag)
                     return status, written, pairs_done
-        # the sample: x = y/m, v = w/m, the energies of the kept modes and the harmonic total, per lane
-        for k in range(sz):
-            x[k] = y[nl + k] / mass[k]
-            v[k] = w[nl + k] / mass[k]
+        # the sample: x = y/m, v = w/m, the energies of the kept modes and the harmonic total, per lane.
+        # The sums over the sites run along them (item k adds to item k - L), in the scalar kernel's
+        # order, so that they vectorise across lanes.  The scalar kernel also tests x and v for
+        # finiteness first; that test is implied here: a non-finite x or v makes the harmonic total
+        # non-finite (every term of it is >= 0 or NaN, and x or v enters one squared), and the stop
+        # is the same (NONFINITE at this sample, the sample not counted).
+        for k in range(size):
+            x[k] = y[k + lanes] / mass[k]
+            v[k] = w[k + lanes] / mass[k]
         for b in range(nl):
             bad[b] = False
-        for k in range(sz):
-            if not (np.isfinite(x[k]) and np.isfinite(v[k])):
-                bad[k % nl] = True
-        for c in range(n_modes * nl):
-            q[c] = 0.0
-            qdot[c] = 0.0
-        for i in range(n):
-            for m in range(n_modes):
-                pim = proj[i, m]
-                for b in range(nl):
-                    q[m * nl + b] += pim * x[i * nl + b]
-                    qdot[m * nl + b] += pim * v[i * nl + b]
         for m in range(n_modes):
+            pm = proj_lanes[m]
+            for b in range(lanes):
+                q_run[b] = 0.0 + pm[b] * x[b]
+                qdot_run[b] = 0.0 + pm[b] * v[b]
+            for k in range(lanes, size):
+                q_run[k] = q_run[k - lanes] + pm[k] * x[k]
+                qdot_run[k] = qdot_run[k - lanes] + pm[k] * v[k]
             for b in range(nl):
-                c = m * nl + b
-                energy = 0.5 * (qdot[c] * qdot[c] + proj[n, m] * q[c] * q[c])
+                q = q_run[sz - nl + b]
+                qdot = qdot_run[sz - nl + b]
+                energy = 0.5 * (qdot * qdot + proj[n, m] * q * q)
                 out_e[s, m, b] = energy
                 if not np.isfinite(energy):
                     bad[b] = True
+        for b in range(lanes):
+            walls = 0.5 * (x[b] * x[b] + x[size - lanes + b] * x[size - lanes + b])
+            total_run[b] = walls + 0.5 * v[b] * v[b]
+        for k in range(lanes, size):
+            total_run[k] = total_run[k - lanes] + 0.5 * v[k] * v[k]
+        for b in range(lanes):
+            stretch_run[b] = total_run[size - lanes + b]
+        for k in range(lanes, size):
+            stretch_run[k] = stretch_run[k - lanes] + 0.5 * (x[k] - x[k - lanes]) ** 2
         for b in range(nl):
-            total[b] = 0.5 * (x[b] * x[b] + x[sz - nl + b] * x[sz - nl + b])
-        for k in range(sz):
-            total[k % nl] += 0.5 * v[k] * v[k]
-        for k in range(nl, sz):
-            total[k % nl] += 0.5 * (x[k] - x[k - nl]) ** 2
-        for b in range(nl):
-            out_total[s, b] = total[b]
-            if not np.isfinite(total[b]):
+            total = stretch_run[sz - nl + b]
+            out_total[s, b] = total
+            if not np.isfinite(total):
                 bad[b] = True
         for b in range(nl):
             if active[b] and bad[b]:
