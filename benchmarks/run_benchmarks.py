@@ -1229,9 +1229,13 @@ def batch_ensemble(cfg: Config) -> tuple[str, dict]:
 
 
 def batch_section(cfg: Config) -> tuple[str, dict]:
+    start = os.getloadavg()
     text1, n1 = batch_speed(cfg)
     text2, n2 = batch_ensemble(cfg)
-    return text1 + "\n\n" + text2, {**n1, **n2}
+    load = "Load average (1, 5, 15 min) at the start of section (e): {}; at its end: {}.".format(
+        *(", ".join(f"{x:.2f}" for x in avg) for avg in (start, os.getloadavg()))
+    )
+    return load + "\n\n" + text1 + "\n\n" + text2, {**n1, **n2}
 
 
 # ----------------------------------------------------------------------------- summary and main

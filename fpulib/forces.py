@@ -30,7 +30,9 @@ Writing the force as a difference of per-bond quantities,
 costs one pass over the N+1 bonds and one over the N sites.  The bond force
 itself is written once, in :func:`bond_force` (Hamiltonian variants) and
 :func:`bond_force_general`; the splitting kernel calls them inside its fused
-kick-drift loop (:func:`fpulib.integrators.splitting._integrate_kernel`).
+kick-drift loops (:func:`fpulib.integrators.splitting._integrate_kernel` and the batch kernel
+:func:`~fpulib.integrators.splitting._integrate_batch_kernel`, both in that one file, so that the
+README's `make clean-numba` note covers them).
 
 :func:`barrier_indicator` returns ``min_j α b_j (y_{j+1} - y_j)``.  When that value is
 below ``-1`` a bond has passed the barrier of the cubic potential
