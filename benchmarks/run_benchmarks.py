@@ -1235,7 +1235,8 @@ def batch_section(cfg: Config) -> tuple[str, dict]:
     load = "Load average (1, 5, 15 min) at the start of section (e): {}; at its end: {}.".format(
         *(", ".join(f"{x:.2f}" for x in avg) for avg in (start, os.getloadavg()))
     )
-    return load + "\n\n" + text1 + "\n\n" + text2, {**n1, **n2}
+    heading, rest = text1.split("\n", 1)
+    return heading + "\n\n" + load + "\n" + rest + "\n\n" + text2, {**n1, **n2}
 
 
 # ----------------------------------------------------------------------------- summary and main
