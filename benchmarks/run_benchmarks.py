@@ -1111,8 +1111,9 @@ def batch_speed(cfg: Config) -> tuple[str, dict]:
             f"peak**; at that peak it would take {flops / peaks['zmm']:.2f} ns.  The scalar kernel "
             f"({scalar:.2f} ns, {flops / scalar:.1f} Gflop/s) is already vectorised by LLVM across sites (4 doubles, "
             f"the carried left neighbour as a first-order recurrence), at {flops / scalar / peaks['ymm']:.0%} of the "
-            f"ymm peak: the most the batch kernel can gain over it is the zmm ÷ ymm peak ratio, "
-            f"{peaks['zmm'] / peaks['ymm']:.2f}×."
+            f"ymm peak.  So 8 lanes do not buy 8×: at equal efficiency the lanes gain the zmm ÷ ymm peak ratio, "
+            f"{peaks['zmm'] / peaks['ymm']:.2f}×, and the rest of the gain is the batch kernel's higher share of its "
+            "peak (no recurrence shuffles)."
         )
     text = "\n".join(
         [
