@@ -116,3 +116,10 @@ def test_bad_batches_are_refused_naming_the_argument():
         simulate_mode_energies_batch([a, "x"], 10.0, 1.0, 2)
     with pytest.raises(ValueError, match="modes must be <= 8"):
         simulate_mode_energies_batch([a], 10.0, 1.0, 9)
+
+
+def test_the_batch_kernel_releases_the_gil():
+    """Two workers each run a batch in threads of one process: the kernel must not hold the GIL."""
+    from fpulib.integrators.splitting import _integrate_batch_kernel
+
+    assert _integrate_batch_kernel.targetoptions.get("nogil") is True
