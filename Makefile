@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 NOTEBOOKS := $(wildcard book/*.ipynb)
 
-.PHONY: setup vendor book test lint unit notebooks browser soak clean clean-numba
+.PHONY: setup vendor book test lint unit notebooks browser soak clean clean-numba design-data
 
 $(VENV)/.installed: requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -53,6 +53,23 @@ test: lint unit book notebooks browser
 SOAK_ARGS ?=
 soak: setup
 	$(BIN)/python tools/soak.py --load $(SOAK_ARGS)
+
+# The committed datasets of the design chart past N = 128 (chapter 09): for each data/design_<N>.yaml,
+# run the sweep into $(SWEEP_DIR)/design_<N>.zarr (default sweeps/: git-ignored, and not under _build, so
+# `make clean` keeps it) and export its per-draw scalars to data/design_<N>.nc.  Resumable: run it again
+# after a kill and only the missing tasks run.  Costly: each sweep prints its task count and modelled
+# core-hours first (`python -m fpulib sweep data/design_256.yaml --dry-run` alone).  SWEEP_ARGS: e.g.
+# "--scheduler tcp://head:8786" or "--workers 8".
+SWEEP_DIR ?= sweeps
+SWEEP_ARGS ?=
+DESIGN_CONFIGS := $(sort $(wildcard data/design_*.yaml))
+design-data: setup
+	mkdir -p $(SWEEP_DIR)
+	set -e; for config in $(DESIGN_CONFIGS); do \
+	  name=$$(basename $$config .yaml); \
+	  $(BIN)/python -m fpulib sweep $$config --out $(SWEEP_DIR)/$$name.zarr $(SWEEP_ARGS); \
+	  $(BIN)/python -m fpulib export $(SWEEP_DIR)/$$name.zarr data/$$name.nc; \
+	done
 
 clean:
 	rm -rf _build

@@ -1,4 +1,6 @@
-"""Command line of fpulib: ``python -m fpulib sweep CONFIG.yaml --out results.zarr``.
+"""Command line of fpulib: ``python -m fpulib sweep CONFIG.yaml --out results.zarr`` and
+``python -m fpulib export results.zarr results.nc`` (the per-draw scalars of a finished sweep, as one
+small netCDF file: :func:`fpulib.sweep.export`).
 
 The config is a YAML mapping with the keys of :data:`CONFIG_KEYS`::
 
@@ -119,6 +121,23 @@ def _cmd_sweep(ns) -> int:
     return 0
 
 
+def _cmd_export(ns) -> int:
+    from .sweep import StoreMismatchError, export
+
+    try:
+        ds = export(ns.store, ns.out, allow_incomplete=ns.allow_incomplete, ideal=not ns.no_ideal)
+    except (StoreMismatchError, ValueError) as exc:
+        raise ConfigError(str(exc)) from exc
+    import os
+
+    size = os.path.getsize(ns.out)
+    print(
+        f"wrote {ns.out} ({size / 1e3:.1f} kB): dims {dict(ds.sizes)}, complete {bool(ds.attrs['complete'])}; "
+        f"classes: {_class_counts(ds)}"
+    )
+    return 0
+
+
 def _class_counts(ds) -> str:
     import numpy as np
 
@@ -142,6 +161,18 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--dry-run", action="store_true", help="check the config, print task count and core-hours, exit")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
+    e = sub.add_parser(
+        "export",
+        help="write the per-draw scalars of a finished sweep store to one small netCDF file",
+        description="Keep R, t_peak, depth, class, t_stop, diverged per draw, T_R and the ideal chain's return "
+        "per setting, the coordinates and the sweep's attributes (fpulib.sweep.export); refuses an "
+        "incomplete store unless --allow-incomplete.",
+    )
+    e.add_argument("store", help="zarr store written by `python -m fpulib sweep --out`")
+    e.add_argument("out", help="netCDF file to write (.nc)")
+    e.add_argument("--allow-incomplete", action="store_true", help="export a store with tasks not done (preview)")
+    e.add_argument("--no-ideal", action="store_true", help="skip recomputing T_R and the ideal return (NaN)")
+    e.set_defaults(func=_cmd_export)
     return top
 
 

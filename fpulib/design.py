@@ -53,7 +53,10 @@ Interpolation in N
 
 from __future__ import annotations
 
+import itertools
+import json
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -63,22 +66,31 @@ from .cache import cached_ensemble
 from .ensemble import EnsembleResult, Setting
 from .models import COUPLINGS
 from .paper import BOOK_DRAWS, BOOK_SEED, SIZES, paper_ensemble
-from .recurrence import EXCHANGE_THRESHOLD, RECURRENCE_THRESHOLD, classify
+from .recurrence import EXCHANGE_THRESHOLD, RECURRENCE_THRESHOLD, classify, homogeneous_return
 from .stats import binomial_interval, crossing_tolerance, fit_logistic, fit_power_law, level_tolerance, logistic
 
 __all__ = [
     "COUPLINGS",
+    "DATA_DIR",
     "DRAWS_128",
+    "LARGE_SIZES",
     "PERCENTS",
     "SIZES",
     "DesignGrid",
     "LevelResult",
     "bootstrap_counts",
     "build_grid",
+    "chart_grid",
+    "committed_cells",
+    "committed_sizes",
     "design_grid",
     "fit_coverage",
     "grid_plan",
     "ideal_check",
+    "law_departure",
+    "load_committed",
+    "local_exponents",
+    "recheck_committed",
     "recurrence_probability",
     "recurrence_summary",
     "scaling_law",
@@ -149,19 +161,37 @@ class DesignGrid:
     depth: np.ndarray  # (S, P, D)
     diverged: np.ndarray  # (S, P, D) bool
     draws: np.ndarray  # (S, P) int
+    ideal: np.ndarray | None = None  # (S,) the ideal chain's own return f(T_R) per size; None: not known
 
-    def success(self, threshold: float = RECURRENCE_THRESHOLD) -> np.ndarray:
-        """``(S, P, D)`` bool: the draw keeps recurrence at ``threshold`` (:func:`success`); False where missing."""
-        ok = success(self.R, self.depth, self.diverged, threshold)
+    @property
+    def ideal_return(self) -> np.ndarray:
+        """``(S,)`` the ideal chain's return f(T_R) per size (NaN where not known)."""
+        return np.full(self.sizes.size, np.nan) if self.ideal is None else np.asarray(self.ideal, dtype=float)
+
+    def success(self, threshold: float = RECURRENCE_THRESHOLD, *, relative: bool = False) -> np.ndarray:
+        """``(S, P, D)`` bool: the draw keeps recurrence at ``threshold`` (:func:`success`); False where missing.
+
+        ``relative``: the threshold applies to R / f(T_R) of the ideal chain of the same size
+        (:attr:`ideal_return`, which must be known), the second statistic of the module docstring.
+        """
+        R = self.R
+        if relative:
+            ideal = self.ideal_return
+            if not np.all(np.isfinite(ideal)):
+                raise ValueError("relative=True needs the ideal chain's return of every size (DesignGrid.ideal)")
+            R = self.R / ideal[:, None, None]
+        ok = success(R, self.depth, self.diverged, threshold)
         return ok & self.present
 
     @property
     def present(self) -> np.ndarray:
         return np.arange(self.R.shape[2])[None, None, :] < self.draws[:, :, None]
 
-    def counts(self, threshold: float = RECURRENCE_THRESHOLD) -> tuple[np.ndarray, np.ndarray]:
-        """``(k, n)``, both ``(S, P)``: successes and draws per cell."""
-        return self.success(threshold).sum(axis=2), self.draws.copy()
+    def counts(
+        self, threshold: float = RECURRENCE_THRESHOLD, *, relative: bool = False
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(k, n)``, both ``(S, P)``: successes and draws per cell (``relative``: see :meth:`success`)."""
+        return self.success(threshold, relative=relative).sum(axis=2), self.draws.copy()
 
     def r_quantiles(self, quantiles=(0.1, 0.5, 0.9)) -> np.ndarray:
         """``(len(quantiles), S, P)`` quantiles of R per cell (:func:`fpulib.analysis.R_quantiles`: a diverged
@@ -188,7 +218,7 @@ def _cell(ens: EnsembleResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return ens.R.copy(), ens.depth.copy(), ens.labels == "diverged"
 
 
-def _assemble(coupling: str, cells: dict) -> DesignGrid:
+def _assemble(coupling: str, cells: dict, ideal: dict | None = None) -> DesignGrid:
     sizes = np.array(sorted({n for n, _ in cells}))
     percents = np.array(sorted({float(p) for _, p in cells}))
     d_max = max(c[0].size for c in cells.values())
@@ -201,7 +231,8 @@ def _assemble(coupling: str, cells: dict) -> DesignGrid:
         d = r.size
         R[s, j, :d], depth[s, j, :d], diverged[s, j, :d] = r, dp, dv
         draws[s, j] = d
-    return DesignGrid(coupling, sizes, percents, R, depth, diverged, draws)
+    ret = None if ideal is None else np.array([ideal.get(int(n), np.nan) for n in sizes], dtype=float)
+    return DesignGrid(coupling, sizes, percents, R, depth, diverged, draws, ret)
 
 
 def build_grid(coupling: str, ensembles: dict) -> DesignGrid:
@@ -227,7 +258,7 @@ def design_grid(coupling: str, *, alpha: float = 0.25) -> DesignGrid:
     not fit in memory comfortably).
     """
 
-    cells = {}
+    cells, ideal = {}, {}
     for setting, draws in grid_plan(coupling, alpha=alpha):
         if draws == BOOK_DRAWS:
             ens = paper_ensemble(setting)
@@ -235,8 +266,118 @@ def design_grid(coupling: str, *, alpha: float = 0.25) -> DesignGrid:
             t_end = SPAN_128 * setting.recurrence_time()
             ens = cached_ensemble(setting, draws, BOOK_SEED, t_end=t_end, progress=False)
         cells[setting.n, setting.percent] = _cell(ens)
+        ideal[setting.n] = homogeneous_return(setting.n, alpha)
         del ens
-    return _assemble(coupling, cells)
+    return _assemble(coupling, cells, ideal)
+
+
+# --- the committed cells past N = 128 (sweeps, fpulib.sweep) ---------------------------------------
+
+#: Folder of the committed sweep configs and their exported per-draw scalars (``make design-data``).
+DATA_DIR = Path(__file__).resolve().parents[1] / "data"
+#: The sizes past N = 128: each one sweep config ``data/design_<N>.yaml`` and its export ``data/design_<N>.nc``.
+LARGE_SIZES = (256, 512)
+#: Draws recomputed at build time (:func:`recheck_committed`) and the sizes they are picked from: one
+#: N = 512 draw costs ~100 s plus T_R(512) on one core, far past the chapter's budget, so only N = 256.
+RECHECK_DRAWS = 2
+RECHECK_SIZES = (256,)
+
+
+def committed_paths(n: int, data_dir=None) -> tuple[Path, Path]:
+    """``(config, export)`` paths of size ``n`` in ``data_dir`` (default :data:`DATA_DIR`)."""
+    n = check_int("n", n, minimum=2)
+    if n not in LARGE_SIZES:
+        raise ValueError(f"n must be one of {', '.join(map(str, LARGE_SIZES))} (the committed sizes), got {n}")
+    folder = DATA_DIR if data_dir is None else Path(data_dir)
+    return folder / f"design_{n}.yaml", folder / f"design_{n}.nc"
+
+
+def committed_sizes(data_dir=None) -> tuple[int, ...]:
+    """The sizes of :data:`LARGE_SIZES` whose exported dataset is committed (present in ``data_dir``)."""
+    return tuple(n for n in LARGE_SIZES if committed_paths(n, data_dir)[1].is_file())
+
+
+def load_committed(n: int, data_dir=None):
+    """The exported dataset of size ``n`` (:func:`fpulib.sweep.open_export`), checked against its config.
+
+    Raises ``ValueError`` if it is missing, incomplete, or was not made from the committed config
+    (the sweep's checked arguments must equal the config's: grid, draws, seed, span, method, ...).
+    """
+    from .__main__ import _sweep_args, load_config
+    from .sweep import EXPORT_KEY_ATTR, check_arguments, open_export
+
+    config, path = committed_paths(n, data_dir)
+    if not path.is_file():
+        raise ValueError(f"the dataset of N = {n} is not committed: {path} is missing (make design-data)")
+    ds = open_export(path)
+    if not int(ds.attrs["complete"]):
+        raise ValueError(f"{path} was exported from an incomplete sweep; finish it and export again (make design-data)")
+    a = _sweep_args(load_config(config))
+    opts = {k: v for k, v in a.items() if k not in ("grid", "draws", "seed")}
+    wanted = check_arguments(a["grid"], a["draws"], a.get("seed", 0), **opts)
+    made = json.loads(ds.attrs[EXPORT_KEY_ATTR])["args"]
+    if made != wanted:
+        diff = [k for k in wanted if made.get(k) != wanted[k]]
+        raise ValueError(f"{path} was not made from {config}: {', '.join(diff)} differ")
+    return ds
+
+
+def committed_cells(coupling: str, data_dir=None) -> tuple[dict, dict]:
+    """``({(n, percent): (R, depth, diverged)}, {n: ideal return})`` of the committed sizes, one coupling.
+
+    Every committed setting must be the chart's: tolerance in both terms, α = 0.25, mode 1, amplitude 1.
+    """
+    from .sweep import export_settings
+
+    coupling = check_choice("coupling", coupling, COUPLINGS)
+    cells, ideal = {}, {}
+    for n in committed_sizes(data_dir):
+        ds = load_committed(n, data_dir)
+        dims = [d for d in ds["R"].dims if d != "draw"]
+        for index, st in export_settings(ds):
+            if (st.terms, st.alpha, st.mode, st.amplitude) != ("both", 0.25, 1, 1.0):
+                raise ValueError(
+                    f"committed setting {st} is not one of the design chart's (terms both, α 0.25, mode 1)"
+                )
+            if st.coupling != coupling:
+                continue
+            cell = ds.isel(dict(zip(dims, index, strict=True)))
+            cells[st.n, st.percent] = (
+                cell["R"].values.astype(float),
+                cell["depth"].values.astype(float),
+                cell["class"].values == "diverged",
+            )
+            ideal[st.n] = float(cell["ideal_return"])
+    return cells, ideal
+
+
+def chart_grid(coupling: str, *, data_dir=None) -> DesignGrid:
+    """The design grid of :func:`design_grid` (N ≤ 128, unchanged) joined with the committed sizes past 128."""
+    base = design_grid(coupling)
+    cells = {}
+    for s, n in enumerate(base.sizes):
+        for j, p in enumerate(base.percents):
+            d = base.draws[s, j]
+            if d:
+                cells[int(n), float(p)] = (base.R[s, j, :d], base.depth[s, j, :d], base.diverged[s, j, :d])
+    ideal = {int(n): float(v) for n, v in zip(base.sizes, base.ideal_return, strict=True)}
+    more, more_ideal = committed_cells(coupling, data_dir)
+    cells.update(more)
+    ideal.update(more_ideal)
+    return _assemble(coupling, cells, ideal)
+
+
+def recheck_committed(*, data_dir=None, sample: int = RECHECK_DRAWS, seed: int = BOOK_SEED) -> list:
+    """Recompute ``sample`` committed draws (among the :data:`RECHECK_SIZES` datasets, ``default_rng(seed)``)
+    through :func:`fpulib.ensemble.simulate_draw`; :class:`fpulib.sweep.RecheckError` names the first that
+    differs by a bit.  Returns the ``(setting, draw)`` pairs checked (none if no such dataset is committed)."""
+    from .sweep import recheck
+
+    checked = []
+    for n in committed_sizes(data_dir):
+        if n in RECHECK_SIZES:
+            checked += recheck(load_committed(n, data_dir), sample=sample, seed=seed, sizes=RECHECK_SIZES)
+    return checked
 
 
 # --- the recurrence-fraction curve -------------------------------------------------------------
@@ -245,7 +386,14 @@ def design_grid(coupling: str, *, alpha: float = 0.25) -> DesignGrid:
 # --- bootstrap, τ_q and the scaling law ----------------------------------------------------------
 
 
-def bootstrap_counts(grid: DesignGrid, threshold: float = RECURRENCE_THRESHOLD, *, n_boot: int = 1000, seed: int = 0):
+def bootstrap_counts(
+    grid: DesignGrid,
+    threshold: float = RECURRENCE_THRESHOLD,
+    *,
+    n_boot: int = 1000,
+    seed: int = 0,
+    relative: bool = False,
+):
     """``(n_boot, S, P)`` successes per cell, resampling draws with replacement.
 
     Within a size, cells with the same number of draws share the resampled draw indices (common
@@ -255,7 +403,7 @@ def bootstrap_counts(grid: DesignGrid, threshold: float = RECURRENCE_THRESHOLD, 
     """
     n_boot = check_int("n_boot", n_boot, minimum=1, maximum=100_000)
     seed = check_int("seed", seed, minimum=0)
-    ok = grid.success(threshold)
+    ok = grid.success(threshold, relative=relative)
     rng = np.random.default_rng(seed)
     out = np.zeros((n_boot, *grid.draws.shape), dtype=np.int64)
     for s in range(grid.sizes.size):
@@ -285,6 +433,8 @@ class LevelResult:
     boot_a: np.ndarray  # (B, S)
     boot_b: np.ndarray  # (B, S)
     boot_tau: np.ndarray  # (B, S)
+    defined: np.ndarray | None = None  # (S,) bool: the ideal chain itself passes the threshold (else τ_q is NaN)
+    relative: bool = False  # the threshold applies to R / ideal return
 
 
 def tolerance_levels(
@@ -295,6 +445,7 @@ def tolerance_levels(
     n_boot: int = 1000,
     seed: int = 0,
     confidence: float = 0.9,
+    relative: bool = False,
 ) -> LevelResult:
     """τ_q(N): the largest tolerance at which a fraction ``level`` of the draws keeps recurrence.
 
@@ -302,6 +453,12 @@ def tolerance_levels(
     ``confidence`` percentile interval from :func:`bootstrap_counts` replicates, and the
     model-free :func:`fpulib.stats.crossing_tolerance`.  ``inside`` is False where the fitted τ_q lies outside
     the grid's tolerance range (an extrapolation: reported, but not used by :func:`scaling_law`).
+
+    The logistic curve tends to 1 as τ → 0, which assumes the ideal chain itself keeps recurrence.
+    ``defined`` is False at a size whose ideal return f(T_R) (``grid.ideal``) is below the threshold:
+    there τ_q, its interval and the crossing are NaN (not defined), never a fit of a curve that cannot
+    hold.  ``relative``: the threshold applies to R / f(T_R) (:meth:`DesignGrid.success`), which is
+    defined at every size.
     """
     level = check_real("level", level, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False)
     threshold = check_real("threshold", threshold, minimum=THRESHOLD_RANGE[0], maximum=THRESHOLD_RANGE[1])
@@ -309,43 +466,72 @@ def tolerance_levels(
         "confidence", confidence, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False
     )
     x = np.log(grid.percents)
-    k, n = grid.counts(threshold)
+    k, n = grid.counts(threshold, relative=relative)
+    defined = np.ones(grid.sizes.size, dtype=bool) if relative else ~(grid.ideal_return < threshold)
     a, b = fit_logistic(x, k, n)
-    tau = level_tolerance(a, b, level)
-    kb = bootstrap_counts(grid, threshold, n_boot=n_boot, seed=seed)
+    tau = np.where(defined, level_tolerance(a, b, level), np.nan)
+    kb = bootstrap_counts(grid, threshold, n_boot=n_boot, seed=seed, relative=relative)
     ba, bb = fit_logistic(x, kb, n[None])
-    bt = level_tolerance(ba, bb, level)
+    bt = np.where(defined[None], level_tolerance(ba, bb, level), np.nan)
     alpha = 1 - confidence
+    low, high = np.full(grid.sizes.size, np.nan), np.full(grid.sizes.size, np.nan)
+    some = np.any(np.isfinite(bt), axis=0)  # a size with no finite replicate (not defined) has no interval
     with np.errstate(invalid="ignore"):
-        low = np.nanquantile(bt, alpha / 2, axis=0)
-        high = np.nanquantile(bt, 1 - alpha / 2, axis=0)
-    cross = np.array([crossing_tolerance(grid.percents, k[s], n[s], level) for s in range(grid.sizes.size)])
+        low[some] = np.nanquantile(bt[:, some], alpha / 2, axis=0)
+        high[some] = np.nanquantile(bt[:, some], 1 - alpha / 2, axis=0)
+    cross = np.array(
+        [crossing_tolerance(grid.percents, k[s], n[s], level) if defined[s] else np.nan for s in range(grid.sizes.size)]
+    )
     lo_grid = np.array([grid.percents[n[s] > 0].min() for s in range(grid.sizes.size)])
     hi_grid = np.array([grid.percents[n[s] > 0].max() for s in range(grid.sizes.size)])
     inside = np.isfinite(tau) & (tau >= lo_grid) & (tau <= hi_grid)
     return LevelResult(
-        grid.coupling, level, threshold, confidence, grid.sizes.copy(), a, b, tau, low, high, cross, inside, ba, bb, bt
+        grid.coupling,
+        level,
+        threshold,
+        confidence,
+        grid.sizes.copy(),
+        a,
+        b,
+        tau,
+        low,
+        high,
+        cross,
+        inside,
+        ba,
+        bb,
+        bt,
+        defined,
+        bool(relative),
     )
 
 
-def scaling_law(levels: LevelResult, *, confidence: float | None = None) -> dict:
+def scaling_law(levels: LevelResult, *, confidence: float | None = None, max_n: int | None = None) -> dict:
     """Fit ``τ_q = c N^(−q)`` to the sizes whose τ_q is inside the grid, with bootstrap and least-squares errors.
 
     Returns ``{"c", "q", "se_q" (least squares), "q_low", "q_high" (bootstrap percentile interval at
-    ``confidence``, default the levels' own), "sizes" (used)}``.  Each bootstrap replicate refits
-    the same sizes; replicates where a size's τ is not finite are dropped.
+    ``confidence``, default the levels' own), "boot_q", "boot_c", "sizes" (used)}``.  Each bootstrap
+    replicate refits the same sizes; replicates where a size's τ is not finite are dropped.  ``max_n``
+    keeps only sizes N ≤ ``max_n`` (e.g. 128: the law of the sizes the book computes itself).
     """
     confidence = levels.confidence if confidence is None else confidence
     confidence = check_real(
         "confidence", confidence, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False
     )
-    use = levels.inside
+    use = levels.inside.copy()
+    if max_n is not None:
+        use &= levels.sizes <= check_int("max_n", max_n, minimum=2)
+    if use.sum() < 2:
+        raise ValueError(
+            f"the law needs τ_q inside the grid at two sizes at least; it is at {levels.sizes[use].tolist()}"
+        )
     c, q, se = fit_power_law(levels.sizes[use], levels.tau[use])
     x = np.log(levels.sizes[use].astype(float))
     y = np.log(levels.boot_tau[:, use])
     good = np.all(np.isfinite(y), axis=1)
     xc = x - x.mean()
     qb = -((y[good] - y[good].mean(axis=1, keepdims=True)) @ xc) / (xc @ xc)
+    cb = np.exp(y[good].mean(axis=1) + qb * x.mean())
     alpha = 1 - confidence
     return {
         "c": c,
@@ -354,8 +540,57 @@ def scaling_law(levels: LevelResult, *, confidence: float | None = None) -> dict
         "q_low": float(np.quantile(qb, alpha / 2)),
         "q_high": float(np.quantile(qb, 1 - alpha / 2)),
         "boot_q": qb,
+        "boot_c": cb,
+        "good": good,
         "sizes": levels.sizes[use].copy(),
     }
+
+
+def law_departure(levels: LevelResult, law: dict, n: int, *, confidence: float | None = None) -> tuple:
+    """How far τ_q at size ``n`` lies from a law's prediction: ``(ratio, low, high)`` of τ_q(n) / (c n^-q).
+
+    The interval is the bootstrap percentile interval of the same ratio, each replicate with its own
+    refitted law (:func:`scaling_law`'s ``boot_c``, ``boot_q``) and its own τ_q(n); NaN where τ_q(n) is
+    not defined.  A ratio of 1 inside the interval: the law holds at ``n``; below 1: τ_q falls faster.
+    """
+    confidence = levels.confidence if confidence is None else confidence
+    s = np.flatnonzero(levels.sizes == check_int("n", n, minimum=2))
+    if s.size == 0:
+        raise ValueError(f"n must be one of the sizes {levels.sizes.tolist()}, got {n}")
+    s = int(s[0])
+    ratio = levels.tau[s] / (law["c"] * float(n) ** -law["q"])
+    rb = levels.boot_tau[law["good"], s] / (law["boot_c"] * float(n) ** -law["boot_q"])
+    alpha = 1 - confidence
+    if not np.isfinite(ratio) or not np.any(np.isfinite(rb)):
+        return float("nan"), float("nan"), float("nan")
+    return float(ratio), float(np.nanquantile(rb, alpha / 2)), float(np.nanquantile(rb, 1 - alpha / 2))
+
+
+def local_exponents(levels: LevelResult, *, confidence: float | None = None) -> list[tuple]:
+    """The local slope between neighbouring sizes, ``q = −Δ ln τ_q / Δ ln N``, with a bootstrap interval.
+
+    ``[(n_lo, n_hi, q, low, high), ...]`` for each pair of consecutive sizes whose τ_q are both inside the
+    grid: where the law bends, these slopes change.
+    """
+    confidence = levels.confidence if confidence is None else confidence
+    alpha = 1 - confidence
+    use = np.flatnonzero(levels.inside)
+    out = []
+    for i, j in itertools.pairwise(use):
+        dx = np.log(levels.sizes[j] / levels.sizes[i])
+        q = -np.log(levels.tau[j] / levels.tau[i]) / dx
+        with np.errstate(invalid="ignore", divide="ignore"):
+            qb = -np.log(levels.boot_tau[:, j] / levels.boot_tau[:, i]) / dx
+        qb = qb[np.isfinite(qb)]
+        out.append(
+            (
+                int(levels.sizes[i]),
+                int(levels.sizes[j]),
+                float(q),
+                *map(float, np.quantile(qb, [alpha / 2, 1 - alpha / 2])),
+            )
+        )
+    return out
 
 
 # --- probability lookup ---------------------------------------------------------------------------
@@ -390,6 +625,12 @@ def recurrence_probability(
     j = int(np.searchsorted(grid.sizes, n))
     lo_s, hi_s = (j, j) if grid.sizes[j] == n else (j - 1, j)
     sizes = [lo_s] if lo_s == hi_s else [lo_s, hi_s]
+    for s in sizes:
+        if grid.ideal_return[s] < threshold:
+            raise ValueError(
+                f"threshold must be <= {grid.ideal_return[s]:.3f} for n = {n}: the ideal chain of N = {grid.sizes[s]} "
+                f"itself returns only that much, so the fitted curve (P -> 1 as τ -> 0) does not hold, got {threshold:g}"
+            )
     x = np.log(grid.percents)
     k, draws = grid.counts(threshold)
     p_min = max(grid.percents[draws[s] > 0].min() for s in sizes)

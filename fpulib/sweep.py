@@ -57,15 +57,23 @@ from .simulate import DEFAULT_METHOD, METHODS
 
 __all__ = [
     "COST_C",
+    "EXPORT_DRAW_VARS",
     "GRID_KEYS",
+    "RECHECK_VARS",
     "SERIES_MODES",
     "TASK_SECONDS",
+    "RecheckError",
     "StoreMismatchError",
     "SweepGrid",
     "check_arguments",
     "draw_seconds",
     "estimate",
+    "export",
+    "export_settings",
+    "open_export",
     "open_sweep",
+    "read_benchmark",
+    "recheck",
     "sweep",
 ]
 
@@ -470,12 +478,24 @@ def _write_region(root, task: _Task, dims: tuple, out: dict) -> None:
     root["done"][task.slot] = True
 
 
+def _present(ds) -> np.ndarray:
+    """Grid x draw bool: the draw's task is marked done in the manifest (task j of batch b: draws j b .. (j+1) b - 1)."""
+    done, batch = ds["done"].values, ds["batch"].values
+    draw = np.arange(ds.sizes["draw"])
+    task = draw[None, :] // batch.reshape(-1, 1)  # (settings, draws)
+    flat = done.reshape(-1, done.shape[-1])
+    present = np.take_along_axis(flat, task, axis=1)
+    return present.reshape((*batch.shape, draw.size))
+
+
 def open_sweep(store):
     """The dataset of a sweep store, loaded, with ``class`` decoded to label strings."""
     import xarray as xr
 
     ds = xr.open_zarr(store, consolidated=False).load()
-    codes = ds["class_code"].values
+    # a draw of a task not done reads as zarr's fill value (0 for int8 in a store whose chunk was never
+    # written, which is the code of "recurrence"): the manifest, not the value, says which draws exist
+    codes = np.where(_present(ds), ds["class_code"].values, -1)
     labels = np.array([*CLASSES, ""], dtype=object)[np.where(codes < 0, len(CLASSES), codes)]
     ds["class"] = (ds["class_code"].dims, labels.astype(str))
     ds["class"].attrs["description"] = "draw class; '' for a draw not computed"
@@ -627,3 +647,233 @@ def _run_pending(root, dims, pending, plans, series, client, scheduler, workers,
             c.cancel([f for f, _ in futures.values()])
             if bar is not None:
                 bar.close()
+
+
+# --- the committed datasets: per-draw scalars of a finished sweep, and their recheck ------------------
+
+#: Per-draw variables :func:`export` keeps (no manifest, no series).
+EXPORT_DRAW_VARS = ("R", "t_peak", "depth", "class", "t_stop", "diverged")
+#: Per-setting variables of an export: the store's T_R and the ideal chain's own return f(T_R).
+EXPORT_SETTING_VARS = ("t_recurrence", "ideal_return")
+#: The export's attribute holding the sweep's key and arguments (as the store's :data:`STORE_KEY_ATTR`).
+EXPORT_KEY_ATTR = "fpulib_sweep"
+#: Attributes of the store an export keeps; it adds ``complete`` and ``exported_git_hash``.
+EXPORT_ATTRS = (
+    "fpulib_version",
+    "git_hash",
+    "engine_fingerprint",
+    "method",
+    "dt",
+    "master_seed",
+    "draws",
+    "window",
+    "span",
+    "t_end",
+    "classes",
+)
+#: Per-draw variables :func:`recheck` compares bit for bit.
+RECHECK_VARS = ("R", "t_peak", "depth", "t_stop", "class", "diverged")
+
+
+class RecheckError(AssertionError):
+    """A recomputed draw differs from the committed one (the message names the cell, the draw and the value)."""
+
+
+def _read_store(store):
+    """:func:`open_sweep` of a store, with a clear error if it is not a sweep store of fpulib."""
+    import zarr
+
+    path = Path(store)
+    if not path.is_dir():
+        raise StoreMismatchError(f"store {store} does not exist (give the folder a sweep wrote with --out)")
+    try:
+        root = zarr.open_group(str(path), mode="r")
+        json.loads(root.attrs[STORE_KEY_ATTR])
+    except Exception:
+        raise StoreMismatchError(
+            f"store {store} is not a sweep store of fpulib (no {STORE_KEY_ATTR!r} attribute)"
+        ) from None
+    return open_sweep(str(path))
+
+
+def export(store, out, *, allow_incomplete: bool = False, ideal: bool = True):
+    """Write the per-draw scalars of a sweep store to one small netCDF file ``out``; return the dataset.
+
+    Keeps :data:`EXPORT_DRAW_VARS` over the grid's dims and ``draw``, the coordinates,
+    ``t_recurrence`` per setting and the store's attributes (:data:`EXPORT_ATTRS`, the sweep's
+    arguments in ``fpulib_sweep``); drops the manifest and any series.  With ``ideal`` (default) it
+    also recomputes T_R of every setting with :func:`fpulib.recurrence.recurrence_time`, refuses the
+    export if it differs from the store's by a single bit (the engine changed), and keeps the ideal
+    chain's own return :func:`fpulib.recurrence.homogeneous_return` as ``ideal_return`` (NaN without
+    ``ideal``); at N = 512 this costs a few minutes, once.
+
+    netCDF 3 (xarray's ``scipy`` engine): one file, readable with SciPy alone, a format that no longer
+    changes; strings are stored as characters, booleans as bytes (xarray restores both).  A store
+    with tasks not done is refused unless ``allow_incomplete`` (then missing draws are NaN, class
+    ``""``, and the attribute ``complete`` is 0).
+    """
+    from .recurrence import homogeneous_return, recurrence_time
+
+    allow_incomplete = check_bool("allow_incomplete", allow_incomplete)
+    ideal = check_bool("ideal", ideal)
+    out = Path(out)
+    if out.suffix != ".nc":
+        raise ValueError(f"out must be a netCDF file name ending in .nc, got {str(out)!r}")
+    if not out.parent.is_dir():
+        raise ValueError(f"out: folder {out.parent} does not exist")
+    ds = _read_store(store)
+    missing = int((~ds["done"].values).sum())
+    if missing and not allow_incomplete:
+        raise ValueError(
+            f"store {store} is incomplete: {missing} of {ds['done'].size} tasks not done; run the same sweep "
+            "command again to finish it (it resumes), or pass allow_incomplete (--allow-incomplete) for a preview"
+        )
+    stored = json.loads(ds.attrs[STORE_KEY_ATTR])
+    grid = SweepGrid(stored["args"]["grid"])
+    t_rec = ds["t_recurrence"].values
+    ret = np.full(t_rec.shape, np.nan)
+    if ideal:
+        for index, s in grid.settings():
+            tr = recurrence_time(s.n, s.alpha, mode=s.mode, amplitude=s.amplitude)
+            fr = homogeneous_return(s.n, s.alpha, mode=s.mode, amplitude=s.amplitude)
+            if tr != t_rec[index]:
+                raise ValueError(
+                    f"T_R of {s} recomputed now is {tr!r}, the store holds {t_rec[index]!r}: the engine changed "
+                    "since the sweep ran; rerun the sweep with this engine"
+                )
+            ret[index] = fr
+    keep = {name: ds[name] for name in EXPORT_DRAW_VARS}
+    keep["t_recurrence"] = ds["t_recurrence"]
+    keep["ideal_return"] = (grid.dims, ret)
+    import xarray as xr
+
+    out_ds = xr.Dataset(keep, coords={k: v for k, v in ds.coords.items()})
+    out_ds["class"] = out_ds["class"].astype(object)
+    for key in grid.values:  # netCDF 3 has no 64-bit integers
+        if out_ds[key].dtype.kind == "i":
+            out_ds[key] = out_ds[key].astype(np.int32)
+    out_ds["draw"] = out_ds["draw"].astype(np.int32)
+    out_ds.attrs = {k: ds.attrs[k] for k in EXPORT_ATTRS}
+    out_ds.attrs[EXPORT_KEY_ATTR] = ds.attrs[STORE_KEY_ATTR]
+    out_ds.attrs["complete"] = int(missing == 0)
+    out_ds.attrs["exported_git_hash"] = _git_hash() or "unknown"
+    out_ds["ideal_return"].attrs["description"] = "f(T_R) of the ideal chain (fpulib.recurrence.homogeneous_return)"
+    tmp = out.with_name(out.name + ".tmp")
+    out_ds.to_netcdf(tmp, engine="scipy", format="NETCDF3_64BIT")
+    os.replace(tmp, out)
+    return open_export(out)
+
+
+def open_export(path):
+    """An exported dataset (:func:`export`), loaded; ``ValueError`` if the file is not one."""
+    import xarray as xr
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"exported dataset {path} does not exist")
+    try:
+        ds = xr.open_dataset(path, engine="scipy").load()
+    except Exception as exc:
+        raise ValueError(f"{path} is not a netCDF file of fpulib.sweep.export: {exc}") from None
+    ds.close()
+    if EXPORT_KEY_ATTR not in ds.attrs or any(v not in ds for v in (*EXPORT_DRAW_VARS, *EXPORT_SETTING_VARS)):
+        raise ValueError(f"{path} is not a dataset written by fpulib.sweep.export")
+    ds["class"] = ds["class"].astype(str)
+    return ds
+
+
+def export_settings(ds):
+    """``(index, Setting)`` for every setting of an exported dataset (``index`` over its grid dims)."""
+    return list(SweepGrid(json.loads(ds.attrs[EXPORT_KEY_ATTR])["args"]["grid"]).settings())
+
+
+def recheck(ds, *, sample: int = 2, seed: int = 0, sizes=None) -> list[tuple[Setting, int]]:
+    """Recompute ``sample`` draws of an exported dataset and raise :class:`RecheckError` if one differs.
+
+    The draws are picked uniformly without replacement among the draws of the settings whose N is in
+    ``sizes`` (default: all), with ``numpy.random.default_rng(seed)``.  Each is recomputed through the
+    public per-draw runner :func:`fpulib.ensemble.simulate_draw` with the dataset's master seed,
+    draws, span, window, method and dt, and every value of :data:`RECHECK_VARS` (and the setting's
+    T_R) is compared bit for bit.  Returns the ``(setting, draw)`` pairs checked.
+    """
+    from .ensemble import simulate_draw
+
+    sample = check_int("sample", sample, minimum=0, maximum=MAX_DRAWS)
+    seed = check_int("seed", seed, minimum=0)
+    args = json.loads(ds.attrs[EXPORT_KEY_ATTR])["args"]
+    if args["span"] is None:
+        raise ValueError("recheck needs a sweep run with span (t_end / T_R), this one gave t_end")
+    settings = export_settings(ds)
+    if sizes is not None:
+        sizes = [check_int("sizes", n, minimum=2, maximum=MAX_N) for n in sizes]
+        settings = [(i, s) for i, s in settings if s.n in sizes]
+    draws = ds.sizes["draw"]
+    pool = len(settings) * draws
+    if sample > pool:
+        raise ValueError(f"sample must be <= {pool} (the draws of the settings with N in {sizes}), got {sample}")
+    picks = np.random.default_rng(seed).choice(pool, size=sample, replace=False)
+    dims = SweepGrid(args["grid"]).dims
+    checked = []
+    for pick in sorted(int(p) for p in picks):
+        index, setting = settings[pick // draws]
+        d = pick % draws
+        where = dict(zip(dims, index, strict=True))
+        cell = ds.isel(where)
+        name = f"{setting}, draw {d}"
+        if setting.recurrence_time() != float(cell["t_recurrence"]):
+            raise RecheckError(
+                f"{name}: T_R recomputed {setting.recurrence_time()!r} != committed {float(cell['t_recurrence'])!r}"
+            )
+        run, m = simulate_draw(
+            setting,
+            d,
+            seed=args["seed"],
+            draws=args["draws"],
+            modes=min(SERIES_MODES, setting.n),
+            span=args["span"],
+            sample_every=args["sample_every"],
+            window=args["window"],
+            method=args["method"],
+            dt=args["dt"],
+        )
+        now = {
+            "R": m.R,
+            "t_peak": m.t_peak,
+            "depth": m.depth,
+            "t_stop": run.t_stop,
+            "class": m.label,
+            "diverged": m.label == "diverged",
+        }
+        for var in RECHECK_VARS:
+            committed = cell[var].values[d].item()
+            same = (
+                committed == now[var]
+                if var in ("class", "diverged")
+                else np.float64(committed).tobytes() == np.float64(now[var]).tobytes()
+            )
+            if not same:
+                raise RecheckError(f"{name}: {var} recomputed {now[var]!r} != committed {committed!r}")
+        checked.append((setting, d))
+    return checked
+
+
+#: The sweep benchmark's output (``benchmarks/sweep_benchmark.py``), read by chapter 09.
+BENCHMARK_JSON = Path(__file__).resolve().parents[1] / "benchmarks" / "sweep_results.json"
+
+
+def read_benchmark(path=None) -> dict:
+    """The sweep benchmark's JSON (default :data:`BENCHMARK_JSON`): sections ``draw`` (per-draw times by N),
+    ``ensemble_vs_sweep``, ``overhead`` and ``model_512``, each with its date, git hash and load average.
+
+    ``ValueError`` naming the file if it is missing, of another schema, or has no ``draw`` section.
+    """
+    path = BENCHMARK_JSON if path is None else Path(path)
+    try:
+        report = json.loads(path.read_text(encoding="utf-8"))
+    except OSError:
+        raise ValueError(f"{path} is missing: run benchmarks/sweep_benchmark.py") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path} is not valid JSON: {exc}") from None
+    if not isinstance(report, dict) or report.get("schema") != 1 or "draw" not in report:
+        raise ValueError(f"{path} is not the sweep benchmark's JSON (schema 1 with a 'draw' section)")
+    return report

@@ -12,6 +12,8 @@ from fpulib.design import (
     build_grid,
     fit_coverage,
     grid_plan,
+    law_departure,
+    local_exponents,
     recurrence_probability,
     scaling_law,
     tolerance_levels,
@@ -144,6 +146,80 @@ def test_scaling_law_recovers_a_planted_exponent():
     assert law["q_low"] <= 0.8 <= law["q_high"]
     assert law["q"] == pytest.approx(0.8, abs=0.12)
     assert np.all(np.abs(np.log(lv.tau / tau_true)) < 0.25)
+
+
+def _with_ideal(grid, ideal, scale):
+    """The grid with its R multiplied by ``scale`` (per size) and ``ideal`` as the ideal returns."""
+    return DesignGrid(
+        grid.coupling,
+        grid.sizes,
+        grid.percents,
+        grid.R * np.asarray(scale, dtype=float)[:, None, None],
+        grid.depth,
+        grid.diverged,
+        grid.draws,
+        np.asarray(ideal, dtype=float),
+    )
+
+
+def test_tau_is_not_defined_where_the_ideal_chain_fails_the_threshold_and_the_relative_statistic_is():
+    """Size 2's R is scaled by 0.78 / 0.95 (its ideal chain returns 0.78 < 0.8): the absolute τ_90 there is
+    NaN (not fitted), the relative one (R / 0.78) equals the unscaled grid's τ_90 exactly."""
+    sizes = (16, 32)
+    base = latent_grid(np.log([2.0, 0.7]), 0.4, sizes=sizes, draws=200, seed=5)
+    ref = tolerance_levels(base, 0.9, n_boot=50)
+    scale = [1.0, 0.78 / 0.95]
+    grid = _with_ideal(base, [0.95, 0.78], scale)
+    absolute = tolerance_levels(grid, 0.9, n_boot=50)
+    assert absolute.defined.tolist() == [True, False]
+    assert np.isnan([absolute.tau[1], absolute.low[1], absolute.high[1], absolute.crossing[1]]).all()
+    assert not absolute.inside[1] and absolute.tau[0] == pytest.approx(ref.tau[0], rel=1e-9)
+    relative = tolerance_levels(_with_ideal(base, [0.95, 0.95], [1.0, 1.0]), 0.9, n_boot=50, relative=True)
+    rel = tolerance_levels(grid, 0.9, n_boot=50, relative=True)
+    assert rel.defined.all() and rel.tau[1] == pytest.approx(relative.tau[1], rel=1e-12)
+    assert rel.tau[1] == pytest.approx(ref.tau[1], rel=1e-12)  # R / 0.78 >= 0.8 exactly where base R >= 0.8 · 0.95
+    with pytest.raises(ValueError, match=r"threshold must be <= 0.780 for n = 32"):
+        recurrence_probability(grid, 32, 1.0, 0.8)
+    with pytest.raises(ValueError, match="needs the ideal chain's return"):
+        base.success(relative=True)
+
+
+def test_law_departure_and_local_exponents_see_a_planted_bend():
+    """τ_90 = 6 N^-0.8 up to N = 64, then falling as N^-1.6: the law of N <= 64 holds at 64 and misses at 256."""
+    sizes = (8, 16, 32, 64, 128, 256)
+    s, level = 0.3, 0.9
+    n = np.array(sizes, dtype=float)
+    tau_true = np.where(n <= 64, 6.0 * n**-0.8, 6.0 * 64**-0.8 * (n / 64) ** -1.6)
+    mu = np.log(tau_true) + s * np.log(level / (1 - level))
+    grid = latent_grid(mu, s, sizes=sizes, draws=400, seed=3)
+    grid = DesignGrid(
+        grid.coupling, grid.sizes, np.geomspace(0.005, 10, 12), *_spread(grid, np.geomspace(0.005, 10, 12), mu, s)
+    )
+    lv = tolerance_levels(grid, level, n_boot=300)
+    law = scaling_law(lv, max_n=64)
+    assert law["sizes"].tolist() == [8, 16, 32, 64] and law["q_low"] <= 0.8 <= law["q_high"]
+    lo64 = law_departure(lv, law, 64)
+    assert lo64[1] <= 1.0 <= lo64[2]
+    r256 = law_departure(lv, law, 256)
+    assert r256[2] < 1.0 and r256[0] == pytest.approx(4**-0.8, rel=0.3)
+    local = {(a, b): (q, lo, hi) for a, b, q, lo, hi in local_exponents(lv)}
+    assert local[8, 16][1] <= 0.8 <= local[8, 16][2]
+    assert local[128, 256][1] <= 1.6 <= local[128, 256][2] and local[128, 256][1] > 0.8
+    with pytest.raises(ValueError, match="n must be one of the sizes"):
+        law_departure(lv, law, 100)
+    with pytest.raises(ValueError, match="two sizes at least"):
+        scaling_law(lv, max_n=8)
+
+
+def _spread(grid, percents, mu, s, draws=400, seed=3):
+    """R, depth, diverged, draws of a latent grid on other tolerances (as latent_grid, same seed)."""
+    rng = np.random.default_rng(seed)
+    shape = (grid.sizes.size, percents.size, draws)
+    R = np.empty(shape)
+    for i in range(grid.sizes.size):
+        ln_tau_d = mu[i] + s * rng.logistic(size=draws)
+        R[i] = np.where(np.log(percents)[:, None] < ln_tau_d[None, :], 0.95, 0.3)
+    return R, np.zeros(shape), np.zeros(shape, dtype=bool), np.full(shape[:2], draws)
 
 
 @pytest.fixture(scope="module")

@@ -20,6 +20,7 @@ from ..recurrence import RECURRENCE_THRESHOLD
 from ..stats import binomial_interval, logistic
 
 __all__ = [
+    "plot_draw_cost",
     "plot_fraction_curves",
     "plot_heatmap",
     "plot_levels",
@@ -195,11 +196,36 @@ def plot_r_bands(ax, grid: DesignGrid, quantiles, *, title: str):
     ax.set_title(title)
 
 
-def plot_levels(ax, levels: dict, laws: dict, *, names: dict, colours: dict):
-    """τ_q(N) with bootstrap intervals (points), model-free crossings (crosses) and fitted laws (dashed), log–log."""
+def plot_levels(ax, levels: dict, laws: dict, *, names: dict, colours: dict, more_laws: dict | None = None, title=None):
+    """τ_q(N) with bootstrap intervals (points), model-free crossings (crosses) and fitted laws (dashed), log–log.
+
+    ``more_laws`` (coupling -> law of :func:`fpulib.design.scaling_law`), e.g. the law of all sizes beside
+    that of N ≤ 128, is drawn dotted.  A size where τ_q is not defined (``LevelResult.defined``) is marked
+    by an open triangle at the bottom of the axes."""
     first = next(iter(levels.values()))
     n_line = np.geomspace(first.sizes.min() * 0.9, first.sizes.max() * 1.1, 50)
+    for c, law in (more_laws or {}).items():
+        ax.plot(
+            n_line,
+            law["c"] * n_line ** -law["q"],
+            color=colours[c],
+            lw=1,
+            ls=":",
+            label=f"{law['c']:.0f} $N^{{-{law['q']:.2f}}}$ (N = {law['sizes'].min()}–{law['sizes'].max()})",
+        )
     for i, (c, lv) in enumerate(levels.items()):
+        if lv.defined is not None and not lv.defined.all():
+            gone = lv.sizes[~lv.defined] * (1 + 0.04 * (2 * i - 1))
+            ax.plot(
+                gone,
+                np.full(gone.size, 0.03),
+                "v",
+                mfc="white",
+                color=colours[c],
+                ms=6,
+                transform=ax.get_xaxis_transform(),
+                label=f"{names[c]}: not defined (ideal return < threshold)",
+            )
         law, colour = laws[c], colours[c]
         x = lv.sizes * (1 + 0.04 * (2 * i - 1))
         ax.errorbar(
@@ -227,8 +253,33 @@ def plot_levels(ax, levels: dict, laws: dict, *, names: dict, colours: dict):
     ax.minorticks_off()
     ax.set_xlabel("array size $N$")
     ax.set_ylabel(f"$\\tau_{{{first.level * 100:.0f}}}$ (± %)")
-    ax.set_title(f"Largest tolerance with recurrence in {first.level:.0%} of the draws")
+    ax.set_title(title or f"Largest tolerance with recurrence in {first.level:.0%} of the draws")
     ax.legend(frameon=False, fontsize=7, loc="lower left")
+
+
+def plot_draw_cost(ax, measured: dict, model, *, model_sizes, span: float):
+    """Seconds of one draw against N, log–log: ``measured`` (N -> s) as filled points, the cost model
+    ``model(n, span)`` (:func:`fpulib.sweep.draw_seconds`) as a line, and ``model_sizes`` that were not
+    measured as open points labelled "model"."""
+    n = np.array(sorted(measured))
+    line = np.geomspace(min(n.min(), *model_sizes) * 0.8, max(n.max(), *model_sizes) * 1.25, 50)
+    ax.plot(line, [model(x, span) for x in line], color="0.4", lw=1, ls="--", label="cost model $c\\,N^{3.5}$ span")
+    ax.plot(n, [measured[k] for k in n], "o", color="#0072B2", ms=6, label="measured (one call each)")
+    extra = np.array([m for m in model_sizes if m not in measured])
+    if extra.size:
+        ax.plot(extra, [model(x, span) for x in extra], "o", mfc="white", color="#0072B2", ms=6, label="model only")
+    for k in (*n, *extra):
+        value = measured.get(k, model(k, span))
+        text = f"{value:.2g} s" if value < 60 else f"{value / 60:.2g} min"
+        ax.annotate(text, (k, value), textcoords="offset points", xytext=(-4, 7), ha="right", fontsize=7.5)
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ticks = sorted({*n.tolist(), *extra.tolist()})
+    ax.set_xticks(ticks, [str(t) for t in ticks])
+    ax.minorticks_off()
+    ax.set_xlabel("array size $N$")
+    ax.set_ylabel(f"seconds per draw ({span:g} $T_R$, one core)")
+    ax.legend(frameon=False, fontsize=7.5, loc="upper left")
 
 
 def plot_scan(axes, summary: dict, scan=None):

@@ -1,0 +1,190 @@
+"""The committed design-chart datasets: export of a sweep store, the build-time recheck, loading into the grid.
+
+Everything runs on a tiny real sweep (N = 8, 2 tolerances x 2 couplings x 4 draws) on an in-process
+LocalCluster; the checks compare with ensemble() and with a store read back, bit for bit.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("distributed")
+from distributed import Client, LocalCluster
+
+import fpulib.design as D
+import fpulib.sweep as S
+from fpulib.__main__ import main
+from fpulib.ensemble import ensemble
+from fpulib.recurrence import homogeneous_return, recurrence_time
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = "grid:\n  n: 8\n  percent: [1.0, 20.0]\n  terms: both\n  coupling: [symmetric, asymmetric]\ndraws: 4\nseed: 3\nspan: 1.3\n"
+DRAWS, SEED, SPAN = 4, 3, 1.3
+
+
+@pytest.fixture(scope="module")
+def client():
+    with (
+        LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cl,
+        Client(cl) as c,
+    ):
+        yield c
+
+
+@pytest.fixture(scope="module")
+def made(tmp_path_factory, client):
+    """A config, its finished store and its export in one folder (named as a committed size: design_8.*)."""
+    folder = tmp_path_factory.mktemp("data")
+    (folder / "design_8.yaml").write_text(CONFIG)
+    grid = {"n": 8, "percent": [1.0, 20.0], "terms": "both", "coupling": ["symmetric", "asymmetric"]}
+    store = folder / "design_8.zarr"
+    S.sweep(grid, DRAWS, SEED, span=SPAN, client=client, store=store, progress=False)
+    out = folder / "design_8.nc"
+    assert main(["export", str(store), str(out)]) == 0
+    return folder, store, out
+
+
+def test_export_keeps_every_per_draw_scalar_bit_for_bit(made):
+    _, store, out = made
+    ds, full = S.open_export(out), S.open_sweep(store)
+    assert set(ds.data_vars) == {*S.EXPORT_DRAW_VARS, "t_recurrence", "ideal_return"}
+    assert ds["R"].dims == ("percent", "coupling", "draw") and ds.sizes["draw"] == DRAWS
+    for name in ("R", "t_peak", "depth", "t_stop", "t_recurrence"):
+        assert ds[name].values.tobytes() == full[name].values.tobytes(), name
+    assert (ds["class"].values == full["class"].values).all()
+    assert (ds["diverged"].values == full["diverged"].values).all()
+    for _, s in S.SweepGrid(json.loads(ds.attrs["fpulib_sweep"])["args"]["grid"]).settings():
+        cell = ds.sel(percent=s.percent, coupling=s.coupling)
+        ref = ensemble(s, DRAWS, SEED, t_end=SPAN * s.recurrence_time(), workers=1, progress=False)
+        assert cell["R"].values.tobytes() == ref.R.tobytes()
+        assert list(cell["class"].values) == list(ref.labels)
+        assert float(cell["ideal_return"]) == homogeneous_return(8)
+        assert float(cell["t_recurrence"]) == recurrence_time(8)
+    for key in ("fpulib_version", "git_hash", "engine_fingerprint", "master_seed", "span", "method", "dt", "window"):
+        assert key in ds.attrs
+    assert ds.attrs["complete"] == 1 and ds.attrs["span"] == SPAN and ds.attrs["master_seed"] == SEED
+    assert os.path.getsize(out) < 100_000
+
+
+def test_recheck_passes_and_a_corrupted_value_raises_naming_cell_and_draw(made, tmp_path):
+    _, _, out = made
+    ds = S.open_export(out)
+    checked = S.recheck(ds, sample=3, seed=0)
+    assert len(checked) == 3 and len(set(checked)) == 3
+    everything = S.recheck(ds, sample=16, seed=1)
+    assert {(s.percent, s.coupling, d) for s, d in everything} == {
+        (p, c, d) for p in (1.0, 20.0) for c in ("symmetric", "asymmetric") for d in range(DRAWS)
+    }
+    for var, change in (
+        ("R", lambda v: np.nextafter(v, np.inf)),  # one ulp
+        ("t_stop", lambda v: v * (1 + 1e-15)),
+        ("class", lambda v: "broken" if v != "broken" else "weak"),
+    ):
+        bad = ds.copy(deep=True)
+        arr = bad[var].values.copy()
+        arr[1, 0, 2] = change(arr[1, 0, 2])
+        bad[var] = (bad[var].dims, arr)
+        path = tmp_path / f"bad_{var}.nc"
+        bad.to_netcdf(path, engine="scipy")
+        with pytest.raises(S.RecheckError, match=rf"percent=20\.0.*coupling='symmetric'.*draw 2: {var} recomputed"):
+            S.recheck(S.open_export(path), sample=16, seed=0)
+
+
+def test_recheck_picks_only_the_sizes_asked_and_refuses_bad_input(made):
+    ds = S.open_export(made[2])
+    assert S.recheck(ds, sample=0, sizes=[8]) == []
+    with pytest.raises(ValueError, match=r"sample must be <= 0"):
+        S.recheck(ds, sample=1, sizes=[256])
+    with pytest.raises(ValueError, match="sample must be >= 0"):
+        S.recheck(ds, sample=-1)
+
+
+def test_incomplete_store_refused_unless_asked_and_missing_draws_are_not_recurrences(client, tmp_path, monkeypatch):
+    """A sweep stopped after 1 of 4 tasks: unwritten draws read as class '' (not zarr's fill 0 = 'recurrence')."""
+    real, calls = S._write_region, {"n": 0}
+
+    def failing(*a, **kw):
+        if calls["n"] == 1:
+            raise RuntimeError("injected")
+        calls["n"] += 1
+        return real(*a, **kw)
+
+    monkeypatch.setattr(S, "_write_region", failing)
+    store = tmp_path / "p.zarr"
+    with pytest.raises(RuntimeError, match="injected"):
+        S.sweep({"n": 8, "percent": [1.0, 2.0]}, 4, 0, batch=2, client=client, store=store, progress=False)
+    part = S.open_sweep(store)
+    present = S._present(part)
+    assert present.sum() == 2
+    assert (part["class"].values[~present] == "").all() and (part["class"].values[present] != "").all()
+    with pytest.raises(ValueError, match="incomplete: 3 of 4 tasks not done"):
+        S.export(store, tmp_path / "p.nc")
+    ds = S.export(store, tmp_path / "p.nc", allow_incomplete=True, ideal=False)
+    assert ds.attrs["complete"] == 0 and np.isnan(ds["ideal_return"].values).all()
+    assert (ds["class"].values == part["class"].values).all()
+
+
+def test_cli_export_help_and_errors(made, tmp_path, capsys):
+    out = subprocess.run(
+        [sys.executable, "-m", "fpulib", "export", "--help"],
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    ).stdout
+    for word in ("store", "out", "--allow-incomplete", "--no-ideal"):
+        assert word in out
+    _, store, _ = made
+    for argv, message in (
+        (["export", str(tmp_path / "none.zarr"), str(tmp_path / "x.nc")], "does not exist"),
+        (["export", str(tmp_path), str(tmp_path / "x.nc")], "not a sweep store of fpulib"),
+        (["export", str(store), str(tmp_path / "x.zarr")], "must be a netCDF file name ending in .nc"),
+        (["export", str(store), str(tmp_path / "no" / "x.nc")], "does not exist"),
+    ):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and message in err, err
+    assert main(["export", str(store), str(tmp_path / "ok.nc")]) == 0
+    assert "complete True" in capsys.readouterr().out
+
+
+def test_committed_cells_load_and_check_their_config(made, monkeypatch, tmp_path):
+    folder, _, out = made
+    monkeypatch.setattr(D, "LARGE_SIZES", (8,))
+    monkeypatch.setattr(D, "RECHECK_SIZES", (8,))
+    assert D.committed_sizes(folder) == (8,)
+    cells, ideal = D.committed_cells("asymmetric", folder)
+    ds = S.open_export(out)
+    assert set(cells) == {(8, 1.0), (8, 20.0)} and ideal == {8: homogeneous_return(8)}
+    r, depth, diverged = cells[8, 20.0]
+    assert r.tobytes() == ds["R"].sel(percent=20.0, coupling="asymmetric").values.tobytes()
+    assert depth.tobytes() == ds["depth"].sel(percent=20.0, coupling="asymmetric").values.tobytes()
+    assert (diverged == (ds["class"].sel(percent=20.0, coupling="asymmetric").values == "diverged")).all()
+    assert len(D.recheck_committed(data_dir=folder, sample=2)) == 2
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "design_8.yaml").write_text(CONFIG.replace("draws: 4", "draws: 5"))
+    (other / "design_8.nc").write_bytes(out.read_bytes())
+    with pytest.raises(ValueError, match=r"was not made from .*design_8\.yaml: draws differ"):
+        D.load_committed(8, other)
+    assert D.committed_sizes(tmp_path / "empty") == ()
+    with pytest.raises(ValueError, match="is not committed"):
+        D.load_committed(8, tmp_path)
+
+
+def test_committed_config_of_n256_is_the_chart_grid():
+    """data/design_256.yaml: the sizes past 128 are swept with the chart's setting (tolerance in both terms)."""
+    from fpulib.__main__ import _sweep_args, load_config
+
+    args = _sweep_args(load_config(ROOT / "data" / "design_256.yaml"))
+    assert args["grid"].values["n"] == (256,) and args["grid"].values["terms"] == ("both",)
+    assert set(args["grid"].values["coupling"]) == set(D.COUPLINGS)
+    assert args["span"] == D.SPAN_128  # R, depth and class use t <= 1.25 T_R only (test_design)
