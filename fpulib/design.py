@@ -21,6 +21,18 @@ The grid
     chapters' ensemble — no draw recurs already); cells at 1, 2 and 10 % for N = 128 are left empty.
     N = 8 and 16 still recur in most draws at 10 %, so for them (only; they are cheap) the grid
     goes on to :data:`WIDE_PERCENTS` = 20 %, so that their τ_q is bracketed by the grid.
+Past N = 128 (:func:`chart_grid`)
+    Sizes :data:`LARGE_SIZES` = 256 and 512 do not fit the book's build: one draw costs ~9 s at
+    N = 256 and ~100 s at N = 512 on one core (the cost grows like N^3.5).  They are computed once
+    with the sweep CLI (``make design-data``: ``python -m fpulib sweep data/design_<N>.yaml``, then
+    ``python -m fpulib export``) and committed as ``data/design_<N>.nc`` (per-draw scalars only), each
+    checked on loading against its config (:func:`load_committed`).  Their config is the only place
+    their grid is written: 32 draws (seed 0, the same common random numbers as the other cells), run
+    to 1.3 T_R (as the N = 128 cells, :data:`SPAN_128`), and tolerances shifted down to where the
+    transition now lies: 0.025, 0.05, 0.1 and 0.25 % at N = 256, bracketing the N ≤ 128 law's
+    prediction there (τ_90 ≈ 303 N^−1.54 ≈ 0.06 %, issue 11) by a factor 2–4 either way.  The book recomputes :data:`RECHECK_DRAWS` of their draws at build
+    time (:func:`recheck_committed`), picked among the N = 256 cells only (:data:`RECHECK_SIZES`: an
+    N = 512 draw costs ~100 s plus T_R(512), past the chapter's budget).
 Success
     A draw "keeps recurrence" at threshold ``r`` if it did not diverge, its mode exchanged energy
     (depth ≤ :data:`fpulib.recurrence.EXCHANGE_THRESHOLD`, i.e. it is not "no exchange") and
@@ -31,8 +43,16 @@ Recurrence-fraction curve
     Firth-penalised maximum likelihood (:func:`fpulib.stats.fit_logistic`).  Firth's penalty (Jeffreys prior)
     keeps the estimate finite when the counts separate perfectly (100 % at one tolerance, 0 % at
     the next), which ordinary maximum likelihood cannot.  The curve tends to 1 as τ → 0: it
-    assumes the ideal chain itself succeeds (true for r ≤ 0.9 at every N here; see
-    :func:`fpulib.recurrence.homogeneous_return`).
+    assumes the ideal chain itself succeeds.  That holds for r ≤ 0.9 at N ≤ 128, but the ideal chain's
+    own return f(T_R) (:func:`fpulib.recurrence.homogeneous_return`) falls with N: 0.919 at N = 128,
+    0.838 at N = 256.  Where f(T_R) < r, τ_q is *not defined* (:attr:`LevelResult.defined`, NaN, never
+    fitted); where it is only a little above r, small tolerances already push some draws below r and
+    the fraction at the smallest τ stays below 1, so the fit is strained there.
+Second statistic: R relative to the ideal chain
+    ``relative=True`` applies the threshold to R / f(T_R) of the ideal chain of the same size
+    (:meth:`DesignGrid.success`): "keeps ``r`` of what the ideal chain itself returns".  It is defined at
+    every size, so its τ_q law can be fitted over all sizes; it separates the loss due to the
+    tolerances from the ideal chain's own decline.
 τ_q(N)
     The tolerance where the fitted curve equals ``q`` (:func:`fpulib.stats.level_tolerance`).  A model-free
     check, :func:`fpulib.stats.crossing_tolerance`, interpolates the monotone (isotonic) fraction linearly in
@@ -45,10 +65,14 @@ Uncertainty
 Scaling law
     ``ln τ_q = ln c − q_exp ln N`` by ordinary least squares over the sizes whose τ_q lies inside
     the grid (:func:`fpulib.stats.fit_power_law`); its uncertainty from the bootstrap replicates and, as a
-    check, from the least-squares covariance.
+    check, from the least-squares covariance.  Fitted on N ≤ 128 (``max_n=128``, the sizes the book
+    computes itself) and on all sizes.  How far it holds: :func:`law_departure` (measured τ_q over the
+    law's prediction at a size, with a bootstrap interval) and :func:`local_exponents` (the slope
+    between neighbouring sizes, with a bootstrap interval): where the law bends, the local slope changes.
 Interpolation in N
     Between two grid sizes, logit P is interpolated linearly in ln N between the two sizes'
-    fitted curves (:func:`recurrence_probability`); outside 8 ≤ N ≤ 128 nothing is extrapolated.
+    fitted curves (:func:`recurrence_probability`); outside the grid's sizes (8 ≤ N ≤ 512 with the
+    committed data) nothing is extrapolated, nor at a size whose ideal chain fails the threshold.
 """
 
 from __future__ import annotations
@@ -746,10 +770,14 @@ def recurrence_summary(ens: EnsembleResult, threshold: float = RECURRENCE_THRESH
 
 
 def fit_coverage(grid: DesignGrid, levels: LevelResult, confidence: float = 0.95) -> tuple[int, int]:
-    """How many computed cells have the fitted curve inside their Clopper–Pearson interval: ``(inside, cells)``."""
-    k, n = grid.counts(levels.threshold)
+    """How many computed cells have the fitted curve inside their Clopper–Pearson interval: ``(inside, cells)``.
+
+    Sizes where τ_q is not defined (``levels.defined``: no curve of this form holds there) are left out."""
+    k, n = grid.counts(levels.threshold, relative=levels.relative)
     inside = cells = 0
     for s, j in zip(*np.nonzero(n), strict=True):
+        if levels.defined is not None and not levels.defined[s]:
+            continue
         lo, hi = binomial_interval(int(k[s, j]), int(n[s, j]), confidence)
         p = float(logistic(np.log(grid.percents[j]), levels.a[s], levels.b[s]).item())
         inside += lo <= p <= hi
