@@ -409,6 +409,41 @@ def test_plot_levels(design_data):
     assert_readable(fig)
 
 
+def test_plot_levels_past_128_marks_undefined_sizes_and_draws_both_laws(design_data):
+    """The chapter's two-panel figure: a size whose ideal chain fails the threshold gets an open triangle,
+    the law of all sizes is drawn dotted beside the dashed one of N <= 128."""
+    grids, _, _ = design_data
+    colours = {"symmetric": "#0072B2", "asymmetric": "#D55E00"}
+    fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.6), sharey=True, layout="constrained")
+    for ax, relative in zip(axes, (False, True), strict=True):
+        grids2 = {
+            c: D.DesignGrid(c, g.sizes, g.percents, g.R, g.depth, g.diverged, g.draws, np.r_[[0.96] * 4, 0.78])
+            for c, g in grids.items()
+        }
+        lv = {c: D.tolerance_levels(g, 0.9, 0.8, n_boot=40, relative=relative) for c, g in grids2.items()}
+        law = {c: D.scaling_law(v, max_n=32) for c, v in lv.items()}
+        more = {c: D.scaling_law(v) for c, v in lv.items()}
+        VD.plot_levels(ax, lv, law, names=NAMES, colours=colours, more_laws=more, title=f"relative {relative}")
+        styles = [line.get_linestyle() for line in ax.get_lines()]
+        assert styles.count(":") == 2 and styles.count("--") == 2
+        triangles = [line for line in ax.get_lines() if line.get_marker() == "v"]
+        assert len(triangles) == (0 if relative else 2)  # N = 128 not defined at R >= 0.8 (ideal 0.78)
+    axes[1].get_legend().remove()
+    assert_readable(fig)
+
+
+def test_plot_draw_cost_plots_the_measured_and_the_model():
+    measured = {64: 0.08, 128: 0.9, 256: 10.0}
+    fig, ax = plt.subplots(figsize=(5.0, 3.3), layout="constrained")
+    VD.plot_draw_cost(ax, measured, lambda n, span: 1e-8 * n**3.5 * span, model_sizes=(64, 512, 1024), span=1.3)
+    points = {line.get_label(): line for line in ax.get_lines()}
+    got = points["measured (one call each)"].get_data()
+    assert list(got[0]) == [64, 128, 256] and list(got[1]) == [0.08, 0.9, 10.0]
+    model = points["model only"].get_data()
+    assert list(model[0]) == [512, 1024] and np.allclose(model[1], [1e-8 * 512**3.5 * 1.3, 1e-8 * 1024**3.5 * 1.3])
+    assert_readable(fig)
+
+
 def test_plot_scan():
     scan = D.sensitivity_settings()
     rng = np.random.default_rng(0)

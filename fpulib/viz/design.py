@@ -205,6 +205,8 @@ def plot_levels(ax, levels: dict, laws: dict, *, names: dict, colours: dict, mor
     first = next(iter(levels.values()))
     n_line = np.geomspace(first.sizes.min() * 0.9, first.sizes.max() * 1.1, 50)
     for c, law in (more_laws or {}).items():
+        if np.array_equal(law["sizes"], laws[c]["sizes"]):
+            continue  # the same fit as the dashed line
         ax.plot(
             n_line,
             law["c"] * n_line ** -law["q"],
