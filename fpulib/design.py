@@ -23,15 +23,20 @@ The grid
     goes on to :data:`WIDE_PERCENTS` = 20 %, so that their τ_q is bracketed by the grid.
 Past N = 128 (:func:`chart_grid`)
     Sizes :data:`LARGE_SIZES` = 256 and 512 do not fit the book's build: one draw costs ~9 s at
-    N = 256 and ~100 s at N = 512 on one core (the cost grows like N^3.5).  They are computed once
-    with the sweep CLI (``make design-data``: ``python -m fpulib sweep data/design_<N>.yaml``, then
-    ``python -m fpulib export``) and committed as ``data/design_<N>.nc`` (per-draw scalars only), each
-    checked on loading against its config (:func:`load_committed`).  Their config is the only place
-    their grid is written: 32 draws (seed 0, the same common random numbers as the other cells), run
-    to 1.3 T_R (as the N = 128 cells, :data:`SPAN_128`), and tolerances shifted down to where the
-    transition now lies: 0.025, 0.05, 0.1 and 0.25 % at N = 256, bracketing the N ≤ 128 law's
-    prediction there (τ_90 ≈ 303 N^−1.54 ≈ 0.06 %, issue 11) by a factor 2–4 either way.  The book recomputes :data:`RECHECK_DRAWS` of their draws at build
-    time (:func:`recheck_committed`), picked among the N = 256 cells only (:data:`RECHECK_SIZES`: an
+    N = 256 and ~100 s at N = 512 on one core (the cost grows like N^3.5), and T_R(512) alone takes
+    3 CPU-minutes.  They are computed once with the sweep CLI (``make design-data``:
+    ``python -m fpulib sweep data/design_<N>.yaml``, then ``python -m fpulib export``) and committed as
+    ``data/design_<N>.nc`` (per-draw scalars only), each checked on loading against its config
+    (:func:`load_committed`), the one place their grid is written.  Both run to 1.3 T_R (as the
+    N = 128 cells, :data:`SPAN_128`) with seed 0 (the same common random numbers as every other cell).
+    N = 256: tolerances 0.01, 0.025, 0.05 and 0.1 %, both couplings, 16 draws.  The ideal chain returns
+    only f(T_R) = 0.838 there, and at 0.025 % about a quarter of the draws already fall below R = 0.8,
+    so the grid reaches down to 0.01 % to bracket the transition from below.  N = 512: 0.01 and
+    0.05 %, Eq. 2 only, 6 draws.  The ideal chain returns f(T_R) = 0.70 there, below the class
+    threshold 0.8, so no tolerance gives "recurrence" and τ_q at r = 0.8 is not defined; these few
+    draws show where R sits against the ideal chain's return (the relative statistic below), not a
+    τ_90.  The book recomputes :data:`RECHECK_DRAWS` of the committed draws at build time
+    (:func:`recheck_committed`), picked among the N = 256 cells only (:data:`RECHECK_SIZES`: an
     N = 512 draw costs ~100 s plus T_R(512), past the chapter's budget).
 Success
     A draw "keeps recurrence" at threshold ``r`` if it did not diverge, its mode exchanged energy

@@ -180,11 +180,20 @@ def test_committed_cells_load_and_check_their_config(made, monkeypatch, tmp_path
         D.load_committed(8, tmp_path)
 
 
-def test_committed_config_of_n256_is_the_chart_grid():
-    """data/design_256.yaml: the sizes past 128 are swept with the chart's setting (tolerance in both terms)."""
+@pytest.mark.parametrize(
+    ("n", "percents", "couplings", "draws"),
+    [(256, (0.01, 0.025, 0.05, 0.1), ("symmetric", "asymmetric"), 16), (512, (0.01, 0.05), ("symmetric",), 6)],
+)
+def test_committed_configs_are_the_grid_the_design_docstring_states(n, percents, couplings, draws):
+    """data/design_<N>.yaml: the chart's setting (tolerance in both terms, α 0.25, mode 1) at the grid that
+    fpulib.design's docstring gives and explains; run to SPAN_128 like the N = 128 cells."""
     from fpulib.__main__ import _sweep_args, load_config
 
-    args = _sweep_args(load_config(ROOT / "data" / "design_256.yaml"))
-    assert args["grid"].values["n"] == (256,) and args["grid"].values["terms"] == ("both",)
-    assert set(args["grid"].values["coupling"]) == set(D.COUPLINGS)
-    assert args["span"] == D.SPAN_128  # R, depth and class use t <= 1.25 T_R only (test_design)
+    config, _ = D.committed_paths(n)
+    args = _sweep_args(load_config(config))
+    v = args["grid"].values
+    assert v["n"] == (n,) and v["percent"] == percents and v["coupling"] == couplings and args["draws"] == draws
+    assert v["terms"] == ("both",) and v["alpha"] == (0.25,) and v["mode"] == (1,) and v["amplitude"] == (1.0,)
+    assert args["span"] == D.SPAN_128 and args.get("seed", 0) == 0  # R, depth, class: t <= 1.25 T_R (test_design)
+    for p in percents:
+        assert f"{p:g}" in D.__doc__
