@@ -389,6 +389,29 @@ def test_plot_heatmap(design_data):
     assert_readable(fig)
 
 
+def test_plot_heatmap_stays_readable_with_the_tolerances_past_n128():
+    """±0.01 … ±20 % (the cells at N = 256, 512 join the grid): one panel per row, as chapter 09 draws it."""
+    rng = np.random.default_rng(0)
+    sizes = np.array([8, 16, 32, 64, 128, 256, 512])
+    percents = np.array([0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2, 5, 10, 20])
+    shape = (sizes.size, percents.size, 40)
+    R, n = np.full(shape, np.nan), np.zeros(shape[:2], dtype=int)
+    for i, size in enumerate(sizes):
+        for j, p in enumerate(percents):
+            if (size <= 128) == (p < 0.1) or (size > 16 and p == 20):
+                continue
+            R[i, j] = np.where(np.log(p) < np.log(300 * size**-1.5) + 0.3 * rng.logistic(size=40), 0.95, 0.3)
+            n[i, j] = 40
+    grid = D.DesignGrid("symmetric", sizes, percents, R, np.zeros(shape), np.zeros(shape, dtype=bool), n)
+    k, _ = grid.counts(0.8)
+    fig, axes = plt.subplots(4, 1, figsize=(7.0, 10.4), layout="constrained")
+    for i in range(2):
+        VD.plot_heatmap(axes[i], grid, grid.r_quantiles((0.5,))[0], title="median $R$", label="median $R$")
+        rec = np.where(n > 0, 100 * k / np.maximum(n, 1), np.nan)
+        VD.plot_heatmap(axes[2 + i], grid, rec, title="recurrence (%)", label="(%)", fmt="{:.0f}", vmax=100.0)
+    assert_readable(fig)
+
+
 def test_plot_fraction_curves_and_r_bands(design_data):
     grids, levels, _ = design_data
     fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.3), sharey=True, layout="constrained")

@@ -110,6 +110,12 @@ def plot_heatmap(ax, grid: DesignGrid, values, *, title: str, label: str, fmt: s
 
     values = np.asarray(values, dtype=float)
     xe, ye = _edges(grid.percents), _edges(grid.sizes)
+    # the annotations' size: 7 pt where the narrowest cell has room for the longest label, smaller (down to
+    # 5 pt) on a wide tolerance range, e.g. ±0.01 … ±20 % once the sizes past N = 128 join the grid
+    texts = [fmt.format(v) for v in values[np.isfinite(values)]] or ["0"]
+    share = np.min(np.diff(np.log(xe))) / np.log(xe[-1] / xe[0])
+    cell_pt = share * ax.get_position().width * ax.figure.get_figwidth() * 72 * 0.8  # the colour bar's room
+    fontsize = float(np.clip(cell_pt / (0.62 * max(map(len, texts))), 5.0, 7.0))
     ax.set_facecolor("0.92")
     mesh = ax.pcolormesh(xe, ye, np.ma.masked_invalid(values), cmap="cividis", vmin=vmin, vmax=vmax, shading="flat")
     for s, n in enumerate(grid.sizes):
@@ -117,7 +123,7 @@ def plot_heatmap(ax, grid: DesignGrid, values, *, title: str, label: str, fmt: s
             v = values[s, j]
             if np.isfinite(v):
                 colour = "black" if (v - vmin) / (vmax - vmin) > 0.55 else "white"
-                ax.text(p, n, fmt.format(v), ha="center", va="center", fontsize=7, color=colour)
+                ax.text(p, n, fmt.format(v), ha="center", va="center", fontsize=fontsize, color=colour)
             else:
                 ax.add_patch(
                     plt.Rectangle(
@@ -133,7 +139,8 @@ def plot_heatmap(ax, grid: DesignGrid, values, *, title: str, label: str, fmt: s
     ax.set_xscale("log")
     ax.set_yscale("log", base=2)
     # 7.5 pt (the cell annotations: 7 pt): "0.25" then fits under a cell spanning a factor 2 in τ at half a page
-    ax.set_xticks(grid.percents, [f"{p:g}" for p in grid.percents], fontsize=7.5)
+    many = share * ax.get_position().width * ax.figure.get_figwidth() * 72 < 22  # "0.025" would not fit flat
+    ax.set_xticks(grid.percents, [f"{p:g}" for p in grid.percents], fontsize=7.5, rotation=90 if many else 0)
     ax.set_yticks(grid.sizes, [str(n) for n in grid.sizes])
     ax.minorticks_off()
     ax.grid(False)
