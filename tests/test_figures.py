@@ -389,6 +389,29 @@ def test_plot_heatmap(design_data):
     assert_readable(fig)
 
 
+def test_plot_heatmap_stays_readable_with_the_tolerances_past_n128():
+    """±0.01 … ±20 % (the cells at N = 256, 512 join the grid): one panel per row, as chapter 09 draws it."""
+    rng = np.random.default_rng(0)
+    sizes = np.array([8, 16, 32, 64, 128, 256, 512])
+    percents = np.array([0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2, 5, 10, 20])
+    shape = (sizes.size, percents.size, 40)
+    R, n = np.full(shape, np.nan), np.zeros(shape[:2], dtype=int)
+    for i, size in enumerate(sizes):
+        for j, p in enumerate(percents):
+            if (size <= 128) == (p < 0.1) or (size > 16 and p == 20):
+                continue
+            R[i, j] = np.where(np.log(p) < np.log(300 * size**-1.5) + 0.3 * rng.logistic(size=40), 0.95, 0.3)
+            n[i, j] = 40
+    grid = D.DesignGrid("symmetric", sizes, percents, R, np.zeros(shape), np.zeros(shape, dtype=bool), n)
+    k, _ = grid.counts(0.8)
+    fig, axes = plt.subplots(4, 1, figsize=(7.0, 10.4), layout="constrained")
+    for i in range(2):
+        VD.plot_heatmap(axes[i], grid, grid.r_quantiles((0.5,))[0], title="median $R$", label="median $R$")
+        rec = np.where(n > 0, 100 * k / np.maximum(n, 1), np.nan)
+        VD.plot_heatmap(axes[2 + i], grid, rec, title="recurrence (%)", label="(%)", fmt="{:.0f}", vmax=100.0)
+    assert_readable(fig)
+
+
 def test_plot_fraction_curves_and_r_bands(design_data):
     grids, levels, _ = design_data
     fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.3), sharey=True, layout="constrained")
@@ -406,6 +429,41 @@ def test_plot_levels(design_data):
     _, levels, laws = design_data
     fig, ax = plt.subplots(figsize=(5.6, 3.6), layout="constrained")
     VD.plot_levels(ax, levels, laws, names=NAMES, colours={"symmetric": "#0072B2", "asymmetric": "#D55E00"})
+    assert_readable(fig)
+
+
+def test_plot_levels_past_128_marks_undefined_sizes_and_draws_both_laws(design_data):
+    """The chapter's two-panel figure: a size whose ideal chain fails the threshold gets an open triangle,
+    the law of all sizes is drawn dotted beside the dashed one of N <= 128."""
+    grids, _, _ = design_data
+    colours = {"symmetric": "#0072B2", "asymmetric": "#D55E00"}
+    fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.6), sharey=True, layout="constrained")
+    for ax, relative in zip(axes, (False, True), strict=True):
+        grids2 = {
+            c: D.DesignGrid(c, g.sizes, g.percents, g.R, g.depth, g.diverged, g.draws, np.r_[[0.96] * 4, 0.78])
+            for c, g in grids.items()
+        }
+        lv = {c: D.tolerance_levels(g, 0.9, 0.8, n_boot=40, relative=relative) for c, g in grids2.items()}
+        law = {c: D.scaling_law(v, max_n=32) for c, v in lv.items()}
+        more = {c: D.scaling_law(v) for c, v in lv.items()}
+        VD.plot_levels(ax, lv, law, names=NAMES, colours=colours, more_laws=more, title=f"relative {relative}")
+        styles = [line.get_linestyle() for line in ax.get_lines()]
+        assert styles.count(":") == 2 and styles.count("--") == 2
+        triangles = [line for line in ax.get_lines() if line.get_marker() == "v"]
+        assert len(triangles) == (0 if relative else 2)  # N = 128 not defined at R >= 0.8 (ideal 0.78)
+    axes[1].get_legend().remove()
+    assert_readable(fig)
+
+
+def test_plot_draw_cost_plots_the_measured_and_the_model():
+    measured = {64: 0.08, 128: 0.9, 256: 10.0}
+    fig, ax = plt.subplots(figsize=(5.0, 3.3), layout="constrained")
+    VD.plot_draw_cost(ax, measured, lambda n, span: 1e-8 * n**3.5 * span, model_sizes=(64, 512, 1024), span=1.3)
+    points = {line.get_label(): line for line in ax.get_lines()}
+    got = points["measured (one call each)"].get_data()
+    assert list(got[0]) == [64, 128, 256] and list(got[1]) == [0.08, 0.9, 10.0]
+    model = points["model only"].get_data()
+    assert list(model[0]) == [512, 1024] and np.allclose(model[1], [1e-8 * 512**3.5 * 1.3, 1e-8 * 1024**3.5 * 1.3])
     assert_readable(fig)
 
 
