@@ -1,0 +1,455 @@
+r"""Placing a given bag of parts: random, sorted, centrosymmetric pairing, matched pairs, and a search.
+
+A builder holds a bag of measured parts and chooses where each goes.  This module builds the
+placements and scores them; :mod:`fpulib.parts` turns them into a tool for measured values.
+
+The bags of a setting
+---------------------
+A :class:`fpulib.ensemble.Setting` has one or two bags (:func:`bag_sizes`):
+
+=====================================  ==========================  ===========================
+variant                                ``sites`` (N values)        ``bonds`` (N+1 values)
+=====================================  ==========================  ===========================
+Eq. 2 both terms                       ``t_i`` (linear = nonlinear)  —
+Eq. 2 linear / nonlinear terms only    ``t_i`` of that term          —
+Eq. 5 both terms                       ``t_i`` (linear)              ``t^a_j`` (``j = 0..N``)
+Eq. 5 linear terms only                ``t_i`` (linear)              —
+Eq. 5 nonlinear term only              —                             ``t^a_j``
+=====================================  ==========================  ===========================
+
+:func:`draw_bag` takes them from :meth:`~fpulib.ensemble.Setting.draw`, so bag ``d`` *is* draw
+``d`` of the ensemble (its order is the paper's random placement); :func:`chain_from_parts` builds
+the chain of a placement, with the setting's initial state.
+
+Modelling choices
+-----------------
+Mirror positions
+    An array of ``m`` values has mirror positions ``p`` and ``m-1-p`` (0-based): sites ``i`` and
+    ``N+1-i`` (``m = N``), bonds ``j`` and ``N-j`` (``m = N+1``, the wall bonds mirror each other).
+    Centrosymmetric means ``v[p] == v[m-1-p]`` for all ``p``.
+Nearest pairing (:func:`nearest_pairing`)
+    Sort the values; for even ``m`` pair sorted neighbours ``(0,1), (2,3), …``.  This minimises
+    ``Σ |a-b|`` and ``Σ (a-b)²`` (indeed any convex function of the gaps) over all perfect
+    pairings: an exchange argument (two crossing or nested pairs never beat the two
+    neighbour pairs), checked by brute force over all pairings of up to 8 values in
+    ``tests/test_placement.py``.  For odd ``m`` one value stays unpaired: the one (at an even
+    sorted index; an odd one is never better) whose removal gives the smallest
+    ``(Σ |a-b|, Σ (a-b)²)`` in that order, ties broken towards the median.  This is optimal for
+    ``Σ |a-b|`` over all choices of leftover and pairing (tested by brute force).
+Centrosymmetric pairing (:func:`centrosymmetric_pairing`)
+    Each pair goes to one pair of mirror positions, the unpaired value to the middle.  Which pair
+    goes to which mirror slot is not fixed by the pairing: ``order="ascending"`` (the default,
+    deterministic) puts the pairs in increasing order of their mean from the walls inwards, the
+    smaller value of a pair on the left; ``order="random"`` shuffles slots and sides from an
+    explicit seed, so that a comparison with random placement isolates the symmetry.
+Exact centrosymmetry (:func:`matched_pairs`)
+    A manufacturer that bins parts into matched pairs delivers pairs of (nearly) equal parts.  We
+    model the limit of narrow bins: the nearest pairing with each pair replaced by its mean
+    (the unpaired value unchanged), placed as above.  This changes the values (it is another bag
+    with the same mean and slightly smaller spread), not only their order.
+Search (:func:`search_placement`)
+    Hill climbing from a starting placement (``initial``: the centrosymmetric pairing, default, or
+    the sorted order).  Each step proposes, from an explicit seed and with probability 1/3 each,
+    an exchange of two neighbouring mirror slots (both positions at once: a centrosymmetric array
+    stays centrosymmetric), an exchange of two neighbouring positions, or an exchange of two
+    arbitrary positions (both of which can break the symmetry), and keeps it if the objective
+    strictly improves.  Objectives: ``"R"``, the simulated R (span 1) — exact but one run per
+    step; ``"proxy"``, the linear leak (below) — O(N) per step.
+The proxy (:func:`linear_leak`)
+    The share of the paper's initial state (sine mode ``k``) that lies *outside* the chain's own
+    mode ``k``: ``1 - E_k^own(x0) / Σ_j E_j^own(x0)`` (:mod:`fpulib.own_modes`).  An energy that
+    starts outside the own mode beats against it in the linear dynamics alone, so a larger
+    leak should mean a smaller R.  It sees only the linear values: for tolerance in the nonlinear
+    term only it is 0 for every placement, and the search refuses it there.  How well it ranks
+    placements is measured, not assumed (:func:`proxy_rank_check`; README and chapter).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validate import ParameterTypeError, check_array, check_choice, check_int, check_real_array
+from .ensemble import Setting, draw_seed
+from .models import eq2_symmetric, eq5_asymmetric, mode_initial_state
+from .own_modes import MEASURES, STARTS, measure_chain, own_mode, quadratic_energy
+from .tolerances import as_generator
+
+__all__ = [
+    "INITIALS",
+    "OBJECTIVES",
+    "ORDERS",
+    "SearchResult",
+    "all_pairings",
+    "bag_sizes",
+    "centrosymmetric_pairing",
+    "chain_from_parts",
+    "draw_bag",
+    "evaluate_placement",
+    "is_centrosymmetric",
+    "linear_leak",
+    "matched_pairs",
+    "nearest_pairing",
+    "pairing_cost",
+    "proxy_rank_check",
+    "random_placement",
+    "search_placement",
+    "sorted_placement",
+]
+
+#: How the pairs of a centrosymmetric placement are assigned to mirror slots.
+ORDERS = ("ascending", "random")
+#: What :func:`search_placement` maximises.
+OBJECTIVES = ("proxy", "R")
+#: Where :func:`search_placement` starts.
+INITIALS = ("pairing", "sorted")
+#: Largest number of steps of one search.
+MAX_ITERATIONS = 100_000
+
+
+# ----------------------------------------------------------------------------- bags and chains
+def _check_setting(setting) -> Setting:
+    if not isinstance(setting, Setting):
+        raise ParameterTypeError(f"setting must be an fpulib.ensemble.Setting, got {type(setting).__name__}")
+    return setting
+
+
+def bag_sizes(setting: Setting) -> dict[str, int]:
+    """The bags of a setting and their sizes: ``{"sites": N}``, ``{"bonds": N+1}`` or both (module docstring)."""
+    s = _check_setting(setting)
+    if s.coupling == "symmetric":
+        return {"sites": s.n}
+    return {"linear": {"sites": s.n}, "nonlinear": {"bonds": s.n + 1}, "both": {"sites": s.n, "bonds": s.n + 1}}[
+        s.terms
+    ]
+
+
+def _values(name: str, values, length: int | None = None) -> np.ndarray:
+    arr = check_real_array(name, values, ndim=1, min_last=1)
+    return check_array(name, arr, length=arr.shape[0] if length is None else length, positive=True)
+
+
+def _check_parts(setting: Setting, sites, bonds) -> tuple[np.ndarray | None, np.ndarray | None]:
+    sizes = bag_sizes(setting)
+    out = {}
+    for name, value in (("sites", sites), ("bonds", bonds)):
+        if name in sizes:
+            if value is None:
+                raise ValueError(
+                    f"{name} must be given for this setting ({setting.coupling}, {setting.terms}): {sizes}"
+                )
+            out[name] = _values(name, value, sizes[name])
+        elif value is not None:
+            raise ValueError(
+                f"{name} must be None for this setting ({setting.coupling}, {setting.terms}): it has {sizes}"
+            )
+    return out.get("sites"), out.get("bonds")
+
+
+def chain_from_parts(setting: Setting, sites=None, bonds=None):
+    """The chain of ``setting`` with these placed parts and the setting's initial state (sine mode)."""
+    s = _check_setting(setting)
+    sites, bonds = _check_parts(s, sites, bonds)
+    x0, v0 = mode_initial_state(s.n, s.mode, s.amplitude)
+    if s.coupling == "symmetric":
+        lin = sites if s.terms in ("both", "linear") else None
+        nl = sites if s.terms in ("both", "nonlinear") else None
+        return eq2_symmetric(s.n, s.alpha, linear=lin, nonlinear=nl, x0=x0, v0=v0)
+    return eq5_asymmetric(s.n, s.alpha, linear=sites, bonds=bonds, x0=x0, v0=v0)
+
+
+def draw_bag(setting: Setting, seed: int, draws: int, d: int) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """``(sites, bonds)`` of draw ``d`` of the ensemble ``(setting, draws, seed)``, in the drawn (random) order."""
+    s = _check_setting(setting)
+    chain = s.draw(seed, draws, d)
+    sizes = bag_sizes(s)
+    sites = None
+    if "sites" in sizes:
+        sites = np.array(chain.nonlinear if s.terms == "nonlinear" else chain.linear)
+    bonds = np.array(chain.bonds) if "bonds" in sizes else None
+    return sites, bonds
+
+
+# ----------------------------------------------------------------------------- placements
+def random_placement(values, seed) -> np.ndarray:
+    """A uniformly random order of ``values`` from an explicit seed (int, SeedSequence or Generator)."""
+    v = _values("values", values)
+    return as_generator(seed).permutation(v)
+
+
+def sorted_placement(values, *, descending: bool = False) -> np.ndarray:
+    """``values`` in increasing (or decreasing) order along the chain."""
+    v = np.sort(_values("values", values), kind="stable")
+    return v[::-1].copy() if descending else v
+
+
+def pairing_cost(values, pairs) -> tuple[float, float]:
+    """``(Σ |a-b|, Σ (a-b)²)`` over ``pairs`` (index pairs into ``values``)."""
+    v = np.asarray(values, dtype=float)
+    d = np.array([v[a] - v[b] for a, b in pairs], dtype=float)
+    return float(np.abs(d).sum()), float((d * d).sum())
+
+
+def nearest_pairing(values) -> tuple[list[tuple[int, int]], int | None]:
+    """The nearest pairing of ``values`` (module docstring): ``(pairs, leftover)``, as indices into ``values``.
+
+    Pairs are ``(i, j)`` with ``values[i] <= values[j]``, listed in increasing order of value;
+    ``leftover`` is the unpaired index (odd count) or None.
+    """
+    v = _values("values", values)
+    order = np.argsort(v, kind="stable")
+    s = v[order]
+    m = s.size
+    if m % 2 == 0:
+        return [(int(order[p]), int(order[p + 1])) for p in range(0, m, 2)], None
+    gaps_even = s[1::2] - s[0:-1:2]  # pairs (0,1), (2,3), ... of the first m-1
+    gaps_odd = s[2::2] - s[1::2]  # pairs (1,2), (3,4), ... of the last m-1
+    best = None
+    for j in range(0, m, 2):  # remove sorted index j: pairs left of it from gaps_even, right of it from gaps_odd
+        left, right = gaps_even[: j // 2], gaps_odd[j // 2 :]
+        key = (
+            float(left.sum() + right.sum()),
+            float((left * left).sum() + (right * right).sum()),
+            abs(j - m // 2),
+        )
+        if best is None or key < best[0]:
+            best = (key, j)
+    j = best[1]
+    rest = np.delete(np.arange(m), j)
+    pairs = [(int(order[rest[p]]), int(order[rest[p + 1]])) for p in range(0, m - 1, 2)]
+    return pairs, int(order[j])
+
+
+def _place_pairs(pair_values: list[tuple[float, float]], middle, m: int, order: str, seed) -> np.ndarray:
+    out = np.empty(m)
+    slots = list(range(len(pair_values)))
+    flips = [False] * len(pair_values)
+    if order == "random":
+        rng = as_generator(seed)
+        slots = list(rng.permutation(len(pair_values)))
+        flips = list(rng.random(len(pair_values)) < 0.5)
+    for (a, b), slot, flip in zip(pair_values, slots, flips, strict=True):
+        lo, hi = (b, a) if flip else (a, b)
+        out[slot], out[m - 1 - slot] = lo, hi
+    if middle is not None:
+        out[m // 2] = middle
+    return out
+
+
+def _check_order(order, seed):
+    order = check_choice("order", order, ORDERS)
+    if order == "random" and seed is None:
+        raise ValueError("seed must be given for order='random' (an int >= 0, a SeedSequence or a Generator)")
+    if order == "ascending" and seed is not None:
+        raise ValueError("seed is only used with order='random'; pass order='random' or drop seed")
+    return order
+
+
+def centrosymmetric_pairing(values, *, order: str = "ascending", seed=None) -> np.ndarray:
+    """Nearest pairs at mirror positions, the unpaired value (odd count) in the middle (module docstring)."""
+    v = _values("values", values)
+    order = _check_order(order, seed)
+    pairs, left = nearest_pairing(v)
+    return _place_pairs([(v[a], v[b]) for a, b in pairs], None if left is None else v[left], v.size, order, seed)
+
+
+def matched_pairs(values, *, order: str = "ascending", seed=None) -> np.ndarray:
+    """Exact centrosymmetry: the nearest pairs, each replaced by its mean, at mirror positions (module docstring)."""
+    v = _values("values", values)
+    order = _check_order(order, seed)
+    pairs, left = nearest_pairing(v)
+    means = [0.5 * (v[a] + v[b]) for a, b in pairs]
+    return _place_pairs([(c, c) for c in means], None if left is None else v[left], v.size, order, seed)
+
+
+def is_centrosymmetric(values, *, atol: float = 0.0) -> bool:
+    """True when ``|v[p] - v[m-1-p]| <= atol`` for every position ``p``."""
+    v = _values("values", values)
+    return bool(np.all(np.abs(v - v[::-1]) <= atol))
+
+
+def all_pairings(indices):
+    """Every perfect pairing of an even number of ``indices`` (a generator of lists of pairs): for brute force."""
+    indices = list(indices)
+    if len(indices) % 2:
+        raise ValueError(f"indices must have an even length, got {len(indices)}")
+    if not indices:
+        yield []
+        return
+    first, rest = indices[0], indices[1:]
+    for k in range(len(rest)):
+        for tail in all_pairings(rest[:k] + rest[k + 1 :]):
+            yield [(first, rest[k]), *tail]
+
+
+# ----------------------------------------------------------------------------- scoring
+def linear_leak(sites, mode: int = 1) -> float:
+    """The proxy: share of the sine-mode-``mode`` state outside own mode ``mode`` of a chain with linear values ``sites``.
+
+    ``1 - ω_k² Q_k² / (2 E)`` with ``Q_k = φ_kᵀ T x0`` (one eigenpair,
+    :func:`fpulib.own_modes.own_mode`) and ``E`` the quadratic energy of ``x0``
+    (:func:`fpulib.own_modes.quadratic_energy`); equal to the share from all own-mode energies (tested).
+    """
+    t = _values("sites", sites)
+    if t.size < 2:
+        raise ValueError(f"sites must have at least 2 values, got {t.size}")
+    mode = check_int("mode", mode, minimum=1, maximum=t.size)
+    x0, v0 = mode_initial_state(t.size, mode, 1.0)
+    w, phi = own_mode(t, mode)
+    q = float(np.sum(phi * t * x0))
+    return float(1.0 - 0.5 * (w * q) ** 2 / float(quadratic_energy(t, x0, v0)))
+
+
+def _proxy_sites(setting: Setting) -> None:
+    """Refuse the proxy where it cannot see the placement."""
+    if setting.terms == "nonlinear":
+        raise ValueError(
+            "objective='proxy' sees only the linear values, and this setting has tolerance in the nonlinear "
+            "term only (its own modes are the sine modes for every placement): use objective='R'"
+        )
+
+
+def evaluate_placement(setting: Setting, sites=None, bonds=None, *, start="sine", spans=(1,), stop=None):
+    """Simulate the placement and measure it: a :class:`fpulib.own_modes.DrawMeasurement` (sine and own modes)."""
+    return measure_chain(setting, chain_from_parts(setting, sites, bonds), start=start, spans=spans, stop=stop)
+
+
+@dataclass(frozen=True, eq=False)
+class SearchResult:
+    """What :func:`search_placement` returns.
+
+    ``score`` is the objective of the best placement (R, or ``-leak`` for the proxy: larger is
+    better); ``history`` the best score after each step; ``evaluations`` how many placements
+    were scored; ``accepted`` how many steps improved.
+    """
+
+    sites: np.ndarray | None
+    bonds: np.ndarray | None
+    score: float
+    start_score: float
+    history: np.ndarray
+    evaluations: int
+    accepted: int
+    objective: str
+
+
+def search_placement(
+    setting: Setting,
+    sites=None,
+    bonds=None,
+    *,
+    objective: str = "proxy",
+    iterations: int = 200,
+    seed,
+    start: str = "sine",
+    measure: str = "sine",
+    initial: str = "pairing",
+) -> SearchResult:
+    """Hill-climb over placements of the given parts to maximise ``objective`` (module docstring).
+
+    Starts from ``initial``: ``"pairing"`` (:func:`centrosymmetric_pairing`, ascending) or
+    ``"sorted"`` (:func:`sorted_placement`) of each bag.  ``objective="proxy"``
+    moves only the sites (the proxy sees nothing else; refused for nonlinear-only tolerance and
+    for ``start="own"``, where the leak is 0 by construction); ``"R"`` moves every bag and scores
+    each placement by a run (:func:`evaluate_placement`, span 1, started in ``start`` and measured
+    in ``measure`` modes).  ``iterations`` steps (1..:data:`MAX_ITERATIONS`), from an explicit ``seed``.
+    """
+    s = _check_setting(setting)
+    sites, bonds = _check_parts(s, sites, bonds)
+    objective = check_choice("objective", objective, OBJECTIVES)
+    iterations = check_int("iterations", iterations, minimum=1, maximum=MAX_ITERATIONS)
+    start = check_choice("start", start, STARTS)
+    measure = check_choice("measure", measure, MEASURES)
+    rng = as_generator(seed)
+    if objective == "proxy":
+        _proxy_sites(s)
+        if start != "sine":
+            raise ValueError(
+                "objective='proxy' measures the leak of the sine-mode start: use start='sine' or objective='R'"
+            )
+    initial = check_choice("initial", initial, INITIALS)
+    begin = centrosymmetric_pairing if initial == "pairing" else sorted_placement
+    bags = {k: begin(v) for k, v in (("sites", sites), ("bonds", bonds)) if v is not None}
+    movable = ["sites"] if objective == "proxy" else sorted(bags)
+
+    def score(b):
+        if objective == "proxy":
+            return -linear_leak(b["sites"], s.mode)
+        r = evaluate_placement(s, b.get("sites"), b.get("bonds"), start=start).R(measure)
+        return -np.inf if np.isnan(r) else r  # a diverged placement is the worst
+
+    best = score(bags)
+    start_score = best
+    history = np.empty(iterations)
+    accepted = 0
+    for it in range(iterations):
+        name = movable[int(rng.integers(len(movable)))]
+        arr = bags[name]
+        m = arr.size
+        trial = arr.copy()
+        move = int(rng.integers(3))
+        if move == 0 and m >= 4:  # neighbouring mirror slots a, a+1 (and their mirrors)
+            a = int(rng.integers(m // 2 - 1))
+            b = a + 1
+            trial[[a, b]] = trial[[b, a]]
+            trial[[m - 1 - a, m - 1 - b]] = trial[[m - 1 - b, m - 1 - a]]
+        elif move == 1:  # neighbouring positions
+            a = int(rng.integers(m - 1))
+            trial[[a, a + 1]] = trial[[a + 1, a]]
+        else:
+            a, b = rng.choice(m, size=2, replace=False)
+            trial[[a, b]] = trial[[b, a]]
+        candidate = {**bags, name: trial}
+        value = score(candidate)
+        if value > best:
+            bags, best = candidate, value
+            accepted += 1
+        history[it] = best
+    return SearchResult(
+        bags.get("sites"),
+        bags.get("bonds"),
+        float(best),
+        float(start_score),
+        history,
+        iterations + 1,
+        accepted,
+        objective,
+    )
+
+
+def proxy_rank_check(setting: Setting, bags: int = 4, seed: int = 0, *, placements=("random", "sorted", "pairing")):
+    """Spearman's rank correlation between the proxy and the simulated R over placements of a few bags.
+
+    For each of ``bags`` bags (draws of the ensemble ``(setting, bags, seed)``) each placement in
+    ``placements`` (``"random"``: the drawn order; ``"sorted"``; ``"pairing"``: the
+    centrosymmetric pairing with a random slot order from :func:`fpulib.ensemble.draw_seed` ``(seed, bags, d)``) is scored by
+    ``-linear_leak`` and by the simulated R (span 1, sine start and measure).  Returns
+    ``(rho, p_value, proxy, R)`` (``proxy`` and ``R`` of shape ``(bags, len(placements))``);
+    ``rho`` is over all of them pooled.
+    """
+    from scipy.stats import spearmanr
+
+    s = _check_setting(setting)
+    _proxy_sites(s)
+    bags = check_int("bags", bags, minimum=1, maximum=10_000)
+    allowed = ("random", "sorted", "pairing")
+    placements = tuple(check_choice("placements", p, allowed) for p in placements)
+    proxy = np.empty((bags, len(placements)))
+    R = np.empty_like(proxy)
+    for d in range(bags):
+        sites, bonds = draw_bag(s, seed, bags, d)
+        for j, p in enumerate(placements):
+            place = {
+                "random": lambda v: v,
+                "sorted": sorted_placement,
+                "pairing": lambda v, d=d: centrosymmetric_pairing(
+                    v, order="random", seed=np.random.default_rng(draw_seed(seed, bags, d))
+                ),
+            }[p]
+            si, bo = place(sites), None if bonds is None else place(bonds)
+            proxy[d, j] = -linear_leak(si, s.mode)
+            R[d, j] = evaluate_placement(s, si, bo).R()
+    ok = np.isfinite(R)
+    rho, p_value = spearmanr(proxy[ok], R[ok])
+    return float(rho), float(p_value), proxy, R

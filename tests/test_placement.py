@@ -1,0 +1,193 @@
+"""Placements of a bag of parts: the nearest pairing against brute force, symmetry, the search, the bags."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from fpulib.ensemble import Setting
+from fpulib.models import mode_initial_state
+from fpulib.modes import mode_matrix
+from fpulib.own_modes import own_mode_energies, own_modes
+from fpulib.placement import (
+    all_pairings,
+    bag_sizes,
+    centrosymmetric_pairing,
+    chain_from_parts,
+    draw_bag,
+    evaluate_placement,
+    is_centrosymmetric,
+    linear_leak,
+    matched_pairs,
+    nearest_pairing,
+    pairing_cost,
+    proxy_rank_check,
+    random_placement,
+    search_placement,
+    sorted_placement,
+)
+
+VARIANTS = [(c, t) for c in ("symmetric", "asymmetric") for t in ("both", "linear", "nonlinear")]
+
+
+def _bag(m, seed):
+    return 1 + 0.05 * np.random.default_rng(seed).standard_normal(m)
+
+
+def test_all_pairings_counts():
+    # (m-1)!! perfect pairings, each a partition of the indices
+    for m, count in ((2, 1), (4, 3), (6, 15), (8, 105)):
+        pairings = list(all_pairings(range(m)))
+        assert len(pairings) == count
+        assert all(sorted(i for p in pr for i in p) == list(range(m)) for pr in pairings)
+
+
+@pytest.mark.parametrize("m", [2, 4, 6, 8])
+@pytest.mark.parametrize("seed", range(5))
+def test_nearest_pairing_is_optimal_even(m, seed):
+    """Brute force over every perfect pairing: sorted neighbours minimise Σ|a-b| and Σ(a-b)²."""
+    v = _bag(m, seed)
+    pairs, left = nearest_pairing(v)
+    assert left is None
+    ours = pairing_cost(v, pairs)
+    costs = np.array([pairing_cost(v, p) for p in all_pairings(range(m))])
+    assert ours[0] <= costs[:, 0].min() + 1e-14
+    assert ours[1] <= costs[:, 1].min() + 1e-15
+
+
+@pytest.mark.parametrize("m", [1, 3, 5, 7])
+@pytest.mark.parametrize("seed", range(5))
+def test_nearest_pairing_is_optimal_odd(m, seed):
+    """Brute force over every leftover and every pairing of the rest: minimal Σ|a-b|."""
+    v = _bag(m, 100 + seed)
+    pairs, left = nearest_pairing(v)
+    assert left is not None and sorted([left, *itertools.chain(*pairs)]) == list(range(m))
+    best = min(pairing_cost(v, p)[0] for j in range(m) for p in all_pairings([i for i in range(m) if i != j]))
+    assert pairing_cost(v, pairs)[0] <= best + 1e-14
+
+
+def test_nearest_pairing_pairs_equal_values():
+    pairs, left = nearest_pairing([3.0, 1.0, 2.0, 1.0, 3.0])
+    assert left == 2 and pairs == [(1, 3), (0, 4)]
+
+
+@pytest.mark.parametrize("m", [6, 7, 16, 17])
+def test_centrosymmetric_input_stays_centrosymmetric(m):
+    half = _bag((m + 1) // 2, m)
+    v = np.concatenate([half, half[: m // 2][::-1]])
+    assert is_centrosymmetric(v)
+    shuffled = random_placement(v, 5)
+    for out in (
+        centrosymmetric_pairing(shuffled),
+        centrosymmetric_pairing(shuffled, order="random", seed=3),
+        matched_pairs(shuffled),
+    ):
+        assert is_centrosymmetric(out)
+        np.testing.assert_array_equal(np.sort(out), np.sort(v))
+
+
+@pytest.mark.parametrize("m", [8, 9])
+def test_pairing_places_the_nearest_pairs_at_mirror_positions(m):
+    v = _bag(m, 42)
+    out = centrosymmetric_pairing(v)
+    np.testing.assert_array_equal(np.sort(out), np.sort(v))  # a placement: the same parts
+    mirror = [(p, m - 1 - p) for p in range(m // 2)]
+    assert pairing_cost(out, mirror) == pytest.approx(pairing_cost(v, nearest_pairing(v)[0]), rel=1e-14)
+    # ascending: pair means increase from the walls inwards, the smaller value on the left
+    means = [(out[a] + out[b]) / 2 for a, b in mirror]
+    assert means == sorted(means) and all(out[a] <= out[b] for a, b in mirror)
+    if m % 2:
+        assert out[m // 2] == v[nearest_pairing(v)[1]]
+
+
+def test_matched_pairs_are_exact_and_keep_the_mean():
+    v = _bag(11, 3)
+    out = matched_pairs(v)
+    assert is_centrosymmetric(out)
+    assert out.mean() == pytest.approx(v.mean(), rel=1e-14)
+    assert np.std(out) <= np.std(v)
+
+
+def test_random_and_sorted_placements():
+    v = _bag(10, 1)
+    a, b = random_placement(v, 7), random_placement(v, 7)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(np.sort(a), np.sort(v))
+    assert np.all(np.diff(sorted_placement(v)) >= 0) and np.all(np.diff(sorted_placement(v, descending=True)) <= 0)
+
+
+def test_leak_matches_full_own_mode_computation_and_vanishes_by_symmetry():
+    t = _bag(16, 9)
+    x0, v0 = mode_initial_state(16, 1, 1.0)
+    e = own_mode_energies(own_modes(t), x0, v0)
+    assert linear_leak(t) == pytest.approx(1 - e[0] / e.sum(), rel=1e-10)
+    assert abs(linear_leak(np.ones(16))) < 1e-13
+    # centrosymmetric chain: the (symmetric) sine mode 1 has no energy in the antisymmetric own modes
+    sym = matched_pairs(t)
+    e = own_mode_energies(own_modes(sym), x0, v0)
+    assert e[1::2].sum() < 1e-28 * e.sum()
+    # while a random placement of the same parts has some
+    e = own_mode_energies(own_modes(t), x0, v0)
+    assert e[1::2].sum() > 1e-8 * e.sum()
+
+
+@pytest.mark.parametrize("coupling, terms", VARIANTS)
+def test_bags_rebuild_the_ensemble_draw(coupling, terms):
+    s = Setting(n=8, percent=5.0, coupling=coupling, terms=terms)
+    sites, bonds = draw_bag(s, 4, 10, 3)
+    assert {k: len(v) for k, v in (("sites", sites), ("bonds", bonds)) if v is not None} == bag_sizes(s)
+    a, b = chain_from_parts(s, sites, bonds), s.draw(4, 10, 3)
+    for name in ("linear", "nonlinear", "bonds", "x0", "v0"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_proxy_search_never_worsens_and_is_reproducible():
+    s = Setting(n=16, percent=10.0)
+    sites, _ = draw_bag(s, 0, 1, 0)
+    r1 = search_placement(s, sites, objective="proxy", iterations=150, seed=3, initial="sorted")
+    r2 = search_placement(s, sites, objective="proxy", iterations=150, seed=3, initial="sorted")
+    np.testing.assert_array_equal(r1.sites, r2.sites)
+    assert np.all(np.diff(r1.history) >= 0) and r1.score >= r1.start_score
+    assert r1.score == pytest.approx(-linear_leak(r1.sites), rel=1e-12)
+    assert -r1.start_score == pytest.approx(linear_leak(sorted_placement(sites)), rel=1e-12)
+    np.testing.assert_array_equal(np.sort(r1.sites), np.sort(sites))
+
+
+def test_R_search_scores_by_simulation():
+    s = Setting(n=8, percent=10.0, coupling="asymmetric", terms="both")
+    sites, bonds = draw_bag(s, 0, 1, 0)
+    r = search_placement(s, sites, bonds, objective="R", iterations=3, seed=1)
+    assert r.score == evaluate_placement(s, r.sites, r.bonds).R()
+    assert r.score >= evaluate_placement(s, centrosymmetric_pairing(sites), centrosymmetric_pairing(bonds)).R()
+    np.testing.assert_array_equal(np.sort(r.bonds), np.sort(bonds))
+
+
+def test_proxy_rank_check_shapes_and_R():
+    s = Setting(n=8, percent=10.0)
+    rho, _p, proxy, R = proxy_rank_check(s, bags=2, seed=0)
+    assert proxy.shape == R.shape == (2, 3) and -1 <= rho <= 1
+    sites, _ = draw_bag(s, 0, 2, 1)
+    assert R[1, 1] == evaluate_placement(s, sorted_placement(sites)).R()
+
+
+def test_bad_inputs():
+    s = Setting(n=8)
+    with pytest.raises(ValueError, match="seed must be given"):
+        centrosymmetric_pairing(_bag(8, 0), order="random")
+    with pytest.raises(ValueError, match="order must be one of"):
+        centrosymmetric_pairing(_bag(8, 0), order="outside-in")
+    with pytest.raises(ValueError, match="only values > 0"):
+        sorted_placement([1.0, 0.0, 1.0])
+    with pytest.raises(ValueError, match="sites must have shape"):
+        chain_from_parts(s, _bag(7, 0))
+    with pytest.raises(ValueError, match="bonds must be None"):
+        chain_from_parts(s, _bag(8, 0), _bag(9, 0))
+    with pytest.raises(ValueError, match="bonds must be given"):
+        chain_from_parts(Setting(n=8, coupling="asymmetric"), _bag(8, 0))
+    with pytest.raises(ValueError, match="use objective='R'"):
+        search_placement(Setting(n=8, terms="nonlinear"), _bag(8, 0), seed=0)
+    with pytest.raises(ValueError, match="even length"):
+        list(all_pairings(range(3)))
+    with pytest.raises(TypeError, match="setting must be"):
+        bag_sizes("symmetric")
+    assert mode_matrix(8).shape == (8, 8)  # the sine basis the leak is measured from
