@@ -1,0 +1,392 @@
+r"""A tool for measured parts: where to put them, how well the array will recur, and the odds of a random build.
+
+>>> plan = plan_parts("capacitors.csv", draws=20, seed=0)   # doctest: +SKIP
+>>> plan.best, plan.R[plan.best], plan.p_recurrence           # doctest: +SKIP
+
+:func:`plan_parts` takes the measured values of the parts of one array (a sequence, an array or a
+file, :func:`read_parts`), places them in several ways (:mod:`fpulib.placement`), simulates each
+placement over a few recurrences, and estimates P(recurrence) for a random placement of the same
+parts with a Clopper–Pearson interval (:func:`fpulib.stats.binomial_interval`).
+
+Modelling choices
+-----------------
+Relative values
+    Measured values (ohms, farads, N/m: any unit) are divided by their mean, so ``t_i`` has mean
+    exactly 1 (``normalize=True``, the default).  The model's ``t_i`` are relative to a nominal 1;
+    for measured parts the nominal that matters is what the batch actually is, and a common offset
+    of the whole batch (every part 2 % high) only retunes the design (it rescales the linear
+    frequencies and the effective α together, by the same factor for every part); it is not a
+    tolerance.  Each bag is normalised by its own mean (sites and bonds are different parts).
+    ``normalize=False`` takes the values as already relative to nominal 1.
+Supported range
+    The implied tolerance ``τ = 100 · max_i |t_i − 1|`` % must satisfy ``0 <= τ < 100``
+    (:data:`fpulib.tolerances.MAX_PERCENT`, the range every setting accepts: at 100 % a part could
+    be 0).  The paper studies τ ≤ 10 %; larger values are accepted and simulated as they are.
+Counts
+    Eq. 2 (``coupling="symmetric"``): N site values.  Eq. 5 (``"asymmetric"``): ``terms="both"``
+    needs N site values and N+1 bond values (``bonds=``, the wall bonds included), ``"linear"``
+    N site values, ``"nonlinear"`` N+1 bond values only (pass them as ``bonds``).  ``n``, when
+    given, must match; otherwise N follows from the counts.  2 ≤ N ≤ :data:`MAX_PARTS`.
+Candidates and "best"
+    ``"as given"`` (the order of the input), ``"sorted"``, ``"pairing"`` (centrosymmetric pairing,
+    ascending), ``"matched"`` is *not* a candidate (it changes the values), and ``"search"``: a
+    hill climb on the simulated R (``search_steps`` steps) from the better of "sorted" and
+    "pairing".  Each candidate is simulated once, to ``(max(spans) + 0.3) T_R``; ``best`` is the
+    candidate with the largest R at the first span (ties: earlier in that list).
+Recurrences
+    ``R[k]`` is the peak share of the excited mode around ``k · T_R``, ``k`` in ``spans``
+    (:func:`fpulib.own_modes.measure_spans`); ``k = 1`` is the paper's R.  ``measure="sine"`` (the
+    paper's measurement) or ``"own"`` (the array's own modes, with ``start="own"`` to excite them).
+P(recurrence) of a random build
+    ``draws`` random placements (:func:`fpulib.placement.random_placement`, generator
+    ``default_rng(draw_seed(seed, draws, d))``), each simulated to ``1.3 T_R``; a draw counts if its
+    class is "recurrence" (:func:`fpulib.recurrence.classify`: R ≥ 0.8 and the energy left the mode).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ._validate import ParameterTypeError, check_bool, check_choice, check_int, check_real, check_real_array
+from .ensemble import MAX_DRAWS, Setting, draw_seed
+from .models import COUPLINGS, TERMS
+from .own_modes import MEASURES, STARTS, recurrence_spans
+from .placement import (
+    bag_sizes,
+    centrosymmetric_pairing,
+    evaluate_placement,
+    random_placement,
+    search_placement,
+    sorted_placement,
+)
+from .stats import binomial_interval
+from .tolerances import MAX_PERCENT
+
+__all__ = ["CANDIDATES", "MAX_PARTS", "PartsPlan", "plan_parts", "read_parts"]
+
+#: The placements :func:`plan_parts` compares, in order.
+CANDIDATES = ("as given", "sorted", "pairing", "search")
+#: Largest chain the tool accepts (the cost of one run grows like N^3.5: ~1 s at N = 128).
+MAX_PARTS = 512
+#: Largest file :func:`read_parts` reads.
+MAX_FILE_BYTES = 10 * 1024**2
+
+
+def read_parts(source, *, name: str = "values") -> np.ndarray:
+    """Measured values from a sequence/array, or from a text (CSV) file given as a path.
+
+    File format (UTF-8 text):
+
+    * one value per line (a column), **or** all values on one line separated by commas (a row);
+    * a ``#`` starts a comment, to the end of the line; blank lines are skipped;
+    * fields are separated by commas; spaces around them are ignored; a trailing comma is allowed;
+    * the first non-blank line may be a header: it is skipped if *none* of its fields is a number;
+    * a column file must have one field per line (after the header), a row file one line.
+
+    Errors (``ValueError``) name the file and the line: an empty file, a field that is not a
+    number, a table with several rows *and* several columns.  Values themselves (positive, finite)
+    are checked by :func:`plan_parts`.
+    """
+    if isinstance(source, (str, os.PathLike)):
+        return _read_file(Path(source), name)
+    if isinstance(source, (bytes, bytearray)):
+        raise ParameterTypeError(f"{name} must be a path (str or PathLike) or a sequence of numbers, got bytes")
+    return check_real_array(name, source, ndim=1)
+
+
+def _number(field: str) -> float | None:
+    try:
+        return float(field)
+    except ValueError:
+        return None
+
+
+def _read_file(path: Path, name: str) -> np.ndarray:
+    if not path.is_file():
+        raise ValueError(f"{name}: no such file {str(path)!r}")
+    size = path.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise ValueError(f"{name}: file {str(path)!r} has {size} bytes, more than MAX_FILE_BYTES = {MAX_FILE_BYTES}")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{name}: file {str(path)!r} is not UTF-8 text ({exc.reason} at byte {exc.start})") from exc
+    rows = []  # (line number, fields)
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        body = line.split("#", 1)[0].strip()
+        if not body:
+            continue
+        fields = [f.strip() for f in body.split(",")]
+        if len(fields) > 1 and fields[-1] == "":
+            fields = fields[:-1]
+        rows.append((lineno, fields))
+    if rows and all(_number(f) is None for f in rows[0][1]):
+        rows = rows[1:]  # header
+    if not rows:
+        raise ValueError(f"{name}: file {str(path)!r} holds no values (empty, or only comments and a header)")
+    if len(rows) > 1:
+        wide = [(ln, f) for ln, f in rows if len(f) != 1]
+        if wide:
+            ln, f = wide[0]
+            raise ValueError(
+                f"{name}: file {str(path)!r} line {ln} has {len(f)} fields: a file must be one value per line "
+                "(a column) or all values on one line (a row)"
+            )
+    values = []
+    for ln, fields in rows:
+        for col, field in enumerate(fields, start=1):
+            x = _number(field)
+            if x is None:
+                where = f"line {ln}" + (f", field {col}" if len(fields) > 1 else "")
+                raise ValueError(f"{name}: file {str(path)!r} {where}: {field!r} is not a number")
+            values.append(x)
+    return np.array(values, dtype=float)
+
+
+def _relative(name: str, raw: np.ndarray, normalize: bool) -> tuple[np.ndarray, float]:
+    """``raw`` checked (positive, finite) and divided by its mean (or not)."""
+    if raw.size == 0:
+        raise ValueError(f"{name} must hold at least 2 values, got none")
+    bad = np.flatnonzero(~np.isfinite(raw))
+    if bad.size:
+        raise ValueError(f"{name} must be finite: value {bad[0]} (0-based) is {raw[bad[0]]}")
+    bad = np.flatnonzero(raw <= 0)
+    if bad.size:
+        raise ValueError(f"{name} must be > 0 (component values): value {bad[0]} (0-based) is {raw[bad[0]]}")
+    scale = float(raw.mean()) if normalize else 1.0
+    t = raw / scale
+    percent = 100.0 * float(np.max(np.abs(t - 1.0)))
+    if percent >= MAX_PERCENT:
+        i = int(np.argmax(np.abs(t - 1.0)))
+        raise ValueError(
+            f"{name} imply a tolerance of {percent:.4g} % (value {i} is {t[i]:.4g} times "
+            f"{'the mean' if normalize else 'nominal'}): the supported range is 0 <= tolerance < {MAX_PERCENT:g} %"
+        )
+    return t, scale
+
+
+def _counts(coupling, terms, n, sites, bonds) -> int:
+    """N from the counts, checked against ``n`` and against each other."""
+    need = {"sites": None, "bonds": None}
+    if coupling == "symmetric" or terms in ("both", "linear"):
+        need["sites"] = 0
+    if coupling == "asymmetric" and terms in ("both", "nonlinear"):
+        need["bonds"] = 1
+    for key, value in (("sites", sites), ("bonds", bonds)):
+        label = "values" if key == "sites" else "bonds"
+        if need[key] is None and value is not None:
+            hint = (
+                " (Eq. 5 nonlinear terms only: pass the N+1 bond values as bonds=, values=None)"
+                if key == "sites"
+                else ""
+            )
+            raise ValueError(f"{label} must not be given for coupling={coupling!r}, terms={terms!r}{hint}")
+        if need[key] is not None and value is None:
+            raise ValueError(f"{label} must be given for coupling={coupling!r}, terms={terms!r}")
+    sizes = {k: v.size - need[k] for k, v in (("sites", sites), ("bonds", bonds)) if v is not None}
+    implied = sorted(set(sizes.values()))
+    if len(implied) > 1:
+        raise ValueError(
+            f"bonds must have one value more than values (N+1 bonds for N sites, the wall bonds included): "
+            f"got {sites.size} values and {bonds.size} bonds"
+        )
+    n_from = implied[0]
+    if n is not None:
+        n = check_int("n", n, minimum=2, maximum=MAX_PARTS)
+        if n != n_from:
+            want = " and ".join(
+                f"{n + need[k]} {'values' if k == 'sites' else 'bonds'}"
+                for k in ("sites", "bonds")
+                if need[k] is not None
+            )
+            got = " and ".join(
+                f"{v.size} {'values' if k == 'sites' else 'bonds'}"
+                for k, v in (("sites", sites), ("bonds", bonds))
+                if v is not None
+            )
+            raise ValueError(f"wrong count for N = {n}: coupling={coupling!r}, terms={terms!r} needs {want}, got {got}")
+    if not 2 <= n_from <= MAX_PARTS:
+        what = "values" if sites is not None else "bonds"
+        count = (sites if sites is not None else bonds).size
+        raise ValueError(f"{what}: {count} values give N = {n_from}; N must be 2..{MAX_PARTS} (fpulib.parts.MAX_PARTS)")
+    return n_from
+
+
+@dataclass(frozen=True, eq=False)
+class PartsPlan:
+    """What :func:`plan_parts` returns.
+
+    ``placements[name] = (sites, bonds)`` (relative values, ``None`` for a bag the setting does
+    not have) and ``R[name]`` its R at each of ``spans`` for every candidate in
+    :data:`CANDIDATES`; ``best`` names the best.  ``random_R`` and ``random_labels`` are the
+    random placements' R (span 1) and classes; ``p_recurrence = (fraction, low, high)`` with the
+    Clopper–Pearson interval at ``confidence``.  ``scale`` holds the mean each bag was divided by.
+    """
+
+    setting: Setting
+    spans: tuple[int, ...]
+    start: str
+    measure: str
+    sites: np.ndarray | None
+    bonds: np.ndarray | None
+    scale: dict
+    percent: float
+    placements: dict
+    R: dict
+    best: str
+    random_R: np.ndarray
+    random_labels: np.ndarray
+    p_recurrence: tuple[float, float, float]
+    confidence: float
+    seed: int
+
+    @property
+    def best_sites(self) -> np.ndarray | None:
+        return self.placements[self.best][0]
+
+    @property
+    def best_bonds(self) -> np.ndarray | None:
+        return self.placements[self.best][1]
+
+    def best_order(self, bag: str = "sites") -> np.ndarray:
+        """Where each input part goes: ``order[p]`` is the index (0-based, in the input) of the part at position ``p``."""
+        bag = check_choice("bag", bag, ("sites", "bonds"))
+        given = self.sites if bag == "sites" else self.bonds
+        placed = self.best_sites if bag == "sites" else self.best_bonds
+        if given is None:
+            raise ValueError(f"this setting has no {bag}")
+        free: dict[float, list[int]] = {}
+        for i, value in enumerate(given.tolist()):
+            free.setdefault(value, []).append(i)
+        return np.array([free[value].pop(0) for value in placed.tolist()], dtype=np.int64)
+
+
+def plan_parts(
+    values=None,
+    *,
+    bonds=None,
+    n: int | None = None,
+    coupling: str = "symmetric",
+    terms: str = "both",
+    alpha: float = 0.25,
+    spans=(1, 2),
+    draws: int = 20,
+    seed: int = 0,
+    search_steps: int = 10,
+    start: str = "sine",
+    measure: str = "sine",
+    normalize: bool = True,
+    confidence: float = 0.95,
+) -> PartsPlan:
+    """Plan where to put measured parts (module docstring): best placement, its R, P(recurrence) if random.
+
+    ``values``: the N site values (a sequence, an array or a file path, :func:`read_parts`);
+    ``bonds``: the N+1 bond values of Eq. 5 (same forms).  ``draws`` random placements
+    (0..:data:`fpulib.ensemble.MAX_DRAWS`; 0 skips P(recurrence), which is then NaN) and
+    ``search_steps`` steps of the R search (0 skips it) from the explicit ``seed``.  Every
+    argument is checked before any simulation.
+    """
+    coupling = check_choice("coupling", coupling, COUPLINGS)
+    terms = check_choice("terms", terms, TERMS)
+    alpha = check_real("alpha", alpha)
+    if alpha == 0.0:
+        raise ValueError("alpha must be != 0: the linear chain has no recurrence time")
+    spans = recurrence_spans(spans)
+    draws = check_int("draws", draws, minimum=0, maximum=MAX_DRAWS)
+    seed = check_int("seed", seed, minimum=0)
+    search_steps = check_int("search_steps", search_steps, minimum=0, maximum=10_000)
+    start = check_choice("start", start, STARTS)
+    measure = check_choice("measure", measure, MEASURES)
+    normalize = check_bool("normalize", normalize)
+    confidence = check_real(
+        "confidence", confidence, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False
+    )
+    raw_sites = None if values is None else read_parts(values, name="values")
+    raw_bonds = None if bonds is None else read_parts(bonds, name="bonds")
+    if raw_sites is None and raw_bonds is None:
+        raise ValueError("values must be given (the measured parts); for Eq. 5 nonlinear terms only, give bonds=")
+    for label, raw in (("values", raw_sites), ("bonds", raw_bonds)):
+        if raw is not None and raw.size == 0:
+            raise ValueError(f"{label} must hold at least 2 values, got none")
+    n = _counts(coupling, terms, n, raw_sites, raw_bonds)
+    scale, rel = {}, {}
+    percent = 0.0
+    for key, label, raw in (("sites", "values", raw_sites), ("bonds", "bonds", raw_bonds)):
+        if raw is not None:
+            rel[key], scale[key] = _relative(label, raw, normalize)
+            percent = max(percent, 100.0 * float(np.max(np.abs(rel[key] - 1.0))))
+    setting = Setting(n=n, alpha=alpha, percent=percent, terms=terms, coupling=coupling)
+    assert set(rel) == set(bag_sizes(setting))  # _counts guarantees it
+    sites, bnds = rel.get("sites"), rel.get("bonds")
+
+    def place(f):
+        return (None if sites is None else f(sites), None if bnds is None else f(bnds))
+
+    placements = {
+        "as given": (sites, bnds),
+        "sorted": place(sorted_placement),
+        "pairing": place(centrosymmetric_pairing),
+    }
+    R = {}
+    for name, (si, bo) in placements.items():
+        m = evaluate_placement(setting, si, bo, start=start, spans=spans)
+        R[name] = tuple(m.R(measure, k) for k in spans)
+    if search_steps:
+        first = min(("sorted", "pairing"), key=lambda k: -_rank(R[k][0]))
+        found = search_placement(
+            setting,
+            sites,
+            bnds,
+            objective="R",
+            iterations=search_steps,
+            seed=seed,
+            start=start,
+            measure=measure,
+            initial=first,
+        )
+        placements["search"] = (found.sites, found.bonds)
+        m = evaluate_placement(setting, found.sites, found.bonds, start=start, spans=spans)
+        R["search"] = tuple(m.R(measure, k) for k in spans)
+    best = max(R, key=lambda k: (_rank(R[k][0]), -list(CANDIDATES).index(k)))
+    random_R = np.full(draws, np.nan)
+    labels = np.empty(draws, dtype=object)
+    for d in range(draws):
+        rng = np.random.default_rng(draw_seed(seed, draws, d))
+        si = None if sites is None else random_placement(sites, rng)
+        bo = None if bnds is None else random_placement(bnds, rng)
+        m = evaluate_placement(setting, si, bo, start=start, spans=(1,)).metrics[measure][0]
+        random_R[d], labels[d] = m.R, m.label
+    labels = labels.astype(str)
+    if draws:
+        k = int(np.sum(labels == "recurrence"))
+        p = (k / draws, *binomial_interval(k, draws, confidence))
+    else:
+        p = (math.nan, math.nan, math.nan)
+    return PartsPlan(
+        setting,
+        spans,
+        start,
+        measure,
+        sites,
+        bnds,
+        scale,
+        percent,
+        placements,
+        R,
+        best,
+        random_R,
+        labels,
+        p,
+        confidence,
+        seed,
+    )
+
+
+def _rank(r: float) -> float:
+    """R for ranking: a diverged placement (NaN) is the worst."""
+    return -np.inf if np.isnan(r) else float(r)
