@@ -69,7 +69,7 @@ import numpy as np
 
 from ._validate import ParameterTypeError, check_array, check_choice, check_int, check_real, check_real_array
 from .models import FPUTChain, mode_initial_state
-from .modes import _check_dense, fundamental_period, mode_energies, mode_frequencies, mode_matrix, mode_share
+from .modes import _check_dense, fundamental_period, mode_energies, mode_frequencies, mode_matrix
 from .recurrence import WINDOW, recurrence_metrics
 from .simulate import DEFAULT_METHOD, METHODS, simulate
 
@@ -335,11 +335,14 @@ def measure_chain(
     if start == "own":
         chain = chain.with_initial_state(*own_mode_state(chain, setting.mode, setting.amplitude))
     run = simulate(chain, run_length(setting, spans), every, method=method, stop=stop)
-    om = own_modes(chain)
+    k = setting.mode
+    w, phi = own_mode(chain, k)
     with np.errstate(over="ignore", invalid="ignore"):
+        # one mode and the total (bond by bond, as the kernel sums it): O(N) per sample, not O(N²)
+        q, p = run.x @ (chain.linear * phi), run.v @ (chain.linear * phi)
         shares = {
-            "sine": mode_share(mode_energies(run.x, run.v), setting.mode),
-            "own": mode_share(own_mode_energies(om, run.x, run.v), setting.mode),
+            "sine": mode_energies(run.x, run.v, modes=k)[:, k - 1] / quadratic_energy(np.ones(chain.n), run.x, run.v),
+            "own": 0.5 * (p * p + (w * q) ** 2) / quadratic_energy(chain, run.x, run.v),
         }
     metrics = {m: measure_spans(setting, run.t, shares[m], run.t_stop, run.diverged, spans) for m in MEASURES}
     return DrawMeasurement(start, spans, metrics)

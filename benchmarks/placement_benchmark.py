@@ -1,0 +1,93 @@
+"""Cost of placing parts (fpulib.placement, fpulib.parts), the proxy's ranking, and the issue-13 Monte Carlo estimate.
+
+Run from the repository root::
+
+    .venv/bin/python benchmarks/placement_benchmark.py            # ~3-5 min on 2 cores, prints markdown
+    .venv/bin/python benchmarks/placement_benchmark.py --quick    # smoke test (N = 16, 32), < 1 min
+
+Measures, best of 3 (the load average is printed at start and end):
+
+* one placement evaluation, :func:`fpulib.placement.evaluate_placement` (a run to 1.3 T_R,
+  states stored, measured in sine and own modes), beside :func:`fpulib.ensemble.simulate_draw`
+  (the ensemble's runner, 1.3 T_R, kernel projection) on the same draw;
+* one proxy evaluation (:func:`fpulib.placement.linear_leak`) and a 200-step proxy search;
+* a 10-step R search (10 runs);
+* Spearman's rho between the proxy and the simulated R over placements of a few bags
+  (:func:`fpulib.placement.proxy_rank_check`);
+
+and extrapolates the Monte Carlo of issue 13 from the per-evaluation times.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+from fpulib.ensemble import Setting, simulate_draw
+from fpulib.placement import draw_bag, evaluate_placement, linear_leak, proxy_rank_check, search_placement
+
+
+def best_of(f, repeats=3):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args(argv)
+    sizes = (16, 32) if args.quick else (32, 64, 128)
+    bags = 3 if args.quick else 12
+    print(f"load average at start: {os.getloadavg()}", file=sys.stderr)
+    print(f"*load average at start {', '.join(f'{x:.2f}' for x in os.getloadavg())}*\n")
+    print(
+        "| N | simulate_draw 1.3 T_R | evaluate_placement 1.3 T_R | linear_leak | proxy search 200 steps | R search 10 steps |"
+    )
+    print("|---|---|---|---|---|---|")
+    cost = {}
+    for n in sizes:
+        s = Setting(n=n, percent=5.0)
+        sites, _ = draw_bag(s, 0, 100, 0)
+        simulate_draw(s, 0, span=1.3)  # T_R and compilation outside the timing
+        t_draw = best_of(lambda s=s: simulate_draw(s, 0, span=1.3))
+        t_eval = best_of(lambda s=s, v=sites: evaluate_placement(s, v))
+        t_leak = best_of(lambda v=sites: linear_leak(v)) if n > 0 else 0
+        t_proxy = best_of(lambda s=s, v=sites: search_placement(s, v, iterations=200, seed=0))
+        t_rs = best_of(lambda s=s, v=sites: search_placement(s, v, objective="R", iterations=10, seed=0), repeats=1)
+        cost[n] = (t_draw, t_eval)
+        print(f"| {n} | {t_draw:.3f} s | {t_eval:.3f} s | {1e3 * t_leak:.2f} ms | {t_proxy:.2f} s | {t_rs:.2f} s |")
+        print(f"N={n} done", file=sys.stderr)
+    print("\n| setting | bags | placements | Spearman rho (proxy vs R) | p |")
+    print("|---|---|---|---|---|")
+    for n in sizes[:2]:
+        for p in (1.0, 5.0):
+            s = Setting(n=n, percent=p)
+            rho, pv, _, R = proxy_rank_check(s, bags=bags, seed=0)
+            print(f"| Eq. 2 both, N={n}, ±{p:g} % | {bags} | random, sorted, pairing | {rho:.2f} | {pv:.2g} |")
+            print(f"rho N={n} {p}: {rho:.2f}; median R by placement {np.nanmedian(R, axis=0)}", file=sys.stderr)
+    # Monte Carlo of issue 13: 3 variants x 3 tolerances x 100 bags, per N; per bag: random, sorted,
+    # pairing, matched (4 runs) + own-mode start (1 run) = 5 runs of 1.3 T_R, plus a search
+    print(
+        "\n| N | per run (1.3 T_R) | 100 bags x 9 settings x 5 runs | + proxy search (200 steps, 1 run) | + R search (20 runs) |"
+    )
+    print("|---|---|---|---|---|")
+    for n, (_t_draw, t_eval) in cost.items():
+        runs = 100 * 9
+        base = runs * 5 * t_eval
+        print(
+            f"| {n} | {t_eval:.3f} s | {base / 3600:.2f} h | {(base + runs * t_eval) / 3600:.2f} h | "
+            f"{(base + runs * 20 * t_eval) / 3600:.2f} h |"
+        )
+    print(f"\n*load average at end {', '.join(f'{x:.2f}' for x in os.getloadavg())}; one core per run*")
+
+
+if __name__ == "__main__":
+    main()
