@@ -80,11 +80,14 @@ __all__ = [
     "INITIALS",
     "OBJECTIVES",
     "ORDERS",
+    "PLACEMENTS",
+    "PlacementComparison",
     "SearchResult",
     "all_pairings",
     "bag_sizes",
     "centrosymmetric_pairing",
     "chain_from_parts",
+    "compare_placements",
     "draw_bag",
     "evaluate_placement",
     "is_centrosymmetric",
@@ -453,3 +456,133 @@ def proxy_rank_check(setting: Setting, bags: int = 4, seed: int = 0, *, placemen
     ok = np.isfinite(R)
     rho, p_value = spearmanr(proxy[ok], R[ok])
     return float(rho), float(p_value), proxy, R
+
+
+# ----------------------------------------------------------------------------- Monte Carlo over bags
+def _search_best(setting, sites, bonds, rng, objective, steps):
+    """The better start by the objective, then ``steps`` hill-climb steps: ``(sites, bonds)``."""
+    found = [
+        search_placement(setting, sites, bonds, objective=objective, iterations=steps, seed=rng, initial=initial)
+        for initial in INITIALS
+    ]
+    best = max(found, key=lambda r: r.score)
+    return best.sites if sites is not None else None, best.bonds
+
+
+#: The placements :func:`compare_placements` knows, in display order (module docstring).
+PLACEMENTS = ("random", "sorted", "pairing", "pairing, random slots", "matched", "search (proxy)", "search (R)")
+
+
+def _placed(name, setting, sites, bonds, rng, steps):
+    """``(sites, bonds)`` of placement ``name`` of one bag; ``rng`` feeds the random choices."""
+
+    def each(f):
+        return (None if sites is None else f(sites), None if bonds is None else f(bonds))
+
+    if name == "random":
+        return sites, bonds  # the drawn order: the ensemble's draw itself
+    if name == "sorted":
+        return each(sorted_placement)
+    if name == "pairing":
+        return each(centrosymmetric_pairing)
+    if name == "pairing, random slots":
+        return each(lambda v: centrosymmetric_pairing(v, order="random", seed=rng))
+    if name == "matched":
+        return each(matched_pairs)
+    if name == "search (proxy)":
+        si, _ = _search_best(setting, sites, bonds, rng, "proxy", steps["proxy"])
+        return si, None if bonds is None else centrosymmetric_pairing(bonds)
+    return _search_best(setting, sites, bonds, rng, "R", steps["R"])
+
+
+@dataclass(frozen=True, eq=False)
+class PlacementComparison:
+    """R (span 1) and class of each placement of each bag: ``R[name]``, ``labels[name]`` arrays over the bags.
+
+    Bag ``d`` is draw ``d`` of the ensemble ``(setting, bags, seed)`` (:func:`draw_bag`), so
+    ``R["random"]`` is that ensemble's R.  ``leak[name]`` is the proxy of each placement (NaN
+    where the setting has no linear tolerance).
+    """
+
+    setting: Setting
+    seed: int
+    placements: tuple[str, ...]
+    R: dict
+    labels: dict
+    leak: dict
+
+    @property
+    def bags(self) -> int:
+        return int(self.R[self.placements[0]].shape[0])
+
+    def fractions(self, name: str, confidence: float = 0.95) -> dict:
+        """Class fractions of one placement with Clopper–Pearson intervals (:func:`fpulib.recurrence.class_fractions`)."""
+        from .recurrence import class_fractions
+
+        name = check_choice("name", name, self.placements)
+        return class_fractions(self.labels[name], confidence)
+
+
+def compare_placements(
+    setting: Setting,
+    bags: int = 100,
+    seed: int = 0,
+    *,
+    placements=PLACEMENTS[:5],
+    proxy_steps: int = 200,
+    R_steps: int = 10,
+    workers: int | None = None,
+) -> PlacementComparison:
+    """Monte Carlo over ``bags`` bags of ``setting``: every placement in ``placements`` simulated and measured.
+
+    Placements (:data:`PLACEMENTS`): ``"random"`` (the drawn order), ``"sorted"``, ``"pairing"``
+    (ascending), ``"pairing, random slots"``, ``"matched"``, ``"search (proxy)"`` (the better of
+    pairing and sorted by the proxy, then ``proxy_steps`` steps; bonds get the pairing) and
+    ``"search (R)"`` (the same on the simulated R with ``R_steps`` steps: ``2 (R_steps + 1)``
+    runs per bag).  The random choices of placement ``p`` of bag ``d`` come from
+    ``default_rng(draw_seed(seed, bags, d).spawn(7)[PLACEMENTS.index(p)])``: children of the
+    bag's seed, independent of the bag's own draw and of the other placements.  Threads as
+    in :func:`fpulib.ensemble.ensemble`: results do not depend on ``workers``; Ctrl-C stops it.
+    """
+    import os
+
+    from ._interrupt import StopToken
+    from .ensemble import MAX_DRAWS, _run_parallel
+
+    s = _check_setting(setting)
+    bags = check_int("bags", bags, minimum=1, maximum=MAX_DRAWS)
+    seed = check_int("seed", seed, minimum=0)
+    if isinstance(placements, str):
+        placements = (placements,)
+    placements = tuple(check_choice("placements", p, PLACEMENTS) for p in placements)
+    if not placements:
+        raise ValueError(f"placements must name at least one of {PLACEMENTS}")
+    if "search (proxy)" in placements:
+        _proxy_sites(s)
+    steps = {
+        "proxy": check_int("proxy_steps", proxy_steps, minimum=1, maximum=MAX_ITERATIONS),
+        "R": check_int("R_steps", R_steps, minimum=1, maximum=MAX_ITERATIONS),
+    }
+    workers = check_int("workers", (os.cpu_count() or 1) if workers is None else workers, minimum=1, maximum=256)
+    stop = StopToken()
+    R = {p: np.full(bags, np.nan) for p in placements}
+    labels = {p: np.empty(bags, dtype=object) for p in placements}
+    leak = {p: np.full(bags, np.nan) for p in placements}
+
+    def job(d):
+        sites, bonds = draw_bag(s, seed, bags, d)
+        out = []
+        for p in placements:
+            rng = np.random.default_rng(draw_seed(seed, bags, d).spawn(len(PLACEMENTS))[PLACEMENTS.index(p)])
+            si, bo = _placed(p, s, sites, bonds, rng, steps)
+            m = evaluate_placement(s, si, bo, stop=stop).metrics["sine"][0]
+            lk = linear_leak(si, s.mode) if (si is not None and s.terms != "nonlinear") else np.nan
+            out.append((p, m.R, m.label, lk))
+        return out
+
+    def on_result(d, out):
+        for p, r, label, lk in out:
+            R[p][d], labels[p][d], leak[p][d] = r, label, lk
+
+    _run_parallel(job, bags, workers, stop, on_result)
+    return PlacementComparison(s, seed, placements, R, {p: v.astype(str) for p, v in labels.items()}, leak)

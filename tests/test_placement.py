@@ -191,3 +191,23 @@ def test_bad_inputs():
     with pytest.raises(TypeError, match="setting must be"):
         bag_sizes("symmetric")
     assert mode_matrix(8).shape == (8, 8)  # the sine basis the leak is measured from
+
+
+def test_compare_placements_against_direct_runs():
+    from fpulib.ensemble import simulate_draw
+    from fpulib.placement import PLACEMENTS, compare_placements
+
+    s = Setting(n=8, percent=10.0)
+    a = compare_placements(s, bags=2, seed=5, placements=PLACEMENTS, proxy_steps=5, R_steps=1, workers=1)
+    b = compare_placements(s, bags=2, seed=5, placements=PLACEMENTS, proxy_steps=5, R_steps=1, workers=2)
+    for p in PLACEMENTS:
+        np.testing.assert_array_equal(a.R[p], b.R[p])  # independent of the worker count
+    for d in range(2):
+        _, metrics = simulate_draw(s, d, seed=5, draws=2)
+        assert a.R["random"][d] == pytest.approx(metrics.R, abs=1e-9)  # the ensemble's own draw
+        sites, _ = draw_bag(s, 5, 2, d)
+        assert a.R["sorted"][d] == evaluate_placement(s, sorted_placement(sites)).R()
+        assert a.R["matched"][d] == evaluate_placement(s, matched_pairs(sites)).R()
+        assert a.leak["pairing"][d] == linear_leak(centrosymmetric_pairing(sites))
+    assert np.all(a.R["search (R)"] >= np.maximum(a.R["sorted"], a.R["pairing"]))  # hill climb from the better
+    assert sum(f[0] for f in a.fractions("random").values()) == pytest.approx(1.0)
