@@ -61,7 +61,12 @@ The proxy (:func:`linear_leak`)
     starts outside the own mode beats against it in the linear dynamics alone, so a larger
     leak should mean a smaller R.  It sees only the linear values: for tolerance in the nonlinear
     term only it is 0 for every placement, and the search refuses it there.  How well it ranks
-    placements is measured, not assumed (:func:`proxy_rank_check`; README and chapter).
+    placements is measured, not assumed (:func:`proxy_rank_check`; ``benchmarks/placement_results.md``).
+Monte Carlo (:func:`compare_placements`)
+    Bag ``d`` of a setting is draw ``d`` of its ensemble, so ``"random"`` is the paper's draw and
+    every other placement is paired with it (the same parts).  Each placement is run to 1.3 T_R and
+    measured as the paper does (sine start, sine measurement, span 1); its random choices come
+    from children of the bag's seed.
 """
 
 from __future__ import annotations
