@@ -32,7 +32,9 @@ Candidates and "best"
     ascending), ``"matched"`` is *not* a candidate (it changes the values), and ``"search"``: a
     hill climb on the simulated R (``search_steps`` steps) from the better of "sorted" and
     "pairing".  Each candidate is simulated once, to ``(max(spans) + 0.3) T_R``; ``best`` is the
-    candidate with the largest R at the first span (ties: earlier in that list).
+    candidate with the largest :func:`fpulib.placement.placement_score` at the first span: R, but
+    a placement whose mode never exchanged energy ("no exchange": R is high because nothing
+    happened) ranks below every one that did, and a diverged one last (ties: earlier in that list).
 Recurrences
     ``R[k]`` is the peak share of the excited mode around ``k · T_R``, ``k`` in ``spans``
     (:func:`fpulib.own_modes.measure_spans`); ``k = 1`` is the paper's R.  ``measure="sine"`` (the
@@ -60,6 +62,7 @@ from .placement import (
     bag_sizes,
     centrosymmetric_pairing,
     evaluate_placement,
+    placement_score,
     random_placement,
     search_placement,
     sorted_placement,
@@ -333,11 +336,13 @@ def plan_parts(
         "pairing": place(centrosymmetric_pairing),
     }
     R = {}
+    score = {}
     for name, (si, bo) in placements.items():
         m = evaluate_placement(setting, si, bo, start=start, spans=spans)
         R[name] = tuple(m.R(measure, k) for k in spans)
+        score[name] = placement_score(m.metrics[measure][0])
     if search_steps:
-        first = min(("sorted", "pairing"), key=lambda k: -_rank(R[k][0]))
+        first = max(("sorted", "pairing"), key=lambda k: score[k])
         found = search_placement(
             setting,
             sites,
@@ -352,7 +357,8 @@ def plan_parts(
         placements["search"] = (found.sites, found.bonds)
         m = evaluate_placement(setting, found.sites, found.bonds, start=start, spans=spans)
         R["search"] = tuple(m.R(measure, k) for k in spans)
-    best = max(R, key=lambda k: (_rank(R[k][0]), -list(CANDIDATES).index(k)))
+        score["search"] = placement_score(m.metrics[measure][0])
+    best = max(R, key=lambda k: (score[k], -list(CANDIDATES).index(k)))
     random_R = np.full(draws, np.nan)
     labels = np.empty(draws, dtype=object)
     for d in range(draws):
@@ -385,8 +391,3 @@ def plan_parts(
         confidence,
         seed,
     )
-
-
-def _rank(r: float) -> float:
-    """R for ranking: a diverged placement (NaN) is the worst."""
-    return -np.inf if np.isnan(r) else float(r)

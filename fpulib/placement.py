@@ -55,6 +55,13 @@ Search (:func:`search_placement`)
     arbitrary positions (both of which can break the symmetry), and keeps it if the objective
     strictly improves.  Objectives: ``"R"``, the simulated R (span 1) — exact but one run per
     step; ``"proxy"``, the linear leak (below) — O(N) per step.
+The R objective (:func:`placement_score`)
+    R alone rewards a placement whose mode never gives its energy away (class "no exchange",
+    depth > :data:`fpulib.recurrence.EXCHANGE_THRESHOLD`): R is high because nothing happened, not
+    because the energy came back.  Smooth placements (sorted, or pairs in ascending order) do
+    this in a fraction of the bags at N = 64.  So the objective is R for a run whose mode
+    exchanged energy, ``R - 1`` (below every exchanging run, still ordered) for one that did not,
+    and ``-inf`` for a diverged run.
 The proxy (:func:`linear_leak`)
     The share of the paper's initial state (sine mode ``k``) that lies *outside* the chain's own
     mode ``k``: ``1 - E_k^own(x0) / Σ_j E_j^own(x0)`` (:mod:`fpulib.own_modes`).  An energy that
@@ -79,6 +86,7 @@ from ._validate import ParameterTypeError, check_array, check_choice, check_int,
 from .ensemble import Setting, draw_seed
 from .models import eq2_symmetric, eq5_asymmetric, mode_initial_state
 from .own_modes import MEASURES, STARTS, measure_chain, own_mode, quadratic_energy
+from .recurrence import EXCHANGE_THRESHOLD
 from .tolerances import as_generator
 
 __all__ = [
@@ -100,6 +108,7 @@ __all__ = [
     "matched_pairs",
     "nearest_pairing",
     "pairing_cost",
+    "placement_score",
     "proxy_rank_check",
     "random_placement",
     "search_placement",
@@ -318,6 +327,13 @@ def _proxy_sites(setting: Setting) -> None:
         )
 
 
+def placement_score(metrics) -> float:
+    """The R objective of one run (module docstring): R; R − 1 if the mode never exchanged energy; −inf if diverged."""
+    if metrics.diverged or np.isnan(metrics.R):
+        return -np.inf
+    return float(metrics.R) - (1.0 if metrics.depth > EXCHANGE_THRESHOLD else 0.0)
+
+
 def evaluate_placement(setting: Setting, sites=None, bonds=None, *, start="sine", spans=(1,), stop=None):
     """Simulate the placement and measure it: a :class:`fpulib.own_modes.DrawMeasurement` (sine and own modes)."""
     return measure_chain(setting, chain_from_parts(setting, sites, bonds), start=start, spans=spans, stop=stop)
@@ -327,8 +343,8 @@ def evaluate_placement(setting: Setting, sites=None, bonds=None, *, start="sine"
 class SearchResult:
     """What :func:`search_placement` returns.
 
-    ``score`` is the objective of the best placement (R, or ``-leak`` for the proxy: larger is
-    better); ``history`` the best score after each step; ``evaluations`` how many placements
+    ``score`` is the objective of the best placement (:func:`placement_score`, or ``-leak`` for
+    the proxy: larger is better); ``history`` the best score after each step; ``evaluations`` how many placements
     were scored; ``accepted`` how many steps improved.
     """
 
@@ -384,8 +400,8 @@ def search_placement(
     def score(b):
         if objective == "proxy":
             return -linear_leak(b["sites"], s.mode)
-        r = evaluate_placement(s, b.get("sites"), b.get("bonds"), start=start).R(measure)
-        return -np.inf if np.isnan(r) else r  # a diverged placement is the worst
+        m = evaluate_placement(s, b.get("sites"), b.get("bonds"), start=start).metrics[measure][0]
+        return placement_score(m)
 
     best = score(bags)
     start_score = best

@@ -118,13 +118,17 @@ def test_plan_against_direct_simulation(tmp_path):
     np.testing.assert_allclose(plan.sites, raw / raw.mean(), rtol=1e-15)
     assert plan.percent == pytest.approx(100 * np.max(np.abs(raw / raw.mean() - 1)), rel=1e-12)
     x0, _ = mode_initial_state(8, 1, 1.0)
+    score = {}
     for name, (sites, bonds) in plan.placements.items():
         assert bonds is None
         np.testing.assert_array_equal(np.sort(sites), np.sort(plan.sites))  # only reordered
         chain = eq2_symmetric(8, 0.25, linear=sites, nonlinear=sites, x0=x0)
         for j, k in enumerate(plan.spans):
-            assert plan.R[name][j] == pytest.approx(_direct_R(chain, k)[0], abs=1e-9), (name, k)
-    assert plan.best == max(plan.R, key=lambda k: plan.R[k][0])
+            r, label = _direct_R(chain, k)
+            assert plan.R[name][j] == pytest.approx(r, abs=1e-9), (name, k)
+            if k == 1:  # "no exchange" ranks below every exchanging placement
+                score[name] = r - (label == "no exchange")
+    assert plan.best == max(score, key=score.get)
     np.testing.assert_array_equal(plan.sites[plan.best_order()], plan.best_sites)
     # random placements: draw d is a permutation from default_rng(draw_seed(seed, draws, d))
     labels = []

@@ -209,5 +209,20 @@ def test_compare_placements_against_direct_runs():
         assert a.R["sorted"][d] == evaluate_placement(s, sorted_placement(sites)).R()
         assert a.R["matched"][d] == evaluate_placement(s, matched_pairs(sites)).R()
         assert a.leak["pairing"][d] == linear_leak(centrosymmetric_pairing(sites))
-    assert np.all(a.R["search (R)"] >= np.maximum(a.R["sorted"], a.R["pairing"]))  # hill climb from the better
+
+    def score(p):  # placement_score from the stored R and class
+        return a.R[p] - (a.labels[p] == "no exchange")
+
+    assert np.all(score("search (R)") >= np.maximum(score("sorted"), score("pairing")))  # climbs from the better
     assert sum(f[0] for f in a.fractions("random").values()) == pytest.approx(1.0)
+
+
+def test_placement_score_ranks_no_exchange_below_exchange():
+    from fpulib.placement import placement_score
+    from fpulib.recurrence import RecurrenceMetrics
+
+    ok = RecurrenceMetrics(0.6, 1.0, 0.1, False, 2.0, "weak")
+    stayed = RecurrenceMetrics(0.99, 1.0, 0.9, False, 2.0, "no exchange")
+    gone = RecurrenceMetrics(float("nan"), float("nan"), 0.1, True, 0.5, "diverged")
+    assert placement_score(ok) == 0.6 and placement_score(stayed) == pytest.approx(-0.01)
+    assert placement_score(gone) == -np.inf
