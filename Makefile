@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 NOTEBOOKS := $(wildcard book/*.ipynb)
 
-.PHONY: setup vendor book test lint unit notebooks browser soak clean clean-numba
+.PHONY: setup vendor book test lint unit notebooks browser soak clean clean-numba recovery-data
 
 $(VENV)/.installed: requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -53,6 +53,10 @@ test: lint unit book notebooks browser
 SOAK_ARGS ?=
 soak: setup
 	$(BIN)/python tools/soak.py --load $(SOAK_ARGS)
+
+# Chapter 10's committed dataset (fpulib.recovery.CONFIG; ~25 min on 2 free cores at N = 32 and 64).
+recovery-data: setup
+	nice -n 10 $(BIN)/python -m fpulib recovery --out data/recovery.nc --workers 2
 
 clean:
 	rm -rf _build

@@ -1,4 +1,5 @@
-"""Command line of fpulib: ``python -m fpulib sweep CONFIG.yaml --out results.zarr``.
+"""Command line of fpulib: ``python -m fpulib sweep CONFIG.yaml --out results.zarr``, and
+``python -m fpulib recovery --out data/recovery.nc`` (chapter 10's dataset, :mod:`fpulib.recovery`).
 
 The config is a YAML mapping with the keys of :data:`CONFIG_KEYS`::
 
@@ -126,6 +127,28 @@ def _class_counts(ds) -> str:
     return ", ".join(f"{lab or 'missing'} {c}" for lab, c in zip(labels, counts, strict=True))
 
 
+def _cmd_recovery(ns) -> int:
+    from .recovery import CONFIG, recheck, recovery_dataset, write_dataset
+
+    config = {}
+    if ns.sizes:
+        config["sizes"] = tuple(ns.sizes)
+        config["search_sizes"] = tuple(n for n in CONFIG["search_sizes"] if n in ns.sizes) or (min(ns.sizes),)
+    if ns.bags is not None:
+        config["bags"] = ns.bags
+    if ns.workers is not None and not 1 <= ns.workers <= 256:
+        raise ConfigError(f"--workers must be 1..256, got {ns.workers}")
+    try:
+        ds = recovery_dataset(config, workers=ns.workers, progress=lambda msg: print(msg, flush=True))
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(str(exc)) from exc
+    path = write_dataset(ds, ns.out)
+    for line in recheck(ds, samples=2):
+        print("recheck:", line)
+    print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB) in {ds.attrs['seconds']:.0f} s")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     top = argparse.ArgumentParser(prog="python -m fpulib", description="fpulib command line")
     sub = top.add_subparsers(dest="command", required=True)
@@ -142,6 +165,17 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--dry-run", action="store_true", help="check the config, print task count and core-hours, exit")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
+    r = sub.add_parser(
+        "recovery",
+        help="chapter 10's dataset: placements and own modes over bags (fpulib.recovery.CONFIG)",
+        description="Run the Monte Carlo of fpulib.recovery.CONFIG and write it as netCDF; --sizes/--bags "
+        "override the config (for a quick look: the chapter reads the committed full run).",
+    )
+    r.add_argument("--out", required=True, help="netCDF file to write (e.g. data/recovery.nc)")
+    r.add_argument("--workers", type=int, help="threads (default: all cores)")
+    r.add_argument("--sizes", type=int, nargs="+", help="override CONFIG['sizes']")
+    r.add_argument("--bags", type=int, help="override CONFIG['bags']")
+    r.set_defaults(func=_cmd_recovery)
     return top
 
 

@@ -85,6 +85,7 @@ __all__ = [
     "measure_chain",
     "measure_spans",
     "own_mode",
+    "own_mode_draw",
     "own_mode_energies",
     "own_mode_state",
     "own_modes",
@@ -352,7 +353,8 @@ def measure_chain(
 class OwnModeComparison:
     """R of the same draws started and measured in sine and in own modes (span 1).
 
-    ``R[(start, measure)]`` is an array over the draws; ``labels`` likewise (class strings).
+    ``R[(start, measure)]`` is an array over the draws; ``labels`` likewise (class strings),
+    ``depth`` and ``diverged`` the depth and divergence flag of each measurement.
     Draw ``d`` is :meth:`fpulib.ensemble.Setting.draw` ``(seed, draws, d)``, the ensemble's draw.
     """
 
@@ -360,6 +362,8 @@ class OwnModeComparison:
     seed: int
     R: dict
     labels: dict
+    depth: dict
+    diverged: dict
 
     @property
     def draws(self) -> int:
@@ -387,16 +391,29 @@ def compare_own_modes(setting, draws: int = 100, seed: int = 0, *, workers: int 
     keys = [(s, m) for s in STARTS for m in MEASURES]
     R = {k: np.full(draws, np.nan) for k in keys}
     labels = {k: np.empty(draws, dtype=object) for k in keys}
+    depth = {k: np.full(draws, np.nan) for k in keys}
+    diverged = {k: np.zeros(draws, dtype=bool) for k in keys}
 
     def job(d):
-        chain = setting.draw(seed, draws, d)
-        return [measure_chain(setting, chain, start=s, stop=stop) for s in STARTS]
+        return own_mode_draw(setting, draws, seed, d, stop=stop)
 
     def on_result(d, out):
-        for m_run in out:
-            for m in MEASURES:
-                R[(m_run.start, m)][d] = m_run.metrics[m][0].R
-                labels[(m_run.start, m)][d] = m_run.metrics[m][0].label
+        for k, m in out.items():
+            R[k][d], labels[k][d], depth[k][d], diverged[k][d] = m.R, m.label, m.depth, m.diverged
 
     _run_parallel(job, draws, workers, stop, on_result)
-    return OwnModeComparison(setting, seed, R, {k: v.astype(str) for k, v in labels.items()})
+    return OwnModeComparison(setting, seed, R, {k: v.astype(str) for k, v in labels.items()}, depth, diverged)
+
+
+def own_mode_draw(setting, draws: int, seed: int, d: int, *, stop=None) -> dict:
+    """Draw ``d`` of :func:`compare_own_modes` ``(setting, draws, seed)`` alone: ``{(start, measure): metrics}``.
+
+    Exactly what the comparison computes for that draw (span 1): what a recheck of a stored draw reruns.
+    """
+    chain = setting.draw(seed, draws, d)
+    out = {}
+    for start in STARTS:
+        run = measure_chain(setting, chain, start=start, stop=stop)
+        for m in MEASURES:
+            out[(start, m)] = run.metrics[m][0]
+    return out

@@ -108,6 +108,7 @@ __all__ = [
     "matched_pairs",
     "nearest_pairing",
     "pairing_cost",
+    "placement_bag",
     "placement_score",
     "proxy_rank_check",
     "random_placement",
@@ -522,7 +523,8 @@ class PlacementComparison:
 
     Bag ``d`` is draw ``d`` of the ensemble ``(setting, bags, seed)`` (:func:`draw_bag`), so
     ``R["random"]`` is that ensemble's R.  ``leak[name]`` is the proxy of each placement (NaN
-    where the setting has no linear tolerance).
+    where the setting has no linear tolerance); ``depth[name]`` and ``diverged[name]`` the depth and
+    the divergence flag of :class:`fpulib.recurrence.RecurrenceMetrics`.
     """
 
     setting: Setting
@@ -531,6 +533,8 @@ class PlacementComparison:
     R: dict
     labels: dict
     leak: dict
+    depth: dict
+    diverged: dict
 
     @property
     def bags(self) -> int:
@@ -590,20 +594,41 @@ def compare_placements(
     labels = {p: np.empty(bags, dtype=object) for p in placements}
     leak = {p: np.full(bags, np.nan) for p in placements}
 
+    depth = {p: np.full(bags, np.nan) for p in placements}
+    diverged = {p: np.zeros(bags, dtype=bool) for p in placements}
+
     def job(d):
-        sites, bonds = draw_bag(s, seed, bags, d)
-        out = []
-        for p in placements:
-            rng = np.random.default_rng(draw_seed(seed, bags, d).spawn(len(PLACEMENTS))[PLACEMENTS.index(p)])
-            si, bo = _placed(p, s, sites, bonds, rng, steps)
-            m = evaluate_placement(s, si, bo, stop=stop).metrics["sine"][0]
-            lk = linear_leak(si, s.mode) if (si is not None and s.terms != "nonlinear") else np.nan
-            out.append((p, m.R, m.label, lk))
-        return out
+        return placement_bag(s, bags, seed, d, placements, steps["proxy"], steps["R"], stop=stop)
 
     def on_result(d, out):
-        for p, r, label, lk in out:
-            R[p][d], labels[p][d], leak[p][d] = r, label, lk
+        for p, (m, lk) in out.items():
+            R[p][d], labels[p][d], leak[p][d], depth[p][d], diverged[p][d] = m.R, m.label, lk, m.depth, m.diverged
 
     _run_parallel(job, bags, workers, stop, on_result)
-    return PlacementComparison(s, seed, placements, R, {p: v.astype(str) for p, v in labels.items()}, leak)
+    return PlacementComparison(
+        s, seed, placements, R, {p: v.astype(str) for p, v in labels.items()}, leak, depth, diverged
+    )
+
+
+def placement_bag(
+    setting: Setting, bags: int, seed: int, d: int, placements, proxy_steps: int = 200, R_steps: int = 10, *, stop=None
+) -> dict:
+    """Bag ``d`` of :func:`compare_placements` ``(setting, bags, seed)``: ``{name: (metrics, leak)}``.
+
+    ``metrics`` is the :class:`fpulib.recurrence.RecurrenceMetrics` of the placement (sine start and
+    measure, span 1), ``leak`` its :func:`linear_leak` (NaN without linear tolerance).  One bag alone,
+    exactly as the Monte Carlo computes it (the same seeds): what a recheck of a stored bag reruns.
+    Arguments are not re-checked here beyond the placement names; :func:`compare_placements` checks them.
+    """
+    s = _check_setting(setting)
+    steps = {"proxy": proxy_steps, "R": R_steps}
+    sites, bonds = draw_bag(s, seed, bags, d)
+    out = {}
+    children = draw_seed(seed, bags, d).spawn(len(PLACEMENTS))
+    for p in placements:
+        rng = np.random.default_rng(children[PLACEMENTS.index(check_choice("placements", p, PLACEMENTS))])
+        si, bo = _placed(p, s, sites, bonds, rng, steps)
+        m = evaluate_placement(s, si, bo, stop=stop).metrics["sine"][0]
+        lk = linear_leak(si, s.mode) if (si is not None and s.terms != "nonlinear") else np.nan
+        out[p] = (m, lk)
+    return out

@@ -1,0 +1,334 @@
+r"""Chapter 10's committed dataset: placements and own modes over bags, as one ``xarray.Dataset``.
+
+One command regenerates it (from the repository root)::
+
+    python -m fpulib recovery --out data/recovery.nc          # or: make recovery-data
+
+:data:`CONFIG` is the one place that says what is computed.  To add N = 128, add it to
+``CONFIG["sizes"]`` (one line; ~3.3 core-hours, see ``benchmarks/placement_results.md``).
+
+What is stored
+--------------
+Per-bag scalars only (no series), float64 and int8, written with xarray's ``scipy`` engine
+(netCDF 3; no new dependency):
+
+``R``, ``depth``, ``leak`` (float), ``class_code`` (int8), ``diverged`` (int8 0/1)
+    dims ``(placement, variant, percent, n, bag)``: :func:`fpulib.placement.compare_placements`
+    of each setting, bag ``d`` = draw ``d`` of the ensemble ``(setting, bags, seed)`` (so
+    ``placement="random"`` is the book's ensemble draw ``d``: chapters 02–05 use the same seed and
+    100 draws).  ``leak`` is the proxy :func:`fpulib.placement.linear_leak`.
+``own_R``, ``own_depth``, ``own_class_code``, ``own_diverged``
+    dims ``(start, measure, variant, percent, n, bag)``: :func:`fpulib.own_modes.compare_own_modes`
+    on the same draws (``start="sine", measure="sine"`` is the paper's measurement and equals
+    ``placement="random"``).
+``class_code``
+    the index of the class in :data:`fpulib.recurrence.CLASSES` (attribute ``classes``), and
+    :data:`NOT_COMPUTED` (-1) for a cell the config does not compute (the R search outside
+    ``CONFIG["search_sizes"]``; its R, depth and leak are NaN).
+
+Attributes: ``fpulib_version``, ``git_hash``, ``seed``, ``bags``, ``span`` (the recurrence measured:
+1, the paper's R), ``run_length`` (in ``T_R``), ``method``, ``R_steps``, ``proxy_steps``,
+``search_sizes``, ``classes``, ``variants`` (their couplings and terms) and ``command``.
+
+The recheck
+-----------
+:func:`recheck` recomputes a seeded random sample of stored bags (the cheapest cells: the smallest
+N, no R search) with :func:`fpulib.placement.placement_bag` and
+:func:`fpulib.own_modes.own_mode_draw` and raises :class:`RecheckError`, naming the cell, the bag
+and the variable, if any value differs bit for bit.  The chapter runs it at build time.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ._validate import ParameterTypeError, check_int
+from .ensemble import Setting
+from .own_modes import MEASURES, STARTS, compare_own_modes, own_mode_draw
+from .placement import PLACEMENTS, compare_placements, placement_bag
+from .recurrence import CLASSES, WINDOW
+from .simulate import DEFAULT_METHOD
+
+__all__ = [
+    "CONFIG",
+    "DEFAULT_PATH",
+    "NOT_COMPUTED",
+    "REGENERATE",
+    "VARIANTS",
+    "RecheckError",
+    "class_counts",
+    "load_dataset",
+    "recheck",
+    "recovery_dataset",
+    "setting_of",
+    "write_dataset",
+]
+
+#: The variants of the chapter: label -> (coupling, terms).  Eq. 2 both terms is the mass-disordered
+#: Hamiltonian; the other two are not conservative (chapter 07).
+VARIANTS = {
+    "Eq. 2 both": ("symmetric", "both"),
+    "Eq. 2 linear": ("symmetric", "linear"),
+    "Eq. 5 both": ("asymmetric", "both"),
+}
+
+#: What the committed dataset holds.  N = 128 is one more entry in "sizes" (~3.3 core-hours).
+CONFIG = {
+    "sizes": (32, 64),
+    "percents": (1.0, 5.0, 10.0),
+    "variants": tuple(VARIANTS),
+    "placements": PLACEMENTS,  # random, sorted, pairing, pairing with random slots, matched, both searches
+    "search_sizes": (32,),  # the R search (22 runs per bag) only here; NOT_COMPUTED elsewhere
+    "bags": 100,
+    "seed": 0,
+    "proxy_steps": 200,
+    "R_steps": 10,
+}
+
+#: The class code of a cell that was not computed.
+NOT_COMPUTED = -1
+#: Where the chapter reads the dataset, relative to the repository root.
+DEFAULT_PATH = Path(__file__).resolve().parents[1] / "data" / "recovery.nc"
+#: The one command that regenerates it.
+REGENERATE = "python -m fpulib recovery --out data/recovery.nc  (or: make recovery-data)"
+
+
+class RecheckError(AssertionError):
+    """A stored value differs from its recomputation; the message names the cell, the bag and the variable."""
+
+
+def setting_of(variant: str, n: int, percent: float) -> Setting:
+    """The :class:`~fpulib.ensemble.Setting` of one cell (α = 0.25, mode 1, amplitude 1: the paper's)."""
+    if variant not in VARIANTS:
+        raise ValueError(f"variant must be one of {tuple(VARIANTS)}, got {variant!r}")
+    coupling, terms = VARIANTS[variant]
+    return Setting(n=int(n), percent=float(percent), terms=terms, coupling=coupling)
+
+
+def _check_config(config: dict) -> dict:
+    unknown = set(config) - set(CONFIG)
+    if unknown:
+        raise ValueError(f"config key {sorted(unknown)[0]!r} is not allowed; allowed keys: {', '.join(CONFIG)}")
+    c = {**CONFIG, **config}
+    for key in ("sizes", "percents", "variants", "placements", "search_sizes"):
+        if isinstance(c[key], (str, bytes)) or not hasattr(c[key], "__iter__"):
+            raise ParameterTypeError(f"config key {key!r} must be a sequence, got {c[key]!r}")
+        c[key] = tuple(c[key])
+    if not c["sizes"] or not c["percents"] or not c["variants"] or not c["placements"]:
+        raise ValueError("config keys 'sizes', 'percents', 'variants' and 'placements' must each be non-empty")
+    c["sizes"] = tuple(check_int("sizes", n, minimum=2, maximum=512) for n in c["sizes"])
+    for v in c["variants"]:
+        setting_of(v, c["sizes"][0], c["percents"][0])  # checks the variant and the tolerance
+    for p in c["percents"]:
+        Setting(percent=float(p))
+    for p in c["placements"]:
+        if p not in PLACEMENTS:
+            raise ValueError(f"config key 'placements': {p!r} is not one of {PLACEMENTS}")
+    extra = set(c["search_sizes"]) - set(c["sizes"])
+    if extra:
+        raise ValueError(f"config key 'search_sizes' must be among 'sizes' {c['sizes']}, got {sorted(extra)}")
+    c["bags"] = check_int("bags", c["bags"], minimum=1, maximum=100_000)
+    c["seed"] = check_int("seed", c["seed"], minimum=0)
+    c["proxy_steps"] = check_int("proxy_steps", c["proxy_steps"], minimum=1, maximum=100_000)
+    c["R_steps"] = check_int("R_steps", c["R_steps"], minimum=1, maximum=100_000)
+    return c
+
+
+def _computed(placement: str, n: int, config: dict) -> bool:
+    return placement != "search (R)" or n in config["search_sizes"]
+
+
+def _code(labels) -> np.ndarray:
+    index = {c: i for i, c in enumerate(CLASSES)}
+    return np.array([index[str(x)] for x in labels], dtype=np.int8)
+
+
+def recovery_dataset(config: dict | None = None, *, workers: int | None = None, progress=None):
+    """Run the Monte Carlo of :data:`CONFIG` (updated by ``config``) and return it as an ``xarray.Dataset``.
+
+    Every cell is :func:`fpulib.placement.compare_placements` and
+    :func:`fpulib.own_modes.compare_own_modes` with the config's bags and seed (module docstring);
+    results do not depend on ``workers``.  ``progress(message)`` is called after each cell.
+    """
+    import xarray as xr
+
+    from . import __version__
+    from .sweep import _git_hash
+
+    c = _check_config(config or {})
+    sizes, percents, variants, placements = c["sizes"], c["percents"], c["variants"], c["placements"]
+    shape = (len(placements), len(variants), len(percents), len(sizes), c["bags"])
+    own_shape = (len(STARTS), len(MEASURES), len(variants), len(percents), len(sizes), c["bags"])
+    out = {
+        "R": np.full(shape, np.nan),
+        "depth": np.full(shape, np.nan),
+        "leak": np.full(shape, np.nan),
+        "class_code": np.full(shape, NOT_COMPUTED, dtype=np.int8),
+        "diverged": np.zeros(shape, dtype=np.int8),
+        "own_R": np.full(own_shape, np.nan),
+        "own_depth": np.full(own_shape, np.nan),
+        "own_class_code": np.full(own_shape, NOT_COMPUTED, dtype=np.int8),
+        "own_diverged": np.zeros(own_shape, dtype=np.int8),
+    }
+    began = time.perf_counter()
+    for s_i, n in enumerate(sizes):  # cheapest first
+        for v_i, v in enumerate(variants):
+            for p_i, pct in enumerate(percents):
+                setting = setting_of(v, n, pct)
+                names = tuple(p for p in placements if _computed(p, n, c))
+                cmp = compare_placements(
+                    setting,
+                    c["bags"],
+                    c["seed"],
+                    placements=names,
+                    proxy_steps=c["proxy_steps"],
+                    R_steps=c["R_steps"],
+                    workers=workers,
+                )
+                for name in names:
+                    j = placements.index(name)
+                    out["R"][j, v_i, p_i, s_i] = cmp.R[name]
+                    out["depth"][j, v_i, p_i, s_i] = cmp.depth[name]
+                    out["leak"][j, v_i, p_i, s_i] = cmp.leak[name]
+                    out["class_code"][j, v_i, p_i, s_i] = _code(cmp.labels[name])
+                    out["diverged"][j, v_i, p_i, s_i] = cmp.diverged[name]
+                own = compare_own_modes(setting, c["bags"], c["seed"], workers=workers)
+                for a, start in enumerate(STARTS):
+                    for b, measure in enumerate(MEASURES):
+                        key = (start, measure)
+                        out["own_R"][a, b, v_i, p_i, s_i] = own.R[key]
+                        out["own_depth"][a, b, v_i, p_i, s_i] = own.depth[key]
+                        out["own_class_code"][a, b, v_i, p_i, s_i] = _code(own.labels[key])
+                        out["own_diverged"][a, b, v_i, p_i, s_i] = own.diverged[key]
+                if progress is not None:
+                    progress(f"N = {n}, {v}, ±{pct:g} %: done at {time.perf_counter() - began:.0f} s")
+    cell = ("variant", "percent", "n", "bag")
+    data = {
+        k: (("placement", *cell) if not k.startswith("own_") else ("start", "measure", *cell), v)
+        for k, v in out.items()
+    }
+    attrs = {
+        "fpulib_version": __version__,
+        "git_hash": _git_hash() or "unknown",
+        "seed": c["seed"],
+        "bags": c["bags"],
+        "span": 1,
+        "run_length": 1.0 + WINDOW + 0.05,
+        "method": DEFAULT_METHOD,
+        "R_steps": c["R_steps"],
+        "proxy_steps": c["proxy_steps"],
+        "search_sizes": np.array(c["search_sizes"], dtype=np.int64),
+        "classes": ",".join(CLASSES),
+        "variants": "; ".join(f"{v}={VARIANTS[v][0]}/{VARIANTS[v][1]}" for v in variants),
+        "command": REGENERATE,
+        "seconds": round(time.perf_counter() - began, 1),
+    }
+    coords = {
+        "placement": list(placements),
+        "variant": list(variants),
+        "percent": np.array(percents, dtype=float),
+        "n": np.array(sizes, dtype=np.int64),
+        "bag": np.arange(c["bags"], dtype=np.int64),
+        "start": list(STARTS),
+        "measure": list(MEASURES),
+    }
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def write_dataset(ds, path) -> Path:
+    """Write ``ds`` as netCDF with xarray's ``scipy`` engine (netCDF 3, no new dependency)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    ds.to_netcdf(tmp, engine="scipy")
+    tmp.replace(path)
+    return path
+
+
+def load_dataset(path=None):
+    """The committed dataset (:data:`DEFAULT_PATH` unless ``path``), loaded into memory.
+
+    A missing file raises ``FileNotFoundError`` naming the command that regenerates it.
+    """
+    import xarray as xr
+
+    path = DEFAULT_PATH if path is None else Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"the recovery dataset {path} does not exist; regenerate it with: {REGENERATE}")
+    with xr.open_dataset(path, engine="scipy") as ds:
+        return ds.load()
+
+
+def class_counts(ds, code_var: str = "class_code") -> dict:
+    """``{class: counts over the bag axis}`` (a DataArray each) and ``"computed"``: bags with a class."""
+    codes = ds[code_var]
+    out = {c: (codes == i).sum("bag") for i, c in enumerate(CLASSES)}
+    out["computed"] = (codes != NOT_COMPUTED).sum("bag")
+    return out
+
+
+def _settings_of(ds):
+    bags = int(ds.attrs["bags"])
+    seed = int(ds.attrs["seed"])
+    return bags, seed
+
+
+def _compare(where: str, name: str, stored, fresh) -> None:
+    both_nan = isinstance(fresh, float) and np.isnan(fresh) and np.isnan(stored)
+    if not (both_nan or stored == fresh):
+        raise RecheckError(f"{where}: stored {name} = {stored!r} but recomputed {fresh!r} (not bit for bit)")
+
+
+def recheck(ds, samples: int = 2, seed: int = 0, *, picks=None) -> list[str]:
+    """Recompute ``samples`` seeded random bags of the cheapest cells and compare bit for bit (module docstring).
+
+    Each sample is one (variant, percent, bag) at the smallest N: every stored placement except the
+    R search, and the four own-mode measurements.  ``picks`` (a list of ``(variant index, percent
+    index, bag)``) replaces the random sample.  Returns one line per sample checked; raises
+    :class:`RecheckError` naming the cell, bag and variable at the first difference.
+    """
+    samples = check_int("samples", samples, minimum=1, maximum=100)
+    seed = check_int("seed", seed, minimum=0)
+    bags, data_seed = _settings_of(ds)
+    n = int(ds["n"].min())
+    s_i = int(np.flatnonzero(ds["n"].values == n)[0])
+    placements = [str(p) for p in ds["placement"].values if str(p) != "search (R)"]
+    if picks is None:
+        rng = np.random.default_rng(seed)
+        picks = [
+            (int(rng.integers(ds.sizes["variant"])), int(rng.integers(ds.sizes["percent"])), int(rng.integers(bags)))
+            for _ in range(samples)
+        ]
+    done = []
+    for v_i, p_i, d in picks:
+        variant, pct = str(ds["variant"].values[v_i]), float(ds["percent"].values[p_i])
+        setting = setting_of(variant, n, pct)
+        where = f"cell (variant={variant!r}, percent={pct:g}, n={n}), bag {d}"
+        fresh = placement_bag(
+            setting, bags, data_seed, d, placements, int(ds.attrs["proxy_steps"]), int(ds.attrs["R_steps"])
+        )
+        for name in placements:
+            j = [str(p) for p in ds["placement"].values].index(name)
+            m, lk = fresh[name]
+            at = (j, v_i, p_i, s_i, d)
+            w = f"{where}, placement {name!r}"
+            _compare(w, "R", float(ds["R"].values[at]), float(m.R))
+            _compare(w, "depth", float(ds["depth"].values[at]), float(m.depth))
+            _compare(w, "leak", float(ds["leak"].values[at]), float(lk))
+            _compare(w, "class_code", int(ds["class_code"].values[at]), CLASSES.index(m.label))
+            _compare(w, "diverged", int(ds["diverged"].values[at]), int(m.diverged))
+        own = own_mode_draw(setting, bags, data_seed, d)
+        for a, start in enumerate(STARTS):
+            for b, measure in enumerate(MEASURES):
+                m = own[(start, measure)]
+                at = (a, b, v_i, p_i, s_i, d)
+                w = f"{where}, start {start!r}, measure {measure!r}"
+                _compare(w, "own_R", float(ds["own_R"].values[at]), float(m.R))
+                _compare(w, "own_depth", float(ds["own_depth"].values[at]), float(m.depth))
+                _compare(w, "own_class_code", int(ds["own_class_code"].values[at]), CLASSES.index(m.label))
+                _compare(w, "own_diverged", int(ds["own_diverged"].values[at]), int(m.diverged))
+        done.append(f"{where}: {len(placements)} placements and 4 own-mode measurements equal bit for bit")
+    return done

@@ -1,0 +1,96 @@
+"""Chapter 10's dataset (fpulib.recovery): it holds what compare_placements / compare_own_modes compute,
+survives the netCDF round trip bit for bit, and the recheck catches a changed value, naming where."""
+
+import numpy as np
+import pytest
+
+from fpulib import recovery as RC
+from fpulib.own_modes import compare_own_modes
+from fpulib.placement import compare_placements
+from fpulib.recurrence import CLASSES
+
+TINY = {
+    "sizes": (8, 10),
+    "percents": (5.0, 10.0),
+    "variants": ("Eq. 2 both", "Eq. 5 both"),
+    "search_sizes": (8,),
+    "bags": 3,
+    "seed": 4,
+    "proxy_steps": 5,
+    "R_steps": 1,
+}
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    return RC.recovery_dataset(TINY, workers=2)
+
+
+def test_dataset_holds_the_monte_carlo(tiny):
+    setting = RC.setting_of("Eq. 5 both", 10, 10.0)
+    cmp = compare_placements(setting, 3, 4, placements=RC.CONFIG["placements"][:6], proxy_steps=5, workers=1)
+    cell = tiny.sel(variant="Eq. 5 both", percent=10.0, n=10)
+    for p in cmp.placements:
+        np.testing.assert_array_equal(cell["R"].sel(placement=p).values, cmp.R[p])
+        np.testing.assert_array_equal(cell["leak"].sel(placement=p).values, cmp.leak[p])
+        codes = cell["class_code"].sel(placement=p).values
+        assert [CLASSES[c] for c in codes] == list(cmp.labels[p])
+    # the R search is computed at N = 8 only; elsewhere it is marked and NaN
+    assert np.all(cell["class_code"].sel(placement="search (R)").values == RC.NOT_COMPUTED)
+    assert np.all(np.isnan(cell["R"].sel(placement="search (R)").values))
+    assert np.all(tiny["class_code"].sel(placement="search (R)", n=8).values >= 0)
+    own = compare_own_modes(setting, 3, 4, workers=1)
+    for (start, measure), R in own.R.items():
+        np.testing.assert_array_equal(cell["own_R"].sel(start=start, measure=measure).values, R)
+    # the paper's measurement of the drawn order is the random placement
+    np.testing.assert_array_equal(
+        cell["own_R"].sel(start="sine", measure="sine").values, cell["R"].sel(placement="random").values
+    )
+    counts = RC.class_counts(cell)
+    assert int(counts["computed"].sel(placement="random")) == 3
+    assert sum(int(counts[c].sel(placement="sorted")) for c in CLASSES) == 3
+    for key in ("fpulib_version", "git_hash", "seed", "span", "method", "command"):
+        assert key in tiny.attrs
+
+
+def test_round_trip_and_recheck(tiny, tmp_path):
+    path = RC.write_dataset(tiny, tmp_path / "r.nc")
+    back = RC.load_dataset(path)
+    for name in tiny.data_vars:
+        np.testing.assert_array_equal(back[name].values, tiny[name].values)
+    assert back.attrs["seed"] == 4 and list(back["placement"].values) == list(tiny["placement"].values)
+    lines = RC.recheck(back, samples=2, seed=1)
+    assert len(lines) == 2 and all("bit for bit" in line for line in lines)
+
+
+def test_recheck_names_a_corrupted_value(tiny):
+    bad = tiny.copy(deep=True)
+    at = (list(bad["placement"].values).index("sorted"), 1, 0, 0, 2)  # Eq. 5 both, ±5 %, N = 8, bag 2
+    bad["R"].values[at] = np.nextafter(bad["R"].values[at], 2.0)  # one ulp
+    RC.recheck(bad, picks=[(0, 0, 2), (1, 0, 1)])  # other bags: still equal
+    with pytest.raises(RC.RecheckError, match=r"variant='Eq. 5 both', percent=5, n=8\), bag 2, placement 'sorted'.*R"):
+        RC.recheck(bad, picks=[(1, 0, 2)])
+    bad = tiny.copy(deep=True)
+    bad["own_class_code"].values[1, 1, 0, 1, 0, 0] = 4 - bad["own_class_code"].values[1, 1, 0, 1, 0, 0] % 4
+    with pytest.raises(RC.RecheckError, match=r"percent=10, n=8\), bag 0, start 'own', measure 'own'.*own_class_code"):
+        RC.recheck(bad, picks=[(0, 1, 0)])
+
+
+def test_missing_dataset_names_the_command(tmp_path):
+    with pytest.raises(FileNotFoundError, match=r"python -m fpulib recovery --out data/recovery\.nc"):
+        RC.load_dataset(tmp_path / "none.nc")
+
+
+def test_bad_config():
+    with pytest.raises(ValueError, match="config key 'draws' is not allowed"):
+        RC.recovery_dataset({"draws": 3})
+    with pytest.raises(ValueError, match="search_sizes"):
+        RC.recovery_dataset({"sizes": (8,), "search_sizes": (16,)})
+    with pytest.raises(ValueError, match="variant must be one of"):
+        RC.recovery_dataset({"variants": ("Eq. 3",)})
+    with pytest.raises(ValueError, match="bags must be >= 1"):
+        RC.recovery_dataset({"bags": 0})
+    with pytest.raises(ValueError, match="'placements'"):
+        RC.recovery_dataset({"placements": ("shuffled",)})
+    with pytest.raises(ValueError, match="percent"):
+        RC.recovery_dataset({"percents": (150.0,)})
