@@ -15,3 +15,4 @@ parts:
       - file: book/07_energy_bookkeeping
       - file: book/08_solver_fidelity
       - file: book/09_design_chart
+      - file: book/10_recovering_recurrence

@@ -30,6 +30,19 @@ Attributes: ``fpulib_version``, ``git_hash``, ``seed``, ``bags``, ``span`` (the 
 1, the paper's R), ``run_length`` (in ``T_R``), ``method``, ``R_steps``, ``proxy_steps``,
 ``search_sizes``, ``classes``, ``variants`` (their couplings and terms) and ``command``.
 
+Statistics (what the chapter and the claims quote)
+--------------------------------------------------
+:func:`recurrence_fraction`
+    the fraction of computed bags in the class "recurrence", with its Clopper–Pearson interval.
+:func:`paired_test`, :func:`placement_test`, :func:`own_test`
+    two treatments of the *same* bags (two placements of the same parts, or two ways to start and
+    measure the same draw): both fractions, the discordant counts, McNemar's exact test (a two-sided
+    binomial test on the bags that recur under one treatment only) and the Wilcoxon signed-rank test
+    on the paired R (a diverged bag ranked lowest, :func:`fpulib.analysis.ranked_R`).
+:func:`tau_crossing`
+    the model-free ``τ_q`` of :func:`fpulib.stats.crossing_tolerance` on the config's tolerances, and
+    a text that says "below 1 %" or "above 10 %" where the grid does not bracket it.
+
 The recheck
 -----------
 :func:`recheck` recomputes a seeded random sample of stored bags (the cheapest cells: the smallest
@@ -61,9 +74,14 @@ __all__ = [
     "RecheckError",
     "class_counts",
     "load_dataset",
+    "own_test",
+    "paired_test",
+    "placement_test",
     "recheck",
     "recovery_dataset",
+    "recurrence_fraction",
     "setting_of",
+    "tau_crossing",
     "write_dataset",
 ]
 
@@ -332,3 +350,96 @@ def recheck(ds, samples: int = 2, seed: int = 0, *, picks=None) -> list[str]:
                 _compare(w, "own_diverged", int(ds["own_diverged"].values[at]), int(m.diverged))
         done.append(f"{where}: {len(placements)} placements and 4 own-mode measurements equal bit for bit")
     return done
+
+
+# ----------------------------------------------------------------------------- statistics
+RECURRENCE_CODE = CLASSES.index("recurrence")
+
+
+def recurrence_fraction(codes, confidence: float = 0.95) -> tuple[float, float, float, int, int]:
+    """``(fraction, low, high, k, m)``: bags in class "recurrence" among the ``m`` computed ones (Clopper–Pearson)."""
+    from .stats import binomial_interval
+
+    codes = np.asarray(codes)
+    computed = codes != NOT_COMPUTED
+    m = int(computed.sum())
+    if m == 0:
+        raise ValueError("codes must hold at least one computed bag (all are NOT_COMPUTED)")
+    k = int(np.sum(codes[computed] == RECURRENCE_CODE))
+    return (k / m, *binomial_interval(k, m, confidence), k, m)
+
+
+def paired_test(codes_a, R_a, codes_b, R_b, confidence: float = 0.95) -> dict:
+    """Two treatments of the same bags (module docstring): fractions, discordant counts, McNemar and Wilcoxon.
+
+    Keys: ``"a"``, ``"b"`` (:func:`recurrence_fraction` each), ``"only_a"`` / ``"only_b"`` (bags that
+    recur under one treatment only), ``"p_mcnemar"`` (exact, two-sided; 1 without discordant bags),
+    ``"p_wilcoxon"`` (two-sided on :func:`fpulib.analysis.ranked_R`; 1 if every pair is equal),
+    ``"median_a"`` / ``"median_b"`` (:func:`fpulib.analysis.median_R`) and ``"bags"``.
+    """
+    from scipy.stats import binomtest, wilcoxon
+
+    from .analysis import median_R, ranked_R
+
+    codes_a, codes_b = np.asarray(codes_a), np.asarray(codes_b)
+    if codes_a.shape != codes_b.shape or codes_a.ndim != 1:
+        raise ValueError(f"codes_a and codes_b must be 1-D over the same bags, got {codes_a.shape}, {codes_b.shape}")
+    both = (codes_a != NOT_COMPUTED) & (codes_b != NOT_COMPUTED)
+    if not both.any():
+        raise ValueError("the two treatments share no computed bag")
+    ca, cb = codes_a[both] == RECURRENCE_CODE, codes_b[both] == RECURRENCE_CODE
+    ra, rb = ranked_R(np.asarray(R_a)[both], "R_a"), ranked_R(np.asarray(R_b)[both], "R_b")
+    only_a, only_b = int(np.sum(ca & ~cb)), int(np.sum(cb & ~ca))
+    p_mc = 1.0 if only_a + only_b == 0 else float(binomtest(only_a, only_a + only_b, 0.5).pvalue)
+    p_w = 1.0 if np.all(ra == rb) else float(wilcoxon(ra, rb).pvalue)
+    return {
+        "a": recurrence_fraction(codes_a[both], confidence),
+        "b": recurrence_fraction(codes_b[both], confidence),
+        "only_a": only_a,
+        "only_b": only_b,
+        "p_mcnemar": p_mc,
+        "p_wilcoxon": p_w,
+        "median_a": median_R(ra),
+        "median_b": median_R(rb),
+        "bags": int(both.sum()),
+    }
+
+
+def _cell(ds, variant, percent, n):
+    return ds.sel(variant=variant, percent=float(percent), n=int(n))
+
+
+def placement_test(ds, variant: str, percent: float, n: int, a: str, b: str = "random") -> dict:
+    """:func:`paired_test` of placements ``a`` and ``b`` of the same bags in one cell of the dataset."""
+    cell = _cell(ds, variant, percent, n)
+    pa, pb = cell.sel(placement=a), cell.sel(placement=b)
+    return paired_test(pa["class_code"].values, pa["R"].values, pb["class_code"].values, pb["R"].values)
+
+
+def own_test(ds, variant: str, percent: float, n: int, a=("own", "own"), b=("sine", "sine")) -> dict:
+    """:func:`paired_test` of two (start, measure) pairs of the same draws in one cell of the dataset."""
+    cell = _cell(ds, variant, percent, n)
+    pa, pb = (cell.sel(start=x[0], measure=x[1]) for x in (a, b))
+    return paired_test(pa["own_class_code"].values, pa["own_R"].values, pb["own_class_code"].values, pb["own_R"].values)
+
+
+def tau_crossing(ds, placement: str, variant: str, n: int, level: float = 0.9) -> tuple[float, str]:
+    """Model-free ``τ_level`` (percent) of one placement on the dataset's tolerances, and a text for it.
+
+    :func:`fpulib.stats.crossing_tolerance` of the recurrence counts; the text is e.g.
+    ``"2.3 %"``, ``"below 1 %"`` (already under ``level`` at the smallest tolerance) or
+    ``"above 10 %"`` (never under it on the grid).
+    """
+    from .stats import crossing_tolerance
+
+    percents = ds["percent"].values
+    k, m = [], []
+    for p in percents:
+        f = recurrence_fraction(_cell(ds, variant, p, n).sel(placement=placement)["class_code"].values)
+        k.append(f[3])
+        m.append(f[4])
+    tau = crossing_tolerance(percents, k, m, level)
+    if np.isfinite(tau):
+        return float(tau), f"{tau:.2g} %"
+    first = k[0] / m[0]
+    return float("nan"), (f"below {percents[0]:g} %" if first < level else f"above {percents[-1]:g} %")

@@ -94,3 +94,57 @@ def test_bad_config():
         RC.recovery_dataset({"placements": ("shuffled",)})
     with pytest.raises(ValueError, match="percent"):
         RC.recovery_dataset({"percents": (150.0,)})
+
+
+# --------------------------------------------------------------------------- statistics and the chapter's rules
+def test_paired_test_against_hand_counts():
+    from scipy.stats import binom
+
+    rec, broken = CLASSES.index("recurrence"), CLASSES.index("broken")
+    a = np.array([rec] * 7 + [broken] * 3 + [RC.NOT_COMPUTED])
+    b = np.array([rec] * 2 + [broken] * 8 + [rec])
+    Ra = np.where(a == rec, 0.9, 0.3)
+    Rb = np.where(b == rec, 0.85, np.nan)  # the non-recurring b bags diverged: ranked lowest
+    t = RC.paired_test(a, Ra, b, Rb)
+    assert t["bags"] == 10 and (t["only_a"], t["only_b"]) == (5, 0)
+    assert t["a"][:1] == (0.7,) and t["b"][3:] == (2, 10)
+    assert t["p_mcnemar"] == pytest.approx(2 * binom.pmf(0, 5, 0.5))  # exact two-sided: 2 * 0.5^5
+    assert t["median_b"] == -1.0  # 8 of 10 diverged
+    with pytest.raises(ValueError, match="share no computed bag"):
+        RC.paired_test(a[-1:], Ra[-1:], b[-1:], Rb[-1:])
+
+
+def test_rules_of_chapter_10():
+    from fpulib.claims import recovery as CR
+
+    def t(frac, only_a, only_b, p, hi=None):
+        return {
+            "a": (frac, frac - 0.1, frac + 0.1 if hi is None else hi),
+            "only_a": only_a,
+            "only_b": only_b,
+            "p_mcnemar": p,
+        }
+
+    assert CR.verdict_recovers(t(0.6, 50, 0, 1e-9)) == "agrees"
+    assert CR.verdict_recovers(t(0.5, 50, 0, 1e-9)) == "partly"  # not *more* than half
+    assert CR.verdict_recovers(t(0.6, 50, 0, 0.06)) == "disagrees"
+    assert CR.verdict_recovers(t(0.6, 0, 50, 1e-9)) == "disagrees"  # significantly *fewer*
+    rows = lambda *ts: {"rows": dict(zip(CR.RECOVERY_VARIANTS, ts, strict=True))}  # noqa: E731
+    assert CR.verdict_recovers_everywhere(rows(*[t(0.6, 50, 0, 1e-9)] * 3)) == "agrees"
+    assert CR.verdict_recovers_everywhere(rows(t(0.6, 50, 0, 1e-9), t(0.4, 5, 0, 0.06), t(0.4, 5, 0, 0.06))) == "partly"
+    assert CR.verdict_recovers_everywhere(rows(*[t(0.4, 5, 0, 0.06)] * 3)) == "disagrees"
+    assert CR.verdict_loss_is_dynamics(rows(*[t(0.1, 0, 0, 1, hi=0.49)] * 3)) == "agrees"
+    assert (
+        CR.verdict_loss_is_dynamics(rows(t(0.1, 0, 0, 1, hi=0.2), t(0.6, 0, 0, 1), t(0.1, 0, 0, 1, hi=0.5))) == "partly"
+    )
+    assert CR.verdict_loss_is_dynamics(rows(*[t(0.5, 0, 0, 1, hi=0.6)] * 3)) == "disagrees"
+
+
+def test_chapter_10_statistic_on_the_tiny_dataset(tiny):
+    from fpulib.claims import recovery as CR
+
+    v = CR.stat_placement("sorted", cell=("Eq. 2 both", 5.0, 8))({"recovery": tiny})
+    assert v == {**RC.placement_test(tiny, "Eq. 2 both", 5.0, 8, "sorted"), "text": v["text"]}
+    assert "McNemar p" in v["text"] and f"of {TINY['bags']} bags" in v["text"]
+    tau, text = RC.tau_crossing(tiny, "random", "Eq. 2 both", 8)
+    assert np.isnan(tau) == (text.startswith(("below", "above")))

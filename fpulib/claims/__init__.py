@@ -48,6 +48,7 @@ every public name of the five modules, so ``from fpulib import claims as C; C.Le
 from .catalogue import (
     CLAIMS,
     MAIN_CLAIMS,
+    RECOVERY_CLAIMS,
     design_evidence,
     ideal_evidence,
     loop_work_evidence,
@@ -162,6 +163,7 @@ __all__ = [
     "MAJORITY",
     "NONCONSERVATIVE",
     "REASONABLE_TOLERANCE",
+    "RECOVERY_CLAIMS",
     "R_CLOSE",
     "SCAN_LEVELS",
     "SCAN_SIZES",

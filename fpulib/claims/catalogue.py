@@ -13,6 +13,15 @@ from ..recurrence import RECURRENCE_THRESHOLD, homogeneous_return
 from .claim import (
     Claim,
 )
+from .recovery import (
+    recovery_evidence,
+    stat_own_modes,
+    stat_pairing_variants,
+    stat_placement,
+    verdict_loss_is_dynamics,
+    verdict_recovers,
+    verdict_recovers_everywhere,
+)
 from .rules import (
     DECLINE_LEVELS,
     DESIGN_LEVEL,
@@ -87,6 +96,7 @@ from .rules import (
 __all__ = [
     "CLAIMS",
     "MAIN_CLAIMS",
+    "RECOVERY_CLAIMS",
     "design_evidence",
     "ideal_evidence",
     "loop_work_evidence",
@@ -495,3 +505,78 @@ CLAIMS: tuple[Claim, ...] = (
 #: plots their R distributions and studies their sensitivity to the thresholds.  The other claims are the
 #: chapters' further readings of the same paragraphs.
 MAIN_CLAIMS = ("C1", "C2", "C3", "C4", "C5", "C6", "C7", "C8a", "C8b", "C9")
+
+
+# --------------------------------------------------------------------------- chapter 10: recovering recurrence
+# Self-contained block: the recovery claims rest on the committed dataset of fpulib.recovery (evidence
+# "recovery", a file read); their rules are in fpulib.claims.recovery.  The quotes are the paper's sentences
+# the findings bear on; the claim text says where a statement is arXiv 2303.16403's rather than the paper's.
+_HETEROGENEITY = (
+    "Our results illustrate that tolerances in real nonlinear oscillator arrays may limit the applicability of "
+    "results from numerical experiments on them to physical systems, unless appropriate heterogeneities are "
+    "taken into account."
+)
+_RECOVERY = (("recovery", recovery_evidence),)
+_PLACEMENT_CLAIMS = tuple(
+    Claim(
+        cid,
+        text,
+        _HETEROGENEITY,
+        "Abstract; arXiv 2303.16403 (centrosymmetric arrays)",
+        (),
+        stat_placement(placement),
+        verdict_recovers,
+        chapter="10",
+        evidence=_RECOVERY,
+    )
+    for cid, placement, text in (
+        (
+            "RC1",
+            "pairing",
+            "Centrosymmetric pairing of the same parts recovers recurrence (Eq. 2 both, ±5 %, N = 64): "
+            "arXiv 2303.16403's message",
+        ),
+        (
+            "RC2",
+            "pairing, random slots",
+            "Centrosymmetry as such (nearest pairs at mirror positions, slots in random order) recovers "
+            "recurrence (Eq. 2 both, ±5 %, N = 64)",
+        ),
+        ("RC3", "sorted", "Sorted placement of the same parts recovers recurrence (Eq. 2 both, ±5 %, N = 64)"),
+        (
+            "RC4",
+            "matched",
+            "Exact centrosymmetry (matched pairs, as binned parts give it) recovers recurrence "
+            "(Eq. 2 both, ±5 %, N = 64)",
+        ),
+    )
+)
+RECOVERY_CLAIMS: tuple[Claim, ...] = (
+    *_PLACEMENT_CLAIMS,
+    Claim(
+        "RC5",
+        "Centrosymmetric pairing recovers recurrence in every variant (Eq. 2 both, linear only, Eq. 5 both; "
+        "±5 %, N = 64)",
+        _HETEROGENEITY,
+        "Abstract; arXiv 2303.16403 (centrosymmetric arrays)",
+        (),
+        stat_pairing_variants,
+        verdict_recovers_everywhere,
+        chapter="10",
+        evidence=_RECOVERY,
+    ),
+    Claim(
+        "RC6",
+        "(Implicit) the loss at ±5 % (N = 64) is in the dynamics, not in exciting and measuring the ideal "
+        "chain's modes: started and measured in the array's own modes it still does not recur",
+        "However, even at tolerances as small as ±5%, the recurrence phenomenon departs substantially from that "
+        "in the ideal scenario.",
+        "Effect of tolerance on recurrence; own modes (issue 13)",
+        (),
+        stat_own_modes,
+        verdict_loss_is_dynamics,
+        chapter="10",
+        evidence=_RECOVERY,
+    ),
+)
+CLAIMS = (*CLAIMS, *RECOVERY_CLAIMS)

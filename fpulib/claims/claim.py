@@ -26,7 +26,7 @@ __all__ = [
 
 
 #: The chapters whose verdict tables are views of the ledger (:func:`fpulib.viz.claims.verdict_table`).
-CHAPTERS = ("01", "02", "03", "04", "05", "07", "08", "09")
+CHAPTERS = ("01", "02", "03", "04", "05", "07", "08", "09", "10")
 
 
 @dataclass(frozen=True)
