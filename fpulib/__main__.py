@@ -139,6 +139,11 @@ def _cmd_recovery(ns) -> int:
     if ns.workers is not None and not 1 <= ns.workers <= 256:
         raise ConfigError(f"--workers must be 1..256, got {ns.workers}")
     try:
+        from .recovery import estimate_core_hours
+
+        print(
+            f"estimated {estimate_core_hours(config):.2g} core-hours (cost model fpulib.sweep.draw_seconds)", flush=True
+        )
         ds = recovery_dataset(config, workers=ns.workers, progress=lambda msg: print(msg, flush=True))
     except (ValueError, TypeError) as exc:
         raise ConfigError(str(exc)) from exc

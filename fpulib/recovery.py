@@ -28,7 +28,8 @@ Per-bag scalars only (no series), float64 and int8, written with xarray's ``scip
 
 Attributes: ``fpulib_version``, ``git_hash``, ``seed``, ``bags``, ``span`` (the recurrence measured:
 1, the paper's R), ``run_length`` (in ``T_R``), ``method``, ``R_steps``, ``proxy_steps``,
-``search_sizes``, ``classes``, ``variants`` (their couplings and terms) and ``command``.
+``search_sizes``, ``classes``, ``variants`` (their couplings and terms), ``command``, and the cost:
+``seconds`` (wall clock), ``workers`` and ``model_core_hours`` (:func:`estimate_core_hours`).
 
 Statistics (what the chapter and the claims quote)
 --------------------------------------------------
@@ -53,6 +54,7 @@ and the variable, if any value differs bit for bit.  The chapter runs it at buil
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
@@ -60,7 +62,7 @@ import numpy as np
 
 from ._validate import ParameterTypeError, check_int
 from .ensemble import Setting
-from .own_modes import MEASURES, STARTS, compare_own_modes, own_mode_draw
+from .own_modes import MEASURES, SPAN_MARGIN, STARTS, compare_own_modes, own_mode_draw
 from .placement import PLACEMENTS, compare_placements, placement_bag
 from .recurrence import CLASSES, WINDOW
 from .simulate import DEFAULT_METHOD
@@ -72,7 +74,10 @@ __all__ = [
     "REGENERATE",
     "VARIANTS",
     "RecheckError",
+    "calibrated_core_hours",
     "class_counts",
+    "cost_scale",
+    "estimate_core_hours",
     "load_dataset",
     "own_test",
     "paired_test",
@@ -106,6 +111,8 @@ CONFIG = {
     "R_steps": 10,
 }
 
+#: Length of every run, in T_R: the last recurrence window ends at 1 + WINDOW, plus the own-mode margin.
+RUN_LENGTH = 1.0 + WINDOW + SPAN_MARGIN
 #: The class code of a cell that was not computed.
 NOT_COMPUTED = -1
 #: Where the chapter reads the dataset, relative to the repository root.
@@ -153,6 +160,41 @@ def _check_config(config: dict) -> dict:
     c["proxy_steps"] = check_int("proxy_steps", c["proxy_steps"], minimum=1, maximum=100_000)
     c["R_steps"] = check_int("R_steps", c["R_steps"], minimum=1, maximum=100_000)
     return c
+
+
+def runs_per_bag(placement: str, config: dict) -> int:
+    """Simulations one bag of ``placement`` costs: 1, or ``2 (R_steps + 1) + 1`` for the R search."""
+    return 2 * (config["R_steps"] + 1) + 1 if placement == "search (R)" else 1
+
+
+def estimate_core_hours(config: dict | None = None) -> float:
+    """Core-hours the Monte Carlo of :data:`CONFIG` (updated by ``config``) costs, by the sweep's cost model.
+
+    :func:`fpulib.sweep.draw_seconds` per run of ``run_length`` T_R, times the runs of every cell
+    (each placement, :func:`runs_per_bag`, plus two own-mode runs per bag); the proxy search's own
+    work (O(N) per step) is left out.
+    """
+    from .sweep import draw_seconds
+
+    c = _check_config(config or {})
+    total = 0.0
+    for n in c["sizes"]:
+        runs = sum(runs_per_bag(p, c) for p in c["placements"] if _computed(p, n, c)) + len(STARTS)
+        total += runs * c["bags"] * len(c["variants"]) * len(c["percents"]) * draw_seconds(n, RUN_LENGTH)
+    return total / 3600.0
+
+
+def cost_scale(ds) -> float:
+    """Measured over modelled cost of the dataset: ``seconds * workers / 3600`` over ``model_core_hours``.
+
+    Wall clock times threads: an upper bound on the core time on a shared machine.
+    """
+    return float(ds.attrs["seconds"]) * int(ds.attrs["workers"]) / 3600.0 / float(ds.attrs["model_core_hours"])
+
+
+def calibrated_core_hours(ds, config: dict | None = None) -> float:
+    """:func:`estimate_core_hours` of ``config`` scaled by the dataset's :func:`cost_scale`."""
+    return estimate_core_hours(config) * cost_scale(ds)
 
 
 def _computed(placement: str, n: int, config: dict) -> bool:
@@ -234,7 +276,7 @@ def recovery_dataset(config: dict | None = None, *, workers: int | None = None, 
         "seed": c["seed"],
         "bags": c["bags"],
         "span": 1,
-        "run_length": 1.0 + WINDOW + 0.05,
+        "run_length": RUN_LENGTH,
         "method": DEFAULT_METHOD,
         "R_steps": c["R_steps"],
         "proxy_steps": c["proxy_steps"],
@@ -243,6 +285,8 @@ def recovery_dataset(config: dict | None = None, *, workers: int | None = None, 
         "variants": "; ".join(f"{v}={VARIANTS[v][0]}/{VARIANTS[v][1]}" for v in variants),
         "command": REGENERATE,
         "seconds": round(time.perf_counter() - began, 1),
+        "workers": int(workers if workers is not None else (os.cpu_count() or 1)),
+        "model_core_hours": estimate_core_hours(c),
     }
     coords = {
         "placement": list(placements),

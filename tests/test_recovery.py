@@ -148,3 +148,15 @@ def test_chapter_10_statistic_on_the_tiny_dataset(tiny):
     assert "McNemar p" in v["text"] and f"of {TINY['bags']} bags" in v["text"]
     tau, text = RC.tau_crossing(tiny, "random", "Eq. 2 both", 8)
     assert np.isnan(tau) == (text.startswith(("below", "above")))
+
+
+def test_cost_estimate_counts_the_runs(tiny):
+    from fpulib.sweep import draw_seconds
+
+    c = {**RC.CONFIG, **TINY}
+    per_bag = {8: 6 + 2 * (TINY["R_steps"] + 1) + 1 + 2, 10: 6 + 2}  # placements, the R search at N = 8, own modes
+    expected = sum(k * 3 * 2 * 2 * draw_seconds(n, RC.RUN_LENGTH) for n, k in per_bag.items()) / 3600
+    assert RC.estimate_core_hours(TINY) == pytest.approx(expected)
+    assert tiny.attrs["model_core_hours"] == pytest.approx(expected)
+    assert RC.calibrated_core_hours(tiny, TINY) == pytest.approx(tiny.attrs["seconds"] * tiny.attrs["workers"] / 3600)
+    assert c["bags"] == 3
