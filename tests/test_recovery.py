@@ -160,3 +160,25 @@ def test_cost_estimate_counts_the_runs(tiny):
     assert tiny.attrs["model_core_hours"] == pytest.approx(expected)
     assert RC.calibrated_core_hours(tiny, TINY) == pytest.approx(tiny.attrs["seconds"] * tiny.attrs["workers"] / 3600)
     assert c["bags"] == 3
+
+
+def test_parts_widget_plans_pasted_values_and_shows_errors():
+    from fpulib.parts import plan_parts
+    from fpulib.viz import recovery as VR
+
+    assert VR.parse_values(" 1, 2\n3 ") == [1.0, 2.0, 3.0] and VR.parse_values("  ") is None
+    with pytest.raises(ValueError, match=r"field 1 \(0-based\), '2x'"):
+        VR.parse_values("1 2x")
+    panel = VR.parts_widget(draws=3, search_steps=1)
+    values, button = panel.children[0], panel.children[3]
+    values.value = "1.0, 1.02, -0.98, 1.01, 0.99, 1.0, 1.03, 0.97"
+    button.click()
+    assert panel.state["plan"] is None and "must be > 0" in panel.state["error"]
+    good = [1.0, 1.02, 0.98, 1.01, 0.99, 1.0, 1.03, 0.97]
+    values.value = " ".join(map(str, good))
+    button.click()
+    plan = panel.state["plan"]
+    direct = plan_parts(good, draws=3, search_steps=1)
+    assert plan.best == direct.best and plan.R == direct.R and plan.p_recurrence == direct.p_recurrence
+    text = VR.plan_summary(plan)
+    assert f"{direct.R[direct.best][0]:.2f}" in text and "**(best)**" in text

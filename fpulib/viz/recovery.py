@@ -20,6 +20,7 @@ __all__ = [
     "VARIANT_TAGS",
     "fraction_table",
     "glue_fractions",
+    "parse_values",
     "parts_widget",
     "plan_summary",
     "plot_R_distributions",
@@ -258,30 +259,26 @@ def parts_widget(*, draws: int = 20, search_steps: int = 10):
     button = w.Button(description="Plan", button_style="primary")
     out = w.Output()
 
-    def parse(text):
-        fields = [f for f in text.replace(",", " ").split() if f]
-        if not fields:
-            return None
-        try:
-            return [float(f) for f in fields]
-        except ValueError as exc:
-            raise ValueError(f"values must be numbers: {exc}") from exc
+    state = {"plan": None, "error": None}
 
     def run(_=None):
         with out:
             out.clear_output()
+            state["plan"], state["error"] = None, None
             try:
                 plan = plan_parts(
-                    parse(values.value),
-                    bonds=parse(bonds.value),
+                    parse_values(values.value, "values"),
+                    bonds=parse_values(bonds.value, "bonds"),
                     coupling=coupling.value,
                     terms=terms.value,
                     draws=n_draws.value,
                     search_steps=search_steps,
                 )
             except (ValueError, TypeError) as exc:
+                state["error"] = str(exc)
                 display(Markdown(f"**{exc}**"))
                 return
+            state["plan"] = plan
             display(Markdown(plan_summary(plan)))
             if plan.sites is not None:
                 _fig, ax = plt.subplots(figsize=(6.5, 2.6), layout="constrained")
@@ -294,7 +291,23 @@ def parts_widget(*, draws: int = 20, search_steps: int = 10):
                 )
 
     button.on_click(run)
-    return w.VBox([values, bonds, w.HBox([coupling, terms, n_draws]), button, out])
+    panel = w.VBox([values, bonds, w.HBox([coupling, terms, n_draws]), button, out])
+    panel.state = state  # the last plan or error message, for tests
+    return panel
+
+
+def parse_values(text: str, name: str = "values") -> list[float] | None:
+    """Numbers pasted into the widget: separated by commas, spaces or new lines; None if there are none."""
+    fields = [f for f in text.replace(",", " ").split() if f]
+    if not fields:
+        return None
+    out = []
+    for i, f in enumerate(fields):
+        try:
+            out.append(float(f))
+        except ValueError:
+            raise ValueError(f"{name}: field {i} (0-based), {f!r}, is not a number") from None
+    return out
 
 
 #: Short keys of the glued numbers: variant and placement tags.
