@@ -182,3 +182,17 @@ def test_parts_widget_plans_pasted_values_and_shows_errors():
     assert plan.best == direct.best and plan.R == direct.R and plan.p_recurrence == direct.p_recurrence
     text = VR.plan_summary(plan)
     assert f"{direct.R[direct.best][0]:.2f}" in text and "**(best)**" in text
+
+
+def test_figures_are_readable(tiny):
+    import matplotlib.pyplot as plt
+    from test_figures import assert_readable
+
+    from fpulib.viz import recovery as VR
+
+    assert_readable(VR.plot_recurrence_fractions(tiny))
+    assert_readable(VR.plot_R_distributions(tiny, 5.0, 8, ["random", "sorted", "pairing", "pairing, random slots"]))
+    assert_readable(VR.plot_own_modes(tiny))
+    table = VR.fraction_table(tiny, 10)
+    assert table.count("\n") == 1 + 2 * 2 and "—" in table  # the R search is not computed at N = 10
+    plt.close("all")
