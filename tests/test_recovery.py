@@ -191,7 +191,7 @@ def test_figures_are_readable(tiny):
     from fpulib.viz import recovery as VR
 
     assert_readable(VR.plot_recurrence_fractions(tiny))
-    assert_readable(VR.plot_R_distributions(tiny, 5.0, 8, ["random", "sorted", "pairing", "pairing, random slots"]))
+    assert_readable(VR.plot_R_distributions(tiny, 5.0, 8))  # all seven placements
     assert_readable(VR.plot_own_modes(tiny))
     table = VR.fraction_table(tiny, 10)
     assert table.count("\n") == 1 + 2 * 2 and "—" in table  # the R search is not computed at N = 10

@@ -40,6 +40,8 @@ PLACEMENT_COLOURS = {
     "search (proxy)": "#56B4E9",
     "search (R)": "#E69F00",
 }
+#: Tick labels of the placements where the full name is long.
+SHORT_NAMES = {"pairing, random slots": "random slots", "search (proxy)": "proxy search", "search (R)": "R search"}
 #: (start, measure) -> legend label.
 OWN_LABELS = {
     ("sine", "sine"): "sine start, sine measure (the paper)",
@@ -123,7 +125,7 @@ def plot_R_distributions(ds, percent: float, n: int, placements=None, *, width: 
             shown.append(p)
         for name, x in (("recurrence", RECURRENCE_THRESHOLD), ("weak", WEAK_THRESHOLD)):
             ax.axhline(x, color=CLASS_COLOURS[name], ls="--", lw=0.8)
-        ax.set_xticks(range(len(shown)), [s.replace(", ", ",\n") for s in shown], rotation=60, fontsize=7)
+        ax.set_xticks(range(len(shown)), [SHORT_NAMES.get(s, s) for s in shown], rotation=90, fontsize=7)
         ax.set_title(v, fontsize=9)
     axes[0, 0].set_ylabel("R (bar: median; −0.1: diverged)")
     axes[0, 0].set_ylim(-0.15, 1.02)
