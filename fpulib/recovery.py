@@ -400,16 +400,20 @@ def recheck(ds, samples: int = 2, seed: int = 0, *, picks=None) -> list[str]:
 RECURRENCE_CODE = CLASSES.index("recurrence")
 
 
-def recurrence_fraction(codes, confidence: float = 0.95) -> tuple[float, float, float, int, int]:
-    """``(fraction, low, high, k, m)``: bags in class "recurrence" among the ``m`` computed ones (Clopper–Pearson)."""
+def recurrence_fraction(
+    codes, confidence: float = 0.95, label: str = "recurrence"
+) -> tuple[float, float, float, int, int]:
+    """``(fraction, low, high, k, m)``: bags in class ``label`` among the ``m`` computed ones (Clopper–Pearson)."""
     from .stats import binomial_interval
 
+    if label not in CLASSES:
+        raise ValueError(f"label must be one of {CLASSES}, got {label!r}")
     codes = np.asarray(codes)
     computed = codes != NOT_COMPUTED
     m = int(computed.sum())
     if m == 0:
         raise ValueError("codes must hold at least one computed bag (all are NOT_COMPUTED)")
-    k = int(np.sum(codes[computed] == RECURRENCE_CODE))
+    k = int(np.sum(codes[computed] == CLASSES.index(label)))
     return (k / m, *binomial_interval(k, m, confidence), k, m)
 
 
