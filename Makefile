@@ -54,7 +54,7 @@ SOAK_ARGS ?=
 soak: setup
 	$(BIN)/python tools/soak.py --load $(SOAK_ARGS)
 
-# Chapter 10's committed dataset (fpulib.recovery.CONFIG; ~25 min on 2 free cores at N = 32 and 64).
+# Chapter 10's committed dataset (fpulib.recovery.CONFIG; 12 min on 2 nearly free cores at N = 32 and 64).
 recovery-data: setup
 	nice -n 10 $(BIN)/python -m fpulib recovery --out data/recovery.nc --workers 2
 
