@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 NOTEBOOKS := $(wildcard book/*.ipynb)
 
-.PHONY: setup vendor book test lint unit notebooks browser soak clean clean-numba design-data
+.PHONY: setup vendor book test lint unit notebooks browser soak clean clean-numba design-data recovery-data
 
 $(VENV)/.installed: requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -70,6 +70,10 @@ design-data: setup
 	  $(BIN)/python -m fpulib sweep $$config --out $(SWEEP_DIR)/$$name.zarr $(SWEEP_ARGS); \
 	  $(BIN)/python -m fpulib export $(SWEEP_DIR)/$$name.zarr data/$$name.nc; \
 	done
+
+# Chapter 10's committed dataset (fpulib.recovery.CONFIG; 12 min on 2 nearly free cores at N = 32 and 64).
+recovery-data: setup
+	nice -n 10 $(BIN)/python -m fpulib recovery --out data/recovery.nc --workers 2
 
 clean:
 	rm -rf _build

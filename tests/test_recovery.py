@@ -1,0 +1,198 @@
+"""Chapter 10's dataset (fpulib.recovery): it holds what compare_placements / compare_own_modes compute,
+survives the netCDF round trip bit for bit, and the recheck catches a changed value, naming where."""
+
+import numpy as np
+import pytest
+
+from fpulib import recovery as RC
+from fpulib.own_modes import compare_own_modes
+from fpulib.placement import compare_placements
+from fpulib.recurrence import CLASSES
+
+TINY = {
+    "sizes": (8, 10),
+    "percents": (5.0, 10.0),
+    "variants": ("Eq. 2 both", "Eq. 5 both"),
+    "search_sizes": (8,),
+    "bags": 3,
+    "seed": 4,
+    "proxy_steps": 5,
+    "R_steps": 1,
+}
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    return RC.recovery_dataset(TINY, workers=2)
+
+
+def test_dataset_holds_the_monte_carlo(tiny):
+    setting = RC.setting_of("Eq. 5 both", 10, 10.0)
+    cmp = compare_placements(setting, 3, 4, placements=RC.CONFIG["placements"][:6], proxy_steps=5, workers=1)
+    cell = tiny.sel(variant="Eq. 5 both", percent=10.0, n=10)
+    for p in cmp.placements:
+        np.testing.assert_array_equal(cell["R"].sel(placement=p).values, cmp.R[p])
+        np.testing.assert_array_equal(cell["leak"].sel(placement=p).values, cmp.leak[p])
+        codes = cell["class_code"].sel(placement=p).values
+        assert [CLASSES[c] for c in codes] == list(cmp.labels[p])
+    # the R search is computed at N = 8 only; elsewhere it is marked and NaN
+    assert np.all(cell["class_code"].sel(placement="search (R)").values == RC.NOT_COMPUTED)
+    assert np.all(np.isnan(cell["R"].sel(placement="search (R)").values))
+    assert np.all(tiny["class_code"].sel(placement="search (R)", n=8).values >= 0)
+    own = compare_own_modes(setting, 3, 4, workers=1)
+    for (start, measure), R in own.R.items():
+        np.testing.assert_array_equal(cell["own_R"].sel(start=start, measure=measure).values, R)
+    # the paper's measurement of the drawn order is the random placement
+    np.testing.assert_array_equal(
+        cell["own_R"].sel(start="sine", measure="sine").values, cell["R"].sel(placement="random").values
+    )
+    counts = RC.class_counts(cell)
+    assert int(counts["computed"].sel(placement="random")) == 3
+    assert sum(int(counts[c].sel(placement="sorted")) for c in CLASSES) == 3
+    for key in ("fpulib_version", "git_hash", "seed", "span", "method", "command"):
+        assert key in tiny.attrs
+
+
+def test_round_trip_and_recheck(tiny, tmp_path):
+    path = RC.write_dataset(tiny, tmp_path / "r.nc")
+    back = RC.load_dataset(path)
+    for name in tiny.data_vars:
+        np.testing.assert_array_equal(back[name].values, tiny[name].values)
+    assert back.attrs["seed"] == 4 and list(back["placement"].values) == list(tiny["placement"].values)
+    lines = RC.recheck(back, samples=2, seed=1)
+    assert len(lines) == 2 and all("bit for bit" in line for line in lines)
+
+
+def test_recheck_names_a_corrupted_value(tiny):
+    bad = tiny.copy(deep=True)
+    at = (list(bad["placement"].values).index("sorted"), 1, 0, 0, 2)  # Eq. 5 both, ±5 %, N = 8, bag 2
+    bad["R"].values[at] = np.nextafter(bad["R"].values[at], 2.0)  # one ulp
+    RC.recheck(bad, picks=[(0, 0, 2), (1, 0, 1)])  # other bags: still equal
+    with pytest.raises(RC.RecheckError, match=r"variant='Eq. 5 both', percent=5, n=8\), bag 2, placement 'sorted'.*R"):
+        RC.recheck(bad, picks=[(1, 0, 2)])
+    bad = tiny.copy(deep=True)
+    bad["own_class_code"].values[1, 1, 0, 1, 0, 0] = 4 - bad["own_class_code"].values[1, 1, 0, 1, 0, 0] % 4
+    with pytest.raises(RC.RecheckError, match=r"percent=10, n=8\), bag 0, start 'own', measure 'own'.*own_class_code"):
+        RC.recheck(bad, picks=[(0, 1, 0)])
+
+
+def test_missing_dataset_names_the_command(tmp_path):
+    with pytest.raises(FileNotFoundError, match=r"python -m fpulib recovery --out data/recovery\.nc"):
+        RC.load_dataset(tmp_path / "none.nc")
+
+
+def test_bad_config():
+    with pytest.raises(ValueError, match="config key 'draws' is not allowed"):
+        RC.recovery_dataset({"draws": 3})
+    with pytest.raises(ValueError, match="search_sizes"):
+        RC.recovery_dataset({"sizes": (8,), "search_sizes": (16,)})
+    with pytest.raises(ValueError, match="variant must be one of"):
+        RC.recovery_dataset({"variants": ("Eq. 3",)})
+    with pytest.raises(ValueError, match="bags must be >= 1"):
+        RC.recovery_dataset({"bags": 0})
+    with pytest.raises(ValueError, match="'placements'"):
+        RC.recovery_dataset({"placements": ("shuffled",)})
+    with pytest.raises(ValueError, match="percent"):
+        RC.recovery_dataset({"percents": (150.0,)})
+
+
+# --------------------------------------------------------------------------- statistics and the chapter's rules
+def test_paired_test_against_hand_counts():
+    from scipy.stats import binom
+
+    rec, broken = CLASSES.index("recurrence"), CLASSES.index("broken")
+    a = np.array([rec] * 7 + [broken] * 3 + [RC.NOT_COMPUTED])
+    b = np.array([rec] * 2 + [broken] * 8 + [rec])
+    Ra = np.where(a == rec, 0.9, 0.3)
+    Rb = np.where(b == rec, 0.85, np.nan)  # the non-recurring b bags diverged: ranked lowest
+    t = RC.paired_test(a, Ra, b, Rb)
+    assert t["bags"] == 10 and (t["only_a"], t["only_b"]) == (5, 0)
+    assert t["a"][:1] == (0.7,) and t["b"][3:] == (2, 10)
+    assert t["p_mcnemar"] == pytest.approx(2 * binom.pmf(0, 5, 0.5))  # exact two-sided: 2 * 0.5^5
+    assert t["median_b"] == -1.0  # 8 of 10 diverged
+    with pytest.raises(ValueError, match="share no computed bag"):
+        RC.paired_test(a[-1:], Ra[-1:], b[-1:], Rb[-1:])
+
+
+def test_rules_of_chapter_10():
+    from fpulib.claims import recovery as CR
+
+    def t(frac, only_a, only_b, p, hi=None):
+        return {
+            "a": (frac, frac - 0.1, frac + 0.1 if hi is None else hi),
+            "only_a": only_a,
+            "only_b": only_b,
+            "p_mcnemar": p,
+        }
+
+    assert CR.verdict_recovers(t(0.6, 50, 0, 1e-9)) == "agrees"
+    assert CR.verdict_recovers(t(0.5, 50, 0, 1e-9)) == "partly"  # not *more* than half
+    assert CR.verdict_recovers(t(0.6, 50, 0, 0.06)) == "disagrees"
+    assert CR.verdict_recovers(t(0.6, 0, 50, 1e-9)) == "disagrees"  # significantly *fewer*
+    rows = lambda *ts: {"rows": dict(zip(CR.RECOVERY_VARIANTS, ts, strict=True))}  # noqa: E731
+    assert CR.verdict_recovers_everywhere(rows(*[t(0.6, 50, 0, 1e-9)] * 3)) == "agrees"
+    assert CR.verdict_recovers_everywhere(rows(t(0.6, 50, 0, 1e-9), t(0.4, 5, 0, 0.06), t(0.4, 5, 0, 0.06))) == "partly"
+    assert CR.verdict_recovers_everywhere(rows(*[t(0.4, 5, 0, 0.06)] * 3)) == "disagrees"
+    assert CR.verdict_loss_is_dynamics(rows(*[t(0.1, 0, 0, 1, hi=0.49)] * 3)) == "agrees"
+    assert (
+        CR.verdict_loss_is_dynamics(rows(t(0.1, 0, 0, 1, hi=0.2), t(0.6, 0, 0, 1), t(0.1, 0, 0, 1, hi=0.5))) == "partly"
+    )
+    assert CR.verdict_loss_is_dynamics(rows(*[t(0.5, 0, 0, 1, hi=0.6)] * 3)) == "disagrees"
+
+
+def test_chapter_10_statistic_on_the_tiny_dataset(tiny):
+    from fpulib.claims import recovery as CR
+
+    v = CR.stat_placement("sorted", cell=("Eq. 2 both", 5.0, 8))({"recovery": tiny})
+    assert v == {**RC.placement_test(tiny, "Eq. 2 both", 5.0, 8, "sorted"), "text": v["text"]}
+    assert "McNemar p" in v["text"] and f"of {TINY['bags']} bags" in v["text"]
+    tau, text = RC.tau_crossing(tiny, "random", "Eq. 2 both", 8)
+    assert np.isnan(tau) == (text.startswith(("below", "above")))
+
+
+def test_cost_estimate_counts_the_runs(tiny):
+    from fpulib.sweep import draw_seconds
+
+    c = {**RC.CONFIG, **TINY}
+    per_bag = {8: 6 + 2 * (TINY["R_steps"] + 1) + 1 + 2, 10: 6 + 2}  # placements, the R search at N = 8, own modes
+    expected = sum(k * 3 * 2 * 2 * draw_seconds(n, RC.RUN_LENGTH) for n, k in per_bag.items()) / 3600
+    assert RC.estimate_core_hours(TINY) == pytest.approx(expected)
+    assert tiny.attrs["model_core_hours"] == pytest.approx(expected)
+    assert RC.calibrated_core_hours(tiny, TINY) == pytest.approx(tiny.attrs["seconds"] * tiny.attrs["workers"] / 3600)
+    assert c["bags"] == 3
+
+
+def test_parts_widget_plans_pasted_values_and_shows_errors():
+    from fpulib.parts import plan_parts
+    from fpulib.viz import recovery as VR
+
+    assert VR.parse_values(" 1, 2\n3 ") == [1.0, 2.0, 3.0] and VR.parse_values("  ") is None
+    with pytest.raises(ValueError, match=r"field 1 \(0-based\), '2x'"):
+        VR.parse_values("1 2x")
+    panel = VR.parts_widget(draws=3, search_steps=1)
+    values, button = panel.children[0], panel.children[3]
+    values.value = "1.0, 1.02, -0.98, 1.01, 0.99, 1.0, 1.03, 0.97"
+    button.click()
+    assert panel.state["plan"] is None and "must be > 0" in panel.state["error"]
+    good = [1.0, 1.02, 0.98, 1.01, 0.99, 1.0, 1.03, 0.97]
+    values.value = " ".join(map(str, good))
+    button.click()
+    plan = panel.state["plan"]
+    direct = plan_parts(good, draws=3, search_steps=1)
+    assert plan.best == direct.best and plan.R == direct.R and plan.p_recurrence == direct.p_recurrence
+    text = VR.plan_summary(plan)
+    assert f"{direct.R[direct.best][0]:.2f}" in text and "**(best)**" in text
+
+
+def test_figures_are_readable(tiny):
+    import matplotlib.pyplot as plt
+    from test_figures import assert_readable
+
+    from fpulib.viz import recovery as VR
+
+    assert_readable(VR.plot_recurrence_fractions(tiny))
+    assert_readable(VR.plot_R_distributions(tiny, 5.0, 8))  # all seven placements
+    assert_readable(VR.plot_own_modes(tiny))
+    table = VR.fraction_table(tiny, 10)
+    assert table.count("\n") == 1 + 2 * 2 and "—" in table  # the R search is not computed at N = 10
+    plt.close("all")
