@@ -1338,8 +1338,18 @@ def splice(old: str, new: str, sections: str, info: dict) -> str:
             else:  # a new row: after the last row of the summary table
                 rows = [o for o in out.split("\n## Summary", 1)[1].splitlines() if o.startswith("| ")]
                 out = out.replace(rows[-1], rows[-1] + "\n" + line, 1)
-    lines = [ln for ln in out.splitlines() if not ln.startswith("- rerun of section")]
-    at = next(i for i, ln in enumerate(lines) if ln.startswith("- C compiler")) + 1
+
+    def rerun_sections(line: str) -> set[str]:  # "- rerun of sections (a), (e) only: ..." -> {"a", "e"}
+        head = line.split(" only:", 1)[0]
+        return {c for c in "abcde" if f"({c})" in head}
+
+    # a rerun line stays unless this rerun covers all of its sections (results.json names the (a) run)
+    lines = [
+        ln
+        for ln in out.splitlines()
+        if not (ln.startswith("- rerun of section") and rerun_sections(ln) <= set(sections))
+    ]
+    at = max(i for i, ln in enumerate(lines) if ln.startswith(("- C compiler", "- rerun of section"))) + 1
     load = ", ".join(f"{x:.2f}" for x in info["load_start"])
     lines.insert(
         at,

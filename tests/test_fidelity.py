@@ -311,3 +311,28 @@ def test_committed_results_json_matches_the_report():
         shown = "—" if row["ek_error"] is None else f"{row['ek_error']:.1e}"
         assert re.sub("^≥ ", "", cells[4]) == shown, (cells, row)
         assert cells[3] == f"{row['nfev']:,.0f}"
+
+
+def test_a_partial_rerun_keeps_the_other_sections_rerun_lines(bench):
+    """Rerunning (e) replaces (e)'s block and rerun line, and keeps the line of the (a) rerun that results.json names."""
+    head = "# fpulib benchmarks\n\n- date: D0\n- C compiler: gcc\n"
+    a_line = "- rerun of section (a) only: DA, `cmd --sections a`, git aaa, load average at start 1.00\n"
+    old = (
+        head
+        + a_line
+        + "- rerun of section (e) only: DE, `x`, git old\n\n## (a) A\nold a\n\n## (e) E\nold e\n\n## Summary\n"
+    )
+    new = "# x\n\n## (e) E\nnew e\n\n## Summary\n"
+    info = {
+        "date": "DE2",
+        "command": "cmd --sections e",
+        "load_start": (2.0, 2.0, 2.0),
+        "git": "eee",
+        "git_dirty": False,
+    }
+    out = bench.splice(old, new, "e", info)
+    assert a_line in out and "old a" in out and "new e" in out and "old e" not in out
+    assert "git old" not in out and out.count("- rerun of section (e) only: DE2") == 1
+    assert out.index(a_line) < out.index("- rerun of section (e)")
+    both = bench.splice(out, "# x\n\n## (a) A\nnew a\n\n## (e) E\nnewer e\n\n## Summary\n", "ae", info)
+    assert a_line not in both and "- rerun of sections (a), (e) only: DE2" in both
