@@ -164,7 +164,9 @@ def test_a_write_that_fails_halfway_leaves_no_partial_entry_or_temp_file(isolate
 def test_an_interrupted_ensemble_leaves_no_entry(isolated, monkeypatch):
     from fpulib import ensemble as ens_mod
 
-    real = ens_mod.simulate_mode_energies
+    # Ensembles run their draws in batches of the batch kernel (8 lanes): 16 draws are two batches,
+    # and the second one is interrupted after the first has finished.
+    real = ens_mod.simulate_mode_energies_batch
     calls = []
 
     def interrupted(*args, **kwargs):
@@ -173,9 +175,10 @@ def test_an_interrupted_ensemble_leaves_no_entry(isolated, monkeypatch):
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(ens_mod, "simulate_mode_energies", interrupted)
+    monkeypatch.setattr(ens_mod, "simulate_mode_energies_batch", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        cache.cached_ensemble(Setting(n=16, percent=5.0), draws=4, seed=0, workers=2, progress=False)
+        cache.cached_ensemble(Setting(n=16, percent=5.0), draws=16, seed=0, workers=2, progress=False)
+    assert len(calls) == 2
     assert _files(isolated) == []
 
 
