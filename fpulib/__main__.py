@@ -205,7 +205,9 @@ def parser() -> argparse.ArgumentParser:
         "recovery",
         help="chapter 10's dataset: placements and own modes over bags (fpulib.recovery.CONFIG)",
         description="Run the Monte Carlo of fpulib.recovery.CONFIG and write it as netCDF; --sizes/--bags "
-        "override the config (for a quick look: the chapter reads the committed full run).",
+        "override the config (for a quick look: the chapter reads the committed full run).  Resumable: each "
+        "finished cell lands in the results cache ($FPULIB_CACHE_DIR), so after a kill the same command "
+        "computes only the missing cells.",
     )
     r.add_argument("--out", required=True, help="netCDF file to write (e.g. data/recovery.nc)")
     r.add_argument("--workers", type=int, help="threads (default: all cores)")

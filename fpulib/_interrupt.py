@@ -14,18 +14,24 @@ worker to stop (within one step) and re-raises.
 
 from __future__ import annotations
 
+import queue
 import threading
+import time
 
 import numpy as np
 
 from ._validate import ParameterTypeError
 
-__all__ = ["JOIN_INTERVAL", "StopToken", "run_interruptible"]
+__all__ = ["JOIN_INTERVAL", "JOIN_SECONDS", "POLL_SECONDS", "StopToken", "run_interruptible", "run_jobs"]
 
 #: Seconds between the main thread's checks for Ctrl-C while a worker runs.
 JOIN_INTERVAL = 0.05
 #: Seconds to wait, after Ctrl-C, for the worker to see the flag before re-raising anyway.
 _STOP_GRACE = 5.0
+#: How long :func:`run_jobs`' calling thread waits on the jobs before it looks again (it can be interrupted meanwhile).
+POLL_SECONDS = 0.1
+#: After an interrupt or a failed job, how long :func:`run_jobs` waits for the running jobs to stop before re-raising.
+JOIN_SECONDS = 1.0
 
 
 class StopToken:
@@ -88,3 +94,54 @@ def run_interruptible(work, stop: StopToken | None):
     if "error" in box:
         raise box["error"]
     return box["value"]
+
+
+def run_jobs(job, count: int, workers: int, stop: StopToken, on_result) -> None:
+    """``job(j)`` for ``j = 0..count-1`` on ``workers`` daemon threads; ``on_result(j, out)`` in this thread.
+
+    This thread only waits (in slices of :data:`POLL_SECONDS`), so Ctrl-C reaches it at once.  On
+    any exception (the interrupt, or a job that raised) it sets ``stop`` (no new job starts;
+    the kernels poll the token and end the running ones), then it waits at most :data:`JOIN_SECONDS`
+    for the workers and re-raises.  Not ``ThreadPoolExecutor``: its threads are not daemons,
+    so the interpreter's exit would wait for every running job.
+    """
+    todo = iter(range(count))
+    lock = threading.Lock()
+    done: queue.SimpleQueue = queue.SimpleQueue()
+
+    def worker():
+        while not stop.is_set():
+            with lock:
+                d = next(todo, None)
+            if d is None:
+                return
+            try:
+                done.put((d, job(d), None))
+            except BaseException as exc:  # handed to the calling thread, which re-raises it
+                done.put((d, None, exc))
+                return
+
+    threads = [
+        threading.Thread(target=worker, name=f"fpulib-draw-{i}", daemon=True) for i in range(min(workers, count))
+    ]
+    try:
+        for thread in threads:
+            thread.start()
+        for _ in range(count):
+            while True:
+                try:
+                    d, out, exc = done.get(timeout=POLL_SECONDS)
+                    break
+                except queue.Empty:
+                    continue
+            if exc is not None:
+                raise exc
+            on_result(d, out)
+    except BaseException:
+        stop.set()
+        deadline = time.monotonic() + JOIN_SECONDS  # the kernels see the token within one step
+        for thread in threads:
+            thread.join(max(0.0, deadline - time.monotonic()))
+        raise
+    for thread in threads:
+        thread.join()

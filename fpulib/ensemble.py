@@ -19,21 +19,19 @@ a second: the calling thread waits on the draws with short timeouts, sets a
 shared :class:`fpulib._interrupt.StopToken` that the workers check between
 batches and that every running batch's kernel polls once per step
 (:func:`fpulib.simulate.simulate_mode_energies` ``stop=``), waits at most
-:data:`JOIN_SECONDS` for the running ones and re-raises.  The workers are
+:data:`fpulib._interrupt.JOIN_SECONDS` for the running ones and re-raises
+(:func:`fpulib._interrupt.run_jobs`, the runner every Monte Carlo of the package shares).  The workers are
 daemon threads, so a script that dies of the interrupt exits at once.
 """
 
 from __future__ import annotations
 
 import os
-import queue
-import threading
-import time
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ._interrupt import StopToken
+from ._interrupt import StopToken, run_jobs
 from ._validate import ParameterTypeError, check_choice, check_int, check_real
 from .integrators.splitting import DEFAULT_DT, LANES, SCHEMES
 from .models import COUPLINGS, TERMS, FPUTChain, mode_initial_state, tolerant_chain
@@ -63,10 +61,6 @@ DEFAULT_SPAN = 1.5
 MAX_DRAWS = 100_000
 #: Largest estimated memory of one ensemble (its arrays plus one run per worker), in bytes: 2 GiB.
 MAX_ENSEMBLE_BYTES = 2 * 1024**3
-#: How long the calling thread waits on the draws before it looks again (it can be interrupted meanwhile).
-POLL_SECONDS = 0.1
-#: After an interrupt or a failed draw, how long to wait for the running draws to stop before re-raising.
-JOIN_SECONDS = 1.0
 
 
 @dataclass(frozen=True)
@@ -405,57 +399,6 @@ def _batches(count: int, lanes: int = LANES) -> list[range]:
     return [range(start, min(start + lanes, count)) for start in range(0, count, lanes)]
 
 
-def _run_parallel(job, count: int, workers: int, stop: StopToken, on_result) -> None:
-    """``job(j)`` for ``j = 0..count-1`` on ``workers`` daemon threads; ``on_result(j, out)`` in this thread.
-
-    This thread only waits (in slices of :data:`POLL_SECONDS`), so Ctrl-C reaches it at once.  On
-    any exception (the interrupt, or a job that raised) it sets ``stop`` (no new job starts;
-    the kernels poll the token and end the running ones), then it waits at most :data:`JOIN_SECONDS`
-    for the workers and re-raises.  Not ``ThreadPoolExecutor``: its threads are not daemons,
-    so the interpreter's exit would wait for every running job.
-    """
-    todo = iter(range(count))
-    lock = threading.Lock()
-    done: queue.SimpleQueue = queue.SimpleQueue()
-
-    def worker():
-        while not stop.is_set():
-            with lock:
-                d = next(todo, None)
-            if d is None:
-                return
-            try:
-                done.put((d, job(d), None))
-            except BaseException as exc:  # handed to the calling thread, which re-raises it
-                done.put((d, None, exc))
-                return
-
-    threads = [
-        threading.Thread(target=worker, name=f"fpulib-draw-{i}", daemon=True) for i in range(min(workers, count))
-    ]
-    try:
-        for thread in threads:
-            thread.start()
-        for _ in range(count):
-            while True:
-                try:
-                    d, out, exc = done.get(timeout=POLL_SECONDS)
-                    break
-                except queue.Empty:
-                    continue
-            if exc is not None:
-                raise exc
-            on_result(d, out)
-    except BaseException:
-        stop.set()
-        deadline = time.monotonic() + JOIN_SECONDS  # the kernels see the token within one step
-        for thread in threads:
-            thread.join(max(0.0, deadline - time.monotonic()))
-        raise
-    for thread in threads:
-        thread.join()
-
-
 class _Collector:
     """The ensemble's arrays, filled draw by draw (in any order)."""
 
@@ -517,7 +460,7 @@ def _run_draws(plan: _Plan) -> EnsembleResult:
             bar.update(len(outs))
 
     try:
-        _run_parallel(lambda j: _run_batch(plan, batches[j], stop), len(batches), plan.workers, stop, on_result)
+        run_jobs(lambda j: _run_batch(plan, batches[j], stop), len(batches), plan.workers, stop, on_result)
     finally:
         if bar is not None:
             bar.close()

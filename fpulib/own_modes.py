@@ -69,9 +69,9 @@ import numpy as np
 
 from ._validate import ParameterTypeError, check_array, check_choice, check_int, check_real, check_real_array
 from .models import FPUTChain, mode_initial_state
-from .modes import _check_dense, fundamental_period, mode_energies, mode_frequencies, mode_matrix
+from .modes import _check_dense, fundamental_period, mode_frequencies, mode_matrix
 from .recurrence import WINDOW, recurrence_metrics
-from .simulate import DEFAULT_METHOD, METHODS, simulate
+from .simulate import DEFAULT_METHOD, METHODS, simulate_mode_energies, simulate_mode_energies_batch
 
 __all__ = [
     "MAX_SPAN",
@@ -83,6 +83,7 @@ __all__ = [
     "OwnModes",
     "compare_own_modes",
     "measure_chain",
+    "measure_chains",
     "measure_spans",
     "own_mode",
     "own_mode_draw",
@@ -295,7 +296,8 @@ class DrawMeasurement:
     """One run measured both ways: ``metrics["sine"]`` (the paper's) and ``metrics["own"]``.
 
     ``start`` is where it started (``"sine"`` or ``"own"``); ``metrics[m][j]`` is the
-    :class:`fpulib.recurrence.RecurrenceMetrics` at ``spans[j] · T_R``.
+    :class:`fpulib.recurrence.RecurrenceMetrics` at ``spans[j] · T_R`` for each measurement ``m``
+    that was asked for (:func:`measure_chain` ``measures``).
     """
 
     start: str
@@ -304,49 +306,107 @@ class DrawMeasurement:
 
     def R(self, measure: str = "sine", span: int = 1) -> float:
         """R measured in ``measure`` modes at ``span · T_R``."""
-        measure = check_choice("measure", measure, MEASURES)
+        measure = check_choice("measure", measure, tuple(self.metrics))
         if span not in self.spans:
             raise ValueError(f"span must be one of {self.spans}, got {span!r}")
         return self.metrics[measure][self.spans.index(span)].R
 
 
-def measure_chain(
-    setting, chain: FPUTChain, *, start: str = "sine", spans=(1,), sample_every=None, method=None, stop=None
-):
-    """Simulate ``chain`` (a chain of ``setting``) from ``start`` and measure it in sine and in own modes.
+def _check_measures(measures) -> tuple[str, ...]:
+    if isinstance(measures, str):
+        measures = (measures,)
+    out = tuple(check_choice("measures", m, MEASURES) for m in measures)
+    if not out or len(set(out)) != len(out):
+        raise ValueError(f"measures must name each of {MEASURES} at most once and at least one, got {measures!r}")
+    return out
 
-    ``start="sine"`` keeps the chain's initial state (the setting's sine mode, as
-    :meth:`fpulib.ensemble.Setting.chain` builds it); ``"own"`` replaces it by
-    :func:`own_mode_state` of the setting's mode and amplitude.  ``spans``: the recurrences
-    measured (:func:`measure_spans`).  Sampling every ``T_1/8`` unless ``sample_every`` is given;
-    ``method`` defaults to :data:`fpulib.simulate.DEFAULT_METHOD`.  The sine measurement of a sine
-    start equals :func:`fpulib.ensemble.simulate_draw`'s metrics (to rounding; tested).
-    """
+
+def _prepare(setting, chain, start, spans, sample_every, method):
+    """Checked ``(chain, spans, sample_every, method)`` of a run of :func:`measure_chain` (own start applied)."""
     if not isinstance(chain, FPUTChain):
         raise ParameterTypeError(f"chain must be an FPUTChain, got {type(chain).__name__}")
     if chain.n != setting.n:
         raise ValueError(f"chain has N = {chain.n} but setting has n = {setting.n}")
     start = check_choice("start", start, STARTS)
     spans = recurrence_spans(spans)
-    t1 = fundamental_period(setting.n)
     every = (
-        t1 / 8 if sample_every is None else check_real("sample_every", sample_every, minimum=0.0, min_inclusive=False)
+        fundamental_period(setting.n) / 8
+        if sample_every is None
+        else check_real("sample_every", sample_every, minimum=0.0, min_inclusive=False)
     )
     method = DEFAULT_METHOD if method is None else check_choice("method", method, METHODS)
     if start == "own":
         chain = chain.with_initial_state(*own_mode_state(chain, setting.mode, setting.amplitude))
-    run = simulate(chain, run_length(setting, spans), every, method=method, stop=stop)
+    return chain, spans, every, method
+
+
+def _measurement(setting, chain, res, start, spans, measures) -> DrawMeasurement:
+    """Measure one :class:`fpulib.simulate.ModeEnergyRun` of ``chain`` in ``measures``.
+
+    Sine: the kernel's own sampled energies, ``E_k / Σ_j E_j`` (as :func:`fpulib.ensemble.ensemble`
+    measures a draw).  Own: the kept states projected on own mode ``k`` and divided by
+    :func:`quadratic_energy` (one mode and the total, O(N) per sample).
+    """
     k = setting.mode
-    w, phi = own_mode(chain, k)
-    with np.errstate(over="ignore", invalid="ignore"):
-        # one mode and the total (bond by bond, as the kernel sums it): O(N) per sample, not O(N²)
-        q, p = run.x @ (chain.linear * phi), run.v @ (chain.linear * phi)
-        shares = {
-            "sine": mode_energies(run.x, run.v, modes=k)[:, k - 1] / quadratic_energy(np.ones(chain.n), run.x, run.v),
-            "own": 0.5 * (p * p + (w * q) ** 2) / quadratic_energy(chain, run.x, run.v),
-        }
-    metrics = {m: measure_spans(setting, run.t, shares[m], run.t_stop, run.diverged, spans) for m in MEASURES}
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        shares = {"sine": res.energies[:, k - 1] / res.total}
+        if "own" in measures:
+            w, phi = own_mode(chain, k)
+            q, p = res.x @ (chain.linear * phi), res.v @ (chain.linear * phi)
+            shares["own"] = 0.5 * (p * p + (w * q) ** 2) / quadratic_energy(chain, res.x, res.v)
+    metrics = {m: measure_spans(setting, res.t, shares[m], res.t_stop, res.diverged, spans) for m in measures}
     return DrawMeasurement(start, spans, metrics)
+
+
+def measure_chain(
+    setting,
+    chain: FPUTChain,
+    *,
+    start: str = "sine",
+    spans=(1,),
+    measures=MEASURES,
+    sample_every=None,
+    method=None,
+    stop=None,
+):
+    """Simulate ``chain`` (a chain of ``setting``) from ``start`` and measure it in ``measures`` (sine and/or own modes).
+
+    ``start="sine"`` keeps the chain's initial state (the setting's sine mode, as
+    :meth:`fpulib.ensemble.Setting.chain` builds it); ``"own"`` replaces it by
+    :func:`own_mode_state` of the setting's mode and amplitude.  ``spans``: the recurrences
+    measured (:func:`measure_spans`).  Sampling every ``T_1/8`` unless ``sample_every`` is given;
+    ``method`` defaults to :data:`fpulib.simulate.DEFAULT_METHOD`.
+
+    The run is :func:`fpulib.simulate.simulate_mode_energies`: the sine measurement is the one
+    of the ensembles (the kernel's sampled energies, bit for bit :func:`fpulib.ensemble.simulate_draw`'s
+    for a run of the same length; tested).  Only an own measurement keeps the states
+    (``keep_states``), to project them on the chain's own mode.
+    """
+    measures = _check_measures(measures)
+    chain, spans, every, method = _prepare(setting, chain, start, spans, sample_every, method)
+    res = simulate_mode_energies(
+        chain, run_length(setting, spans), every, setting.mode, method=method, stop=stop, keep_states="own" in measures
+    )
+    return _measurement(setting, chain, res, start, spans, measures)
+
+
+def measure_chains(setting, chains, *, start: str = "sine", spans=(1,), stop=None) -> list[DrawMeasurement]:
+    """:func:`measure_chain` of several chains of ``setting`` in sine modes, run together in the batch kernel.
+
+    Each result is bit for bit ``measure_chain(setting, chain, start=start, spans=spans,
+    measures=("sine",))`` (:func:`fpulib.simulate.simulate_mode_energies_batch`: one chain per
+    vector lane), so it does not depend on how the chains are grouped.  What the placement
+    Monte Carlo (:func:`fpulib.placement.compare_placements`) runs.
+    """
+    chains = list(chains)
+    if not chains:
+        raise ValueError("chains must hold at least one FPUTChain, got none")
+    prepared = [_prepare(setting, c, start, spans, None, None) for c in chains]
+    spans, every, method = prepared[0][1:]
+    runs = simulate_mode_energies_batch(
+        [c for c, *_ in prepared], run_length(setting, spans), every, setting.mode, method=method, stop=stop
+    )
+    return [_measurement(setting, c, res, start, spans, ("sine",)) for (c, *_), res in zip(prepared, runs, strict=True)]
 
 
 @dataclass(frozen=True, eq=False)
@@ -379,8 +439,8 @@ def compare_own_modes(setting, draws: int = 100, seed: int = 0, *, workers: int 
     """
     import os
 
-    from ._interrupt import StopToken
-    from .ensemble import MAX_DRAWS, Setting, _run_parallel
+    from ._interrupt import StopToken, run_jobs
+    from .ensemble import MAX_DRAWS, Setting
 
     if not isinstance(setting, Setting):
         raise ParameterTypeError(f"setting must be an fpulib.ensemble.Setting, got {type(setting).__name__}")
@@ -401,7 +461,7 @@ def compare_own_modes(setting, draws: int = 100, seed: int = 0, *, workers: int 
         for k, m in out.items():
             R[k][d], labels[k][d], depth[k][d], diverged[k][d] = m.R, m.label, m.depth, m.diverged
 
-    _run_parallel(job, draws, workers, stop, on_result)
+    run_jobs(job, draws, workers, stop, on_result)
     return OwnModeComparison(setting, seed, R, {k: v.astype(str) for k, v in labels.items()}, depth, diverged)
 
 

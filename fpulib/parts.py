@@ -57,10 +57,11 @@ import numpy as np
 from ._validate import ParameterTypeError, check_bool, check_choice, check_int, check_real, check_real_array
 from .ensemble import MAX_DRAWS, Setting, draw_seed
 from .models import COUPLINGS, TERMS
-from .own_modes import MEASURES, STARTS, recurrence_spans
+from .own_modes import MEASURES, STARTS, measure_chain, measure_chains, recurrence_spans
 from .placement import (
     bag_sizes,
     centrosymmetric_pairing,
+    chain_from_parts,
     evaluate_placement,
     placement_score,
     random_placement,
@@ -338,7 +339,7 @@ def plan_parts(
     R = {}
     score = {}
     for name, (si, bo) in placements.items():
-        m = evaluate_placement(setting, si, bo, start=start, spans=spans)
+        m = evaluate_placement(setting, si, bo, start=start, spans=spans, measures=(measure,))
         R[name] = tuple(m.R(measure, k) for k in spans)
         score[name] = placement_score(m.metrics[measure][0])
     if search_steps:
@@ -355,19 +356,22 @@ def plan_parts(
             initial=first,
         )
         placements["search"] = (found.sites, found.bonds)
-        m = evaluate_placement(setting, found.sites, found.bonds, start=start, spans=spans)
+        m = evaluate_placement(setting, found.sites, found.bonds, start=start, spans=spans, measures=(measure,))
         R["search"] = tuple(m.R(measure, k) for k in spans)
         score["search"] = placement_score(m.metrics[measure][0])
     best = max(R, key=lambda k: (score[k], -list(CANDIDATES).index(k)))
-    random_R = np.full(draws, np.nan)
-    labels = np.empty(draws, dtype=object)
+    shuffled = []
     for d in range(draws):
         rng = np.random.default_rng(draw_seed(seed, draws, d))
         si = None if sites is None else random_placement(sites, rng)
         bo = None if bnds is None else random_placement(bnds, rng)
-        m = evaluate_placement(setting, si, bo, start=start, spans=(1,)).metrics[measure][0]
-        random_R[d], labels[d] = m.R, m.label
-    labels = labels.astype(str)
+        shuffled.append(chain_from_parts(setting, si, bo))
+    if measure == "sine" and shuffled:  # the shuffles run together in the batch kernel (same bits)
+        runs = measure_chains(setting, shuffled, start=start)
+    else:
+        runs = [measure_chain(setting, c, start=start, measures=(measure,)) for c in shuffled]
+    random_R = np.array([r.metrics[measure][0].R for r in runs], dtype=float)
+    labels = np.array([r.metrics[measure][0].label for r in runs], dtype=str)
     if draws:
         k = int(np.sum(labels == "recurrence"))
         p = (k / draws, *binomial_interval(k, draws, confidence))

@@ -85,11 +85,12 @@ import numpy as np
 from ._validate import ParameterTypeError, check_array, check_choice, check_int, check_real_array
 from .ensemble import Setting, draw_seed
 from .models import eq2_symmetric, eq5_asymmetric, mode_initial_state
-from .own_modes import MEASURES, STARTS, measure_chain, own_mode, quadratic_energy
+from .own_modes import MEASURES, STARTS, measure_chain, measure_chains, own_mode, quadratic_energy
 from .recurrence import EXCHANGE_THRESHOLD
 from .tolerances import as_generator
 
 __all__ = [
+    "BAGS_PER_JOB",
     "INITIALS",
     "OBJECTIVES",
     "ORDERS",
@@ -335,9 +336,16 @@ def placement_score(metrics) -> float:
     return float(metrics.R) - (1.0 if metrics.depth > EXCHANGE_THRESHOLD else 0.0)
 
 
-def evaluate_placement(setting: Setting, sites=None, bonds=None, *, start="sine", spans=(1,), stop=None):
-    """Simulate the placement and measure it: a :class:`fpulib.own_modes.DrawMeasurement` (sine and own modes)."""
-    return measure_chain(setting, chain_from_parts(setting, sites, bonds), start=start, spans=spans, stop=stop)
+def evaluate_placement(
+    setting: Setting, sites=None, bonds=None, *, start="sine", spans=(1,), measures=MEASURES, stop=None
+):
+    """Simulate the placement and measure it: a :class:`fpulib.own_modes.DrawMeasurement` (sine and/or own modes).
+
+    :func:`fpulib.own_modes.measure_chain` of :func:`chain_from_parts`; ask only for the
+    ``measures`` you read (an own measurement keeps the run's states).
+    """
+    chain = chain_from_parts(setting, sites, bonds)
+    return measure_chain(setting, chain, start=start, spans=spans, measures=measures, stop=stop)
 
 
 @dataclass(frozen=True, eq=False)
@@ -401,8 +409,8 @@ def search_placement(
     def score(b):
         if objective == "proxy":
             return -linear_leak(b["sites"], s.mode)
-        m = evaluate_placement(s, b.get("sites"), b.get("bonds"), start=start).metrics[measure][0]
-        return placement_score(m)
+        m = evaluate_placement(s, b.get("sites"), b.get("bonds"), start=start, measures=(measure,))
+        return placement_score(m.metrics[measure][0])
 
     best = score(bags)
     start_score = best
@@ -474,7 +482,7 @@ def proxy_rank_check(setting: Setting, bags: int = 4, seed: int = 0, *, placemen
             }[p]
             si, bo = place(sites), None if bonds is None else place(bonds)
             proxy[d, j] = -linear_leak(si, s.mode)
-            R[d, j] = evaluate_placement(s, si, bo).R()
+            R[d, j] = evaluate_placement(s, si, bo, measures=("sine",)).R()
     ok = np.isfinite(R)
     rho, p_value = spearmanr(proxy[ok], R[ok])
     return float(rho), float(p_value), proxy, R
@@ -566,13 +574,16 @@ def compare_placements(
     ``"search (R)"`` (the same on the simulated R with ``R_steps`` steps: ``2 (R_steps + 1)``
     runs per bag).  The random choices of placement ``p`` of bag ``d`` come from
     ``default_rng(draw_seed(seed, bags, d).spawn(7)[PLACEMENTS.index(p)])``: children of the
-    bag's seed, independent of the bag's own draw and of the other placements.  Threads as
-    in :func:`fpulib.ensemble.ensemble`: results do not depend on ``workers``; Ctrl-C stops it.
+    bag's seed, independent of the bag's own draw and of the other placements.  The placed
+    chains of :data:`BAGS_PER_JOB` bags run together in the batch kernel
+    (:func:`fpulib.own_modes.measure_chains`), jobs on threads as in
+    :func:`fpulib.ensemble.ensemble` (:func:`fpulib._interrupt.run_jobs`): results do not depend
+    on ``workers`` or on the grouping; Ctrl-C stops it.
     """
     import os
 
-    from ._interrupt import StopToken
-    from .ensemble import MAX_DRAWS, _run_parallel
+    from ._interrupt import StopToken, run_jobs
+    from .ensemble import MAX_DRAWS
 
     s = _check_setting(setting)
     bags = check_int("bags", bags, minimum=1, maximum=MAX_DRAWS)
@@ -597,14 +608,17 @@ def compare_placements(
     depth = {p: np.full(bags, np.nan) for p in placements}
     diverged = {p: np.zeros(bags, dtype=bool) for p in placements}
 
-    def job(d):
-        return placement_bag(s, bags, seed, d, placements, steps["proxy"], steps["R"], stop=stop)
+    groups = [range(a, min(a + BAGS_PER_JOB, bags)) for a in range(0, bags, BAGS_PER_JOB)]
 
-    def on_result(d, out):
-        for p, (m, lk) in out.items():
-            R[p][d], labels[p][d], leak[p][d], depth[p][d], diverged[p][d] = m.R, m.label, lk, m.depth, m.diverged
+    def job(j):
+        return _placement_bags(s, bags, seed, groups[j], placements, steps, stop)
 
-    _run_parallel(job, bags, workers, stop, on_result)
+    def on_result(j, outs):
+        for d, out in zip(groups[j], outs, strict=True):
+            for p, (m, lk) in out.items():
+                R[p][d], labels[p][d], leak[p][d], depth[p][d], diverged[p][d] = m.R, m.label, lk, m.depth, m.diverged
+
+    run_jobs(job, len(groups), workers, stop, on_result)
     return PlacementComparison(
         s, seed, placements, R, {p: v.astype(str) for p, v in labels.items()}, leak, depth, diverged
     )
@@ -617,18 +631,33 @@ def placement_bag(
 
     ``metrics`` is the :class:`fpulib.recurrence.RecurrenceMetrics` of the placement (sine start and
     measure, span 1), ``leak`` its :func:`linear_leak` (NaN without linear tolerance).  One bag alone,
-    exactly as the Monte Carlo computes it (the same seeds): what a recheck of a stored bag reruns.
-    Arguments are not re-checked here beyond the placement names; :func:`compare_placements` checks them.
+    exactly as the Monte Carlo computes it (the same seeds, the same bits): what a recheck of a stored
+    bag reruns.  Arguments are not re-checked here beyond the placement names; :func:`compare_placements`
+    checks them.
     """
     s = _check_setting(setting)
-    steps = {"proxy": proxy_steps, "R": R_steps}
-    sites, bonds = draw_bag(s, seed, bags, d)
-    out = {}
-    children = draw_seed(seed, bags, d).spawn(len(PLACEMENTS))
-    for p in placements:
-        rng = np.random.default_rng(children[PLACEMENTS.index(check_choice("placements", p, PLACEMENTS))])
-        si, bo = _placed(p, s, sites, bonds, rng, steps)
-        m = evaluate_placement(s, si, bo, stop=stop).metrics["sine"][0]
-        lk = linear_leak(si, s.mode) if (si is not None and s.terms != "nonlinear") else np.nan
-        out[p] = (m, lk)
-    return out
+    return _placement_bags(s, bags, seed, [d], placements, {"proxy": proxy_steps, "R": R_steps}, stop)[0]
+
+
+#: Bags whose placed chains one job of :func:`compare_placements` runs together in the batch kernel
+#: (5–7 placements a bag: 4 bags fill 3–4 batches of :data:`fpulib.integrators.splitting.LANES`).
+BAGS_PER_JOB = 4
+
+
+def _placement_bags(s: Setting, bags: int, seed: int, which, placements, steps, stop) -> list[dict]:
+    """``[{name: (metrics, leak)}]`` for bags ``which``: every placement placed, then all run in the batch kernel."""
+    chains, leaks, names = [], [], []
+    for d in which:
+        sites, bonds = draw_bag(s, seed, bags, d)
+        children = draw_seed(seed, bags, d).spawn(len(PLACEMENTS))
+        for p in placements:
+            rng = np.random.default_rng(children[PLACEMENTS.index(check_choice("placements", p, PLACEMENTS))])
+            si, bo = _placed(p, s, sites, bonds, rng, steps)
+            chains.append(chain_from_parts(s, si, bo))
+            leaks.append(linear_leak(si, s.mode) if (si is not None and s.terms != "nonlinear") else np.nan)
+            names.append((d, p))
+    runs = measure_chains(s, chains, stop=stop)
+    out = {d: {} for d in which}
+    for (d, p), run, lk in zip(names, runs, leaks, strict=True):
+        out[d][p] = (run.metrics["sine"][0], lk)
+    return [out[d] for d in which]

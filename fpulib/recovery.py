@@ -4,8 +4,8 @@ One command regenerates it (from the repository root)::
 
     python -m fpulib recovery --out data/recovery.nc          # or: make recovery-data
 
-:data:`CONFIG` is the one place that says what is computed.  To add N = 128, add it to
-``CONFIG["sizes"]`` (one line; ~3.3 core-hours, see ``benchmarks/placement_results.md``).
+:data:`CONFIG` is the one place that says what is computed: N = 32, 64 and 128 (the R search at
+N = 32 only), ~1 core-hour in all, most of it N = 128 (``benchmarks/placement_results.md``).
 
 What is stored
 --------------
@@ -29,7 +29,8 @@ Per-bag scalars only (no series), float64 and int8, written with xarray's ``scip
 Attributes: ``fpulib_version``, ``git_hash``, ``seed``, ``bags``, ``span`` (the recurrence measured:
 1, the paper's R), ``run_length`` (in ``T_R``), ``method``, ``R_steps``, ``proxy_steps``,
 ``search_sizes``, ``classes``, ``variants`` (their couplings and terms), ``command``, and the cost:
-``seconds`` (wall clock), ``workers`` and ``model_core_hours`` (:func:`estimate_core_hours`).
+``seconds`` (wall clock of the cells' computations, summed), ``resumed_cells``, ``workers`` and
+``model_core_hours`` (:func:`estimate_core_hours`).
 
 Statistics (what the chapter and the claims quote)
 --------------------------------------------------
@@ -43,6 +44,14 @@ Statistics (what the chapter and the claims quote)
 :func:`tau_crossing`
     the model-free ``τ_q`` of :func:`fpulib.stats.crossing_tolerance` on the config's tolerances, and
     a text that says "below 1 %" or "above 10 %" where the grid does not bracket it.
+
+Resuming
+--------
+Each cell (N, variant, tolerance) goes through the results cache (:func:`fpulib.cache.cached_arrays`,
+keyed on the config's bags, seed, placements and steps, the cell and the engine's sources) as soon as
+it is done, so a run killed part-way (Ctrl-C, a lost machine) resumes with the cells it finished:
+run the same command again.  ``seconds`` sums the cells' own compute times, so it stays the cost of
+the computation when some cells came from an earlier run (``resumed_cells`` says how many).
 
 The recheck
 -----------
@@ -98,9 +107,9 @@ VARIANTS = {
     "Eq. 5 both": ("asymmetric", "both"),
 }
 
-#: What the committed dataset holds.  N = 128 is one more entry in "sizes" (~3.3 core-hours).
+#: What the committed dataset holds.
 CONFIG = {
-    "sizes": (32, 64),
+    "sizes": (32, 64, 128),
     "percents": (1.0, 5.0, 10.0),
     "variants": tuple(VARIANTS),
     "placements": PLACEMENTS,  # random, sorted, pairing, pairing with random slots, matched, both searches
@@ -206,6 +215,73 @@ def _code(labels) -> np.ndarray:
     return np.array([index[str(x)] for x in labels], dtype=np.int8)
 
 
+def _cell_arrays(c: dict, n: int, variant: str, percent: float, workers) -> tuple[dict, bool]:
+    """One cell (N, variant, tolerance) of the Monte Carlo through the results cache: ``(arrays, computed)``.
+
+    The cell is keyed on everything that determines it (the config's bags, seed, placements and
+    steps, the cell, the engine's sources: :func:`fpulib.cache.cached_arrays`), so a run killed
+    part-way resumes with the cells it finished, and no cell is read for another config.  The
+    arrays hold the cell's placements (in ``c["placements"]`` order, NaN / :data:`NOT_COMPUTED`
+    where not computed), own-mode measurements and ``seconds``, the wall clock of its computation.
+    """
+    from .cache import cached_arrays
+
+    placements = c["placements"]
+    names = tuple(p for p in placements if _computed(p, n, c))
+    params = {
+        "bags": c["bags"],
+        "seed": c["seed"],
+        "placements": list(placements),
+        "computed": list(names),
+        "proxy_steps": c["proxy_steps"],
+        "R_steps": c["R_steps"],
+        "n": int(n),
+        "variant": variant,
+        "percent": float(percent),
+        "run_length": RUN_LENGTH,
+    }
+    ran = []
+
+    def compute():
+        ran.append(True)
+        began = time.perf_counter()
+        setting = setting_of(variant, n, percent)
+        bags = c["bags"]
+        arrays = {
+            "R": np.full((len(placements), bags), np.nan),
+            "depth": np.full((len(placements), bags), np.nan),
+            "leak": np.full((len(placements), bags), np.nan),
+            "class_code": np.full((len(placements), bags), NOT_COMPUTED, dtype=np.int8),
+            "diverged": np.zeros((len(placements), bags), dtype=np.int8),
+        }
+        cmp = compare_placements(
+            setting,
+            bags,
+            c["seed"],
+            placements=names,
+            proxy_steps=c["proxy_steps"],
+            R_steps=c["R_steps"],
+            workers=workers,
+        )
+        for name in names:
+            j = placements.index(name)
+            arrays["R"][j] = cmp.R[name]
+            arrays["depth"][j] = cmp.depth[name]
+            arrays["leak"][j] = cmp.leak[name]
+            arrays["class_code"][j] = _code(cmp.labels[name])
+            arrays["diverged"][j] = cmp.diverged[name]
+        own = compare_own_modes(setting, bags, c["seed"], workers=workers)
+        keys = [[(a, b) for b in MEASURES] for a in STARTS]
+        arrays["own_R"] = np.array([[own.R[k] for k in row] for row in keys])
+        arrays["own_depth"] = np.array([[own.depth[k] for k in row] for row in keys])
+        arrays["own_class_code"] = np.array([[_code(own.labels[k]) for k in row] for row in keys], dtype=np.int8)
+        arrays["own_diverged"] = np.array([[own.diverged[k] for k in row] for row in keys], dtype=np.int8)
+        arrays["seconds"] = np.array(time.perf_counter() - began)
+        return arrays
+
+    return cached_arrays("recovery_cell", params, compute), bool(ran)
+
+
 def recovery_dataset(config: dict | None = None, *, workers: int | None = None, progress=None):
     """Run the Monte Carlo of :data:`CONFIG` (updated by ``config``) and return it as an ``xarray.Dataset``.
 
@@ -234,37 +310,20 @@ def recovery_dataset(config: dict | None = None, *, workers: int | None = None, 
         "own_diverged": np.zeros(own_shape, dtype=np.int8),
     }
     began = time.perf_counter()
+    seconds, resumed = 0.0, 0
     for s_i, n in enumerate(sizes):  # cheapest first
         for v_i, v in enumerate(variants):
             for p_i, pct in enumerate(percents):
-                setting = setting_of(v, n, pct)
-                names = tuple(p for p in placements if _computed(p, n, c))
-                cmp = compare_placements(
-                    setting,
-                    c["bags"],
-                    c["seed"],
-                    placements=names,
-                    proxy_steps=c["proxy_steps"],
-                    R_steps=c["R_steps"],
-                    workers=workers,
-                )
-                for name in names:
-                    j = placements.index(name)
-                    out["R"][j, v_i, p_i, s_i] = cmp.R[name]
-                    out["depth"][j, v_i, p_i, s_i] = cmp.depth[name]
-                    out["leak"][j, v_i, p_i, s_i] = cmp.leak[name]
-                    out["class_code"][j, v_i, p_i, s_i] = _code(cmp.labels[name])
-                    out["diverged"][j, v_i, p_i, s_i] = cmp.diverged[name]
-                own = compare_own_modes(setting, c["bags"], c["seed"], workers=workers)
-                for a, start in enumerate(STARTS):
-                    for b, measure in enumerate(MEASURES):
-                        key = (start, measure)
-                        out["own_R"][a, b, v_i, p_i, s_i] = own.R[key]
-                        out["own_depth"][a, b, v_i, p_i, s_i] = own.depth[key]
-                        out["own_class_code"][a, b, v_i, p_i, s_i] = _code(own.labels[key])
-                        out["own_diverged"][a, b, v_i, p_i, s_i] = own.diverged[key]
+                cell, ran = _cell_arrays(c, n, v, pct, workers)
+                seconds += float(cell["seconds"])
+                resumed += not ran
+                for name in ("R", "depth", "leak", "class_code", "diverged"):
+                    out[name][:, v_i, p_i, s_i] = cell[name]
+                for name in ("own_R", "own_depth", "own_class_code", "own_diverged"):
+                    out[name][:, :, v_i, p_i, s_i] = cell[name]
                 if progress is not None:
-                    progress(f"N = {n}, {v}, ±{pct:g} %: done at {time.perf_counter() - began:.0f} s")
+                    how = "computed" if ran else "read from the results cache (an earlier run)"
+                    progress(f"N = {n}, {v}, ±{pct:g} %: {how}, done at {time.perf_counter() - began:.0f} s")
     cell = ("variant", "percent", "n", "bag")
     data = {
         k: (("placement", *cell) if not k.startswith("own_") else ("start", "measure", *cell), v)
@@ -284,7 +343,8 @@ def recovery_dataset(config: dict | None = None, *, workers: int | None = None, 
         "classes": ",".join(CLASSES),
         "variants": "; ".join(f"{v}={VARIANTS[v][0]}/{VARIANTS[v][1]}" for v in variants),
         "command": REGENERATE,
-        "seconds": round(time.perf_counter() - began, 1),
+        "seconds": round(seconds, 1),
+        "resumed_cells": resumed,
         "workers": int(workers if workers is not None else (os.cpu_count() or 1)),
         "model_core_hours": estimate_core_hours(c),
     }

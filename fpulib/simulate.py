@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._interrupt import StopToken, check_stop, run_interruptible
-from ._validate import ParameterTypeError, check_choice, check_int, check_real
+from ._validate import ParameterTypeError, check_bool, check_choice, check_int, check_real
 from .integrators.raw import RawRun
 from .integrators.scipy_ivp import DEFAULT_MAX_NFEV, SCIPY_METHODS, integrate_scipy
 from .integrators.splitting import (
@@ -141,13 +141,6 @@ def sample_times(t_end: float, sample_every: float) -> np.ndarray:
     return np.arange(_sample_count(t_end, sample_every)) * sample_every
 
 
-def _real(name, value, **limits) -> float:
-    """:func:`check_real` with a ``TypeError`` (naming ``name``) for something that is not a real number."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ParameterTypeError(f"{name} must be a real number, got {type(value).__name__} {value!r}")
-    return check_real(name, value, **limits)
-
-
 def _validate(chain, t_end, sample_every, method, dt, rtol, atol, max_nfev, stop, width):
     """Check everything and return ``(times, method, options, steps_per_sample)``.
 
@@ -158,15 +151,15 @@ def _validate(chain, t_end, sample_every, method, dt, rtol, atol, max_nfev, stop
     """
     if not isinstance(chain, FPUTChain):
         raise ParameterTypeError(f"chain must be an FPUTChain (see fpulib.models), got {type(chain).__name__}")
-    t_end = _real("t_end", t_end, minimum=0.0, maximum=MAX_T_END, min_inclusive=False)
-    sample_every = _real("sample_every", sample_every, minimum=0.0, maximum=t_end, min_inclusive=False)
+    t_end = check_real("t_end", t_end, minimum=0.0, maximum=MAX_T_END, min_inclusive=False)
+    sample_every = check_real("sample_every", sample_every, minimum=0.0, maximum=t_end, min_inclusive=False)
     if not isinstance(method, str):
         raise ParameterTypeError(f"method must be a string, one of {', '.join(map(repr, METHODS))}; got {method!r}")
     method = check_choice("method", method, METHODS)
     if dt is not None:
-        dt = _real("dt", dt, minimum=0.0, maximum=2.0, min_inclusive=False)
-    rtol = _real("rtol", rtol, minimum=0.0, maximum=1.0, min_inclusive=False)
-    atol = _real("atol", atol, minimum=0.0, maximum=1.0, min_inclusive=False)
+        dt = check_real("dt", dt, minimum=0.0, maximum=2.0, min_inclusive=False)
+    rtol = check_real("rtol", rtol, minimum=0.0, maximum=1.0, min_inclusive=False)
+    atol = check_real("atol", atol, minimum=0.0, maximum=1.0, min_inclusive=False)
     if isinstance(max_nfev, bool) or not isinstance(max_nfev, numbers.Integral):
         raise ParameterTypeError(f"max_nfev must be an integer, got {type(max_nfev).__name__} {max_nfev!r}")
     max_nfev = check_int("max_nfev", max_nfev, minimum=1)
@@ -211,15 +204,16 @@ def _validate(chain, t_end, sample_every, method, dt, rtol, atol, max_nfev, stop
     return sample_times(t_end, sample_every), method, options, steps
 
 
-def _integrate(chain, times, method, options, steps, modes, stop) -> RawRun:
+def _integrate(chain, times, method, options, steps, modes, stop, keep_states=False) -> RawRun:
     """Dispatch to the integrator; ``options`` is not modified.
 
     ``modes == 0``: the :class:`RawRun` holds the states; ``modes > 0``: the first ``modes``
     mode energies and the harmonic total (SciPy: computed from its states, cut at the first
-    sample whose energies are not finite, which then ends the run as ``NONFINITE``).
+    sample whose energies are not finite, which then ends the run as ``NONFINITE``), and the
+    states as well with ``keep_states`` (cut at the same sample).
     """
     if method in SCHEMES:
-        return integrate_splitting(chain, times, steps, options["dt"], method, modes, stop)
+        return integrate_splitting(chain, times, steps, options["dt"], method, modes, stop, keep_states)
     run = integrate_scipy(chain, times, method, options["rtol"], options["atol"], options["max_nfev"], stop)
     if not modes:
         return run
@@ -233,7 +227,8 @@ def _integrate(chain, times, method, options, steps, modes, stop) -> RawRun:
         if not diverged(status):
             status = Status.NONFINITE
             t_stop = float(times[k])
-    return RawRun(status, k, t_stop, run.nfev, energies=e[:k], total=total[:k], detail=run.detail)
+    kept = {"x": run.x[:k], "v": run.v[:k]} if keep_states else {}
+    return RawRun(status, k, t_stop, run.nfev, energies=e[:k], total=total[:k], detail=run.detail, **kept)
 
 
 def _stop_message(run: RawRun) -> str:
@@ -245,8 +240,10 @@ def _stop_message(run: RawRun) -> str:
     return f"{base} at t ≈ {run.t_stop:.6g}"
 
 
-def _run(chain, times, method, options, steps, modes, stop) -> RawRun:
-    return run_interruptible(lambda token: _integrate(chain, times, method, options, steps, modes, token), stop)
+def _run(chain, times, method, options, steps, modes, stop, keep_states=False) -> RawRun:
+    return run_interruptible(
+        lambda token: _integrate(chain, times, method, options, steps, modes, token, keep_states), stop
+    )
 
 
 def simulate(
@@ -334,7 +331,9 @@ class ModeEnergyRun:
     ``energies[s, k-1] = E_k(t[s])`` for the kept modes, ``total[s] = Σ_k E_k(t[s])``
     over all N modes, ``reference = total[0]``.  Every kept sample has finite energies and
     total: the first sample where they overflow ends the run as ``Status.NONFINITE``.
-    ``status``, ``message`` and ``t_stop`` as in :class:`SimulationResult`.
+    ``status``, ``message`` and ``t_stop`` as in :class:`SimulationResult`.  ``x`` and ``v``
+    (shape (samples, N)) are the states at the same samples when the run was asked to keep
+    them (``keep_states``), else None.
     """
 
     t: np.ndarray
@@ -345,6 +344,8 @@ class ModeEnergyRun:
     message: str
     t_stop: float
     nfev: int
+    x: np.ndarray | None = None
+    v: np.ndarray | None = None
 
     @property
     def diverged(self) -> bool:
@@ -364,24 +365,29 @@ def simulate_mode_energies(
     atol: float = 1e-12,
     max_nfev: int = DEFAULT_MAX_NFEV,
     stop: StopToken | None = None,
+    keep_states: bool = False,
 ) -> ModeEnergyRun:
     """Like :func:`simulate` but keeps only ``E_1..E_modes`` at each sample (no states).
 
     The splitting kernels project each sample on the fly, so a long run needs
     no memory for the states: this is what :func:`fpulib.ensemble.ensemble` and
     the widgets use.  (A SciPy method stores the states and projects them afterwards.)
+    ``keep_states=True`` keeps the states too (``x``, ``v``), for a projection onto
+    another basis (:func:`fpulib.own_modes.measure_chain`); the energies are the same bits.
     """
+    keep_states = check_bool("keep_states", keep_states)
     if not isinstance(chain, FPUTChain):
         raise ParameterTypeError(f"chain must be an FPUTChain (see fpulib.models), got {type(chain).__name__}")
     if isinstance(modes, bool) or not isinstance(modes, numbers.Integral):
         raise ParameterTypeError(f"modes must be an integer, got {type(modes).__name__} {modes!r}")
     modes = check_int("modes", modes, minimum=1, maximum=chain.n)
     width = 2 * chain.n if method in SCIPY_METHODS else modes + 1
+    width += 2 * chain.n if keep_states and method not in SCIPY_METHODS else 0
     times, method, options, steps = _validate(
         chain, t_end, sample_every, method, dt, rtol, atol, max_nfev, stop, width=width
     )
     reference = _reference(chain)
-    run = _run(chain, times, method, options, steps, modes, stop)
+    run = _run(chain, times, method, options, steps, modes, stop, keep_states)
     return _mode_energy_run(run, times, reference)
 
 
@@ -395,6 +401,8 @@ def _mode_energy_run(run: RawRun, times: np.ndarray, reference: float) -> ModeEn
         message=_stop_message(run),
         t_stop=run.t_stop,
         nfev=run.nfev,
+        x=run.x,
+        v=run.v,
     )
 
 

@@ -8,8 +8,10 @@ from fpulib.ensemble import Setting, simulate_draw
 from fpulib.models import eq2_symmetric, eq5_asymmetric, mode_initial_state
 from fpulib.modes import mode_energies, mode_frequencies, mode_matrix
 from fpulib.own_modes import (
+    SPAN_MARGIN,
     compare_own_modes,
     measure_chain,
+    measure_chains,
     own_mode,
     own_mode_energies,
     own_mode_state,
@@ -17,6 +19,7 @@ from fpulib.own_modes import (
     quadratic_energy,
     solve_own_modes,
 )
+from fpulib.recurrence import WINDOW
 from fpulib.simulate import simulate
 
 
@@ -131,20 +134,49 @@ def test_linear_chain_keeps_a_pure_own_mode(build):
     assert (sine[:, 1] / sine.sum(axis=1)).min() < 0.999  # the ideal chain's mode is not a mode of this one
 
 
-def test_sine_measurement_equals_the_ensemble_runner():
-    setting = Setting(n=8, percent=5.0)
-    _, metrics = simulate_draw(setting, 1, seed=3, draws=5)
-    m = measure_chain(setting, setting.draw(3, 5, 1))
-    assert m.R("sine") == pytest.approx(metrics.R, abs=1e-9)
-    assert m.metrics["sine"][0].label == metrics.label
+@pytest.mark.parametrize(
+    ("coupling", "terms"), [("symmetric", "both"), ("symmetric", "linear"), ("asymmetric", "both")]
+)
+def test_sine_measurement_is_the_ensemble_runners_bit_for_bit(coupling, terms):
+    # one definition of the sine measurement: the kernel's sampled energies, as every ensemble measures a draw
+    setting = Setting(n=8, percent=10.0, coupling=coupling, terms=terms)
+    span = 1.0 + WINDOW + SPAN_MARGIN  # measure_chain's run length for span 1
+    for d in range(3):
+        _, metrics = simulate_draw(setting, d, seed=3, draws=5, span=span)
+        both = measure_chain(setting, setting.draw(3, 5, d))
+        sine = measure_chain(setting, setting.draw(3, 5, d), measures=("sine",))
+        for m in (both.metrics["sine"][0], sine.metrics["sine"][0]):
+            assert (m.R, m.depth, m.t_peak, m.label) == (metrics.R, metrics.depth, metrics.t_peak, metrics.label)
+        assert "own" not in sine.metrics
+
+
+def test_batch_measurement_equals_one_chain_at_a_time():
+    # measure_chains runs the chains in the batch kernel's lanes: each result bit for bit measure_chain's
+    setting = Setting(n=8, percent=10.0, coupling="asymmetric", terms="both")
+    chains = [setting.draw(1, 11, d) for d in range(11)]  # 11 chains: a full batch and a padded one
+    for start in ("sine", "own"):
+        together = measure_chains(setting, chains, start=start, spans=(1, 2))
+        for chain, m in zip(chains, together, strict=True):
+            alone = measure_chain(setting, chain, start=start, spans=(1, 2), measures=("sine",))
+            assert [(r.R, r.depth, r.label) for r in m.metrics["sine"]] == [
+                (r.R, r.depth, r.label) for r in alone.metrics["sine"]
+            ]
+    with pytest.raises(ValueError, match="own"):
+        measure_chains(setting, chains[:1])[0].R("own")
+    with pytest.raises(ValueError, match="at least one"):
+        measure_chains(setting, [])
+    with pytest.raises(ValueError, match="measures must be one of"):
+        measure_chain(setting, chains[0], measures=("cosine",))
+    with pytest.raises(ValueError, match="at most once"):
+        measure_chain(setting, chains[0], measures=("sine", "sine"))
 
 
 def test_compare_own_modes_same_draws():
     setting = Setting(n=8, percent=10.0)
     cmp = compare_own_modes(setting, draws=3, seed=2, workers=2)
     for d in range(3):
-        _, metrics = simulate_draw(setting, d, seed=2, draws=3)
-        assert cmp.R[("sine", "sine")][d] == pytest.approx(metrics.R, abs=1e-9)
+        _, metrics = simulate_draw(setting, d, seed=2, draws=3, span=1.0 + WINDOW + SPAN_MARGIN)
+        assert cmp.R[("sine", "sine")][d] == metrics.R  # the paper's measurement of the ensemble's draw, bit for bit
         m = measure_chain(setting, setting.draw(2, 3, d), start="own")
         assert cmp.R[("own", "own")][d] == m.R("own")
     assert cmp.draws == 3

@@ -195,16 +195,20 @@ def test_bad_inputs():
 
 def test_compare_placements_against_direct_runs():
     from fpulib.ensemble import simulate_draw
-    from fpulib.placement import PLACEMENTS, compare_placements
+    from fpulib.placement import PLACEMENTS, compare_placements, placement_bag
+    from fpulib.recovery import RUN_LENGTH
 
     s = Setting(n=8, percent=10.0)
     a = compare_placements(s, bags=2, seed=5, placements=PLACEMENTS, proxy_steps=5, R_steps=1, workers=1)
     b = compare_placements(s, bags=2, seed=5, placements=PLACEMENTS, proxy_steps=5, R_steps=1, workers=2)
     for p in PLACEMENTS:
         np.testing.assert_array_equal(a.R[p], b.R[p])  # independent of the worker count
+    for d in range(2):  # and of the grouping of bags into batch-kernel jobs
+        alone = placement_bag(s, 2, 5, d, PLACEMENTS, 5, 1)
+        assert {p: alone[p][0].R for p in PLACEMENTS} == {p: a.R[p][d] for p in PLACEMENTS}
     for d in range(2):
-        _, metrics = simulate_draw(s, d, seed=5, draws=2)
-        assert a.R["random"][d] == pytest.approx(metrics.R, abs=1e-9)  # the ensemble's own draw
+        _, metrics = simulate_draw(s, d, seed=5, draws=2, span=RUN_LENGTH)
+        assert a.R["random"][d] == metrics.R  # the ensemble's own draw, bit for bit
         sites, _ = draw_bag(s, 5, 2, d)
         assert a.R["sorted"][d] == evaluate_placement(s, sorted_placement(sites)).R()
         assert a.R["matched"][d] == evaluate_placement(s, matched_pairs(sites)).R()

@@ -196,3 +196,36 @@ def test_figures_are_readable(tiny):
     table = VR.fraction_table(tiny, 10)
     assert table.count("\n") == 1 + 2 * 2 and "—" in table  # the R search is not computed at N = 10
     plt.close("all")
+
+
+def test_a_killed_run_resumes_with_the_cells_it_finished(tmp_path, monkeypatch):
+    # fault injection: the second cell dies (as a kill would); the rerun reads the first from the
+    # results cache, computes only the rest, and gives the dataset of an uninterrupted run
+    monkeypatch.setenv("FPULIB_CACHE_DIR", str(tmp_path / "cache"))
+    config = {**TINY, "sizes": (8,), "variants": ("Eq. 2 both",), "bags": 2}
+    calls = []
+    real = RC.compare_placements
+
+    def dies_on_the_second_cell(*args, **kwargs):
+        calls.append(args[0])
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(RC, "compare_placements", dies_on_the_second_cell)
+    with pytest.raises(KeyboardInterrupt):
+        RC.recovery_dataset(config, workers=1)
+    messages = []
+    resumed = RC.recovery_dataset(config, workers=1, progress=messages.append)
+    assert len(calls) == 3  # 1 + the killed one + only the missing cell on the rerun
+    assert "read from the results cache" in messages[0] and "computed" in messages[1]
+    assert resumed.attrs["resumed_cells"] == 1
+    monkeypatch.setattr(RC, "compare_placements", real)
+    monkeypatch.setenv("FPULIB_CACHE_DIR", str(tmp_path / "fresh"))
+    fresh = RC.recovery_dataset(config, workers=2)
+    assert fresh.attrs["resumed_cells"] == 0
+    for name in fresh.data_vars:
+        np.testing.assert_array_equal(resumed[name].values, fresh[name].values)
+    # another config never reads these cells: one more bag recomputes everything
+    monkeypatch.setenv("FPULIB_CACHE_DIR", str(tmp_path / "cache"))
+    assert RC.recovery_dataset({**config, "bags": 3}, workers=1).attrs["resumed_cells"] == 0

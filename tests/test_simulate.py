@@ -22,6 +22,34 @@ def test_on_the_fly_mode_energies_equal_the_projection_of_the_states():
     assert fly.reference == pytest.approx(F.mode_energies(full.x[0], full.v[0]).sum())
 
 
+@pytest.mark.parametrize("method", ["bm6", "DOP853"])
+def test_keep_states_keeps_the_same_energies_and_the_states(method):
+    # keep_states: the same energies bit for bit, plus the states simulate() gives (the same run)
+    chain = F.tolerant_chain(12, 0.25, 10.0, terms="linear", coupling="symmetric", seed=4)
+    plain = simulate_mode_energies(chain, 300.0, 3.0, 3, method=method)
+    kept = simulate_mode_energies(chain, 300.0, 3.0, 3, method=method, keep_states=True)
+    full = F.simulate(chain, 300.0, 3.0, method=method)
+    assert plain.x is None and plain.v is None
+    np.testing.assert_array_equal(kept.energies, plain.energies)
+    np.testing.assert_array_equal(kept.total, plain.total)
+    np.testing.assert_array_equal(kept.x, full.x)
+    np.testing.assert_array_equal(kept.v, full.v)
+    assert kept.x.shape == (kept.t.size, 12) and kept.t_stop == plain.t_stop
+    with pytest.raises(TypeError, match="keep_states"):
+        simulate_mode_energies(chain, 300.0, 3.0, 3, keep_states=1)
+
+
+def test_keep_states_is_cut_with_the_energies_when_a_run_diverges():
+    # a non-conservative chain pushed over the barrier: states and energies end at the same sample
+    x0, v0 = F.mode_initial_state(8, 1, 6.0)
+    chain = F.tolerant_chain(8, 0.25, 10.0, terms="linear", coupling="symmetric", seed=1, x0=x0, v0=v0)
+    kept = simulate_mode_energies(chain, 2000.0, 5.0, 2, keep_states=True)
+    plain = simulate_mode_energies(chain, 2000.0, 5.0, 2)
+    assert kept.diverged and kept.status == plain.status and kept.t_stop == plain.t_stop
+    assert kept.x.shape[0] == kept.energies.shape[0] == plain.energies.shape[0] == 16  # stopped at t = 80
+    assert np.isfinite(kept.x).all() and np.isfinite(kept.energies).all()
+
+
 @pytest.mark.parametrize(
     ("kwargs", "word"),
     [

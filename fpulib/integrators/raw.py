@@ -18,7 +18,8 @@ class RawRun:
 
     ``x, v`` (shape (K, N)) are the states at the K samples reached, or None when only mode
     energies were kept; ``energies`` (K, M) and ``total`` (K,) are the first M harmonic mode
-    energies and their sum over all N modes, or None when the states were kept.  ``t_stop``
+    energies and their sum over all N modes, or None when only the states were kept (a run
+    asked for both, ``keep_states``, holds both).  ``t_stop``
     is the time the run stopped (the last sample time on success), ``nfev`` the number of
     force evaluations, ``detail`` the solver's own words (SciPy) or "".
     """

@@ -712,10 +712,12 @@ def _initial_energies(chain, modes: int, out_e: np.ndarray, out_total: np.ndarra
 def _raw_run(status, written, nfev, times, modes, out_e, out_total, out_x=None, out_v=None) -> RawRun:
     """The :class:`RawRun` of one kernel run (one lane of the batch kernel): status, cut and ``t_stop``."""
     status, written, nfev = Status(int(status)), int(written), int(nfev)
+    states = out_x is not None and out_x.shape[0] > 0
     if modes and not (np.isfinite(out_e[0]).all() and np.isfinite(out_total[0])):
         # the energies of the initial state overflow already: no sample is valid
         status = status if diverged(status) else Status.NONFINITE
-        return RawRun(status, 0, float(times[0]), nfev, energies=out_e[:0], total=out_total[:0])
+        kept = {"x": out_x[:0], "v": out_v[:0]} if states else {}
+        return RawRun(status, 0, float(times[0]), nfev, energies=out_e[:0], total=out_total[:0], **kept)
     if status == Status.OK:
         t_stop = float(times[-1])
     elif nfev == 0:
@@ -725,19 +727,29 @@ def _raw_run(status, written, nfev, times, modes, out_e, out_total, out_x=None, 
     else:
         sample_every = times[1] - times[0]
         t_stop = float(times[written - 1] + sample_every)
-    if modes:
-        return RawRun(status, written, t_stop, nfev, energies=out_e[:written], total=out_total[:written])
-    return RawRun(status, written, t_stop, nfev, x=out_x[:written], v=out_v[:written])
+    if not modes:
+        return RawRun(status, written, t_stop, nfev, x=out_x[:written], v=out_v[:written])
+    kept = {"x": out_x[:written], "v": out_v[:written]} if states else {}
+    return RawRun(status, written, t_stop, nfev, energies=out_e[:written], total=out_total[:written], **kept)
 
 
 def integrate_splitting(
-    chain, times: np.ndarray, steps_per_sample: int, h: float, scheme: str, modes: int = 0, stop=None
+    chain,
+    times: np.ndarray,
+    steps_per_sample: int,
+    h: float,
+    scheme: str,
+    modes: int = 0,
+    stop=None,
+    keep_states: bool = False,
 ) -> RawRun:
     """Run a splitting scheme on ``chain`` through the sample times ``times = 0, Δ, 2Δ, …``.
 
     With ``modes == 0`` the :class:`RawRun` holds the states ``x, v`` at every sample.  With
-    ``modes = M > 0`` the states are not kept; the kernel projects each sample onto the first
-    M homogeneous modes: ``energies[s, k-1] = E_k`` and ``total[s] = Σ_k E_k`` over all N modes.
+    ``modes = M > 0`` the kernel projects each sample onto the first M homogeneous modes:
+    ``energies[s, k-1] = E_k`` and ``total[s] = Σ_k E_k`` over all N modes; the states are
+    kept as well only with ``keep_states`` (the energies are the same bits either way: the
+    kernel writes the state and projects the same sample).
     ``stop`` is a :class:`fpulib._interrupt.StopToken` or None.
 
     ``t_stop``: ``times[-1]`` on success; 0 for a chain started past the barrier; the last
@@ -747,7 +759,7 @@ def integrate_splitting(
     n_samples = len(times)
     program = interval_program(SCHEMES[scheme], int(steps_per_sample))
     n = chain.n
-    rows = n_samples if modes == 0 else 0
+    rows = n_samples if (modes == 0 or keep_states) else 0
     out_x = np.empty((rows, n))
     out_v = np.empty((rows, n))
     proj = _projection(n, modes)
