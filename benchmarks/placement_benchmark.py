@@ -7,9 +7,11 @@ Run from the repository root::
 
 Measures, best of 3 (the load average is printed at start and end):
 
-* one placement evaluation, :func:`fpulib.placement.evaluate_placement` (a run to 1.3 T_R,
-  states stored, measured in sine and own modes), beside :func:`fpulib.ensemble.simulate_draw`
-  (the ensemble's runner, 1.3 T_R, kernel projection) on the same draw;
+* one placement evaluation, :func:`fpulib.placement.evaluate_placement` (a run to 1.3 T_R):
+  measured in sine and own modes (states kept) and in sine modes only (the kernel's projection,
+  no states), beside :func:`fpulib.ensemble.simulate_draw` (the ensemble's runner, 1.3 T_R) on
+  the same draw, and per chain of :func:`fpulib.own_modes.measure_chains` on 8 placed chains (the
+  batch kernel: what the Monte Carlo runs);
 * one proxy evaluation (:func:`fpulib.placement.linear_leak`) and a 200-step proxy search;
 * a 10-step R search (10 runs);
 * Spearman's rho between the proxy and the simulated R over placements of a few bags
@@ -28,7 +30,16 @@ import time
 import numpy as np
 
 from fpulib.ensemble import Setting, simulate_draw
-from fpulib.placement import draw_bag, evaluate_placement, linear_leak, proxy_rank_check, search_placement
+from fpulib.own_modes import measure_chains
+from fpulib.placement import (
+    chain_from_parts,
+    draw_bag,
+    evaluate_placement,
+    linear_leak,
+    proxy_rank_check,
+    random_placement,
+    search_placement,
+)
 
 
 def best_of(f, repeats=3):
@@ -49,21 +60,29 @@ def main(argv=None):
     print(f"load average at start: {os.getloadavg()}", file=sys.stderr)
     print(f"*load average at start {', '.join(f'{x:.2f}' for x in os.getloadavg())}*\n")
     print(
-        "| N | simulate_draw 1.3 T_R | evaluate_placement 1.3 T_R | linear_leak | proxy search 200 steps | R search 10 steps |"
+        "| N | simulate_draw 1.3 T_R | evaluate_placement, sine + own | sine only | measure_chains, per chain of 8 "
+        "| linear_leak | proxy search 200 steps | R search 10 steps |"
     )
-    print("|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     cost = {}
     for n in sizes:
         s = Setting(n=n, percent=5.0)
         sites, _ = draw_bag(s, 0, 100, 0)
+        chains = [chain_from_parts(s, random_placement(sites, k)) for k in range(8)]
         simulate_draw(s, 0, span=1.3)  # T_R and compilation outside the timing
+        measure_chains(s, chains[:1])
         t_draw = best_of(lambda s=s: simulate_draw(s, 0, span=1.3))
         t_eval = best_of(lambda s=s, v=sites: evaluate_placement(s, v))
+        t_sine = best_of(lambda s=s, v=sites: evaluate_placement(s, v, measures=("sine",)))
+        t_batch = best_of(lambda s=s, c=chains: measure_chains(s, c)) / len(chains)
         t_leak = best_of(lambda v=sites: linear_leak(v)) if n > 0 else 0
         t_proxy = best_of(lambda s=s, v=sites: search_placement(s, v, iterations=200, seed=0))
         t_rs = best_of(lambda s=s, v=sites: search_placement(s, v, objective="R", iterations=10, seed=0), repeats=1)
-        cost[n] = (t_draw, t_eval)
-        print(f"| {n} | {t_draw:.3f} s | {t_eval:.3f} s | {1e3 * t_leak:.2f} ms | {t_proxy:.2f} s | {t_rs:.2f} s |")
+        cost[n] = (t_eval, t_batch, t_proxy)
+        print(
+            f"| {n} | {t_draw:.3f} s | {t_eval:.3f} s | {t_sine:.3f} s | {t_batch:.3f} s | {1e3 * t_leak:.2f} ms "
+            f"| {t_proxy:.2f} s | {t_rs:.2f} s |"
+        )
         print(f"N={n} done", file=sys.stderr)
     print("\n| setting | bags | placements | Spearman rho (proxy vs R) | p |")
     print("|---|---|---|---|---|")
@@ -73,19 +92,16 @@ def main(argv=None):
             rho, pv, _, R = proxy_rank_check(s, bags=bags, seed=0)
             print(f"| Eq. 2 both, N={n}, ±{p:g} % | {bags} | random, sorted, pairing | {rho:.2f} | {pv:.2g} |")
             print(f"rho N={n} {p}: {rho:.2f}; median R by placement {np.nanmedian(R, axis=0)}", file=sys.stderr)
-    # Monte Carlo of issue 13: 3 variants x 3 tolerances x 100 bags, per N; per bag: random, sorted,
-    # pairing, matched (4 runs) + own-mode start (1 run) = 5 runs of 1.3 T_R, plus a search
+    # Monte Carlo of issue 13 (fpulib.recovery.CONFIG): 3 variants x 3 tolerances x 100 bags, per N; per bag
+    # 6 placements in the batch kernel (random, sorted, pairing, random slots, matched, proxy search) and
+    # 2 own-mode runs (sine and own start, states kept, both measures), plus the proxy search itself
     print(
-        "\n| N | per run (1.3 T_R) | 100 bags x 9 settings x 5 runs | + proxy search (200 steps, 1 run) | + R search (20 runs) |"
+        "\n| N | 6 placements (batch kernel) + 2 own-mode runs + proxy search, per bag | 100 bags x 9 settings, core-hours |"
     )
-    print("|---|---|---|---|---|")
-    for n, (_t_draw, t_eval) in cost.items():
-        runs = 100 * 9
-        base = runs * 5 * t_eval
-        print(
-            f"| {n} | {t_eval:.3f} s | {base / 3600:.2f} h | {(base + runs * t_eval) / 3600:.2f} h | "
-            f"{(base + runs * 20 * t_eval) / 3600:.2f} h |"
-        )
+    print("|---|---|---|")
+    for n, (t_eval, t_batch, t_proxy) in cost.items():
+        per_bag = 6 * t_batch + 2 * t_eval + t_proxy
+        print(f"| {n} | {per_bag:.3f} s | {900 * per_bag / 3600:.2f} h |")
     print(f"\n*load average at end {', '.join(f'{x:.2f}' for x in os.getloadavg())}; one core per run*")
 
 

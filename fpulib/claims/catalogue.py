@@ -14,6 +14,7 @@ from .claim import (
     Claim,
 )
 from .recovery import (
+    HEADLINE,
     recovery_evidence,
     stat_own_modes,
     stat_pairing_variants,
@@ -524,30 +525,52 @@ _PLACEMENT_CLAIMS = tuple(
         _HETEROGENEITY,
         "Abstract; arXiv 2303.16403 (centrosymmetric arrays)",
         (),
-        stat_placement(placement),
+        stat_placement(placement, cell),
         verdict_recovers,
         chapter="10",
         evidence=_RECOVERY,
     )
-    for cid, placement, text in (
+    for cid, placement, cell, text in (
         (
             "RC1",
             "pairing",
+            HEADLINE,
             "Centrosymmetric pairing of the same parts recovers recurrence (Eq. 2 both, ±5 %, N = 64): "
             "arXiv 2303.16403's message",
         ),
         (
             "RC2",
             "pairing, random slots",
+            HEADLINE,
             "Centrosymmetry as such (nearest pairs at mirror positions, slots in random order) recovers "
             "recurrence (Eq. 2 both, ±5 %, N = 64)",
         ),
-        ("RC3", "sorted", "Sorted placement of the same parts recovers recurrence (Eq. 2 both, ±5 %, N = 64)"),
+        (
+            "RC3",
+            "sorted",
+            HEADLINE,
+            "Sorted placement of the same parts recovers recurrence (Eq. 2 both, ±5 %, N = 64)",
+        ),
         (
             "RC4",
             "matched",
+            HEADLINE,
             "Exact centrosymmetry (matched pairs, as binned parts give it) recovers recurrence "
             "(Eq. 2 both, ±5 %, N = 64)",
+        ),
+        (
+            "RC7",
+            "sorted",
+            ("Eq. 2 both", 5.0, 128),
+            "Sorted placement of the same parts still recovers recurrence in the larger array "
+            "(Eq. 2 both, ±5 %, N = 128)",
+        ),
+        (
+            "RC8",
+            "pairing",
+            ("Eq. 2 both", 5.0, 128),
+            "Centrosymmetric pairing of the same parts recovers recurrence in the larger array "
+            "(Eq. 2 both, ±5 %, N = 128)",
         ),
     )
 )
