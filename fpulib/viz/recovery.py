@@ -56,21 +56,34 @@ def _interval(codes):
     return f, f - lo, hi - f
 
 
-def plot_recurrence_fractions(ds, placements=None, *, width: float = 7.0):
-    """P(recurrence) with 95 % Clopper–Pearson bars: rows = variants, columns = N, x = tolerance, one series per placement."""
+def _grid(rows: int, cols: int, *, width: float, row_height: float):
+    """A rows × cols grid of panels sharing both axes (constrained layout; ``axes`` always 2-D), 0.6 in for the legend."""
     import matplotlib.pyplot as plt
 
-    placements = [str(p) for p in ds["placement"].values] if placements is None else list(placements)
-    variants, sizes, percents = list(ds["variant"].values), list(ds["n"].values), ds["percent"].values
-    fig, axes = plt.subplots(
-        len(variants),
-        len(sizes),
-        figsize=(width, 1.9 * len(variants) + 0.6),
+    return plt.subplots(
+        rows,
+        cols,
+        figsize=(width, row_height * rows + 0.6),
         sharex=True,
         sharey=True,
         layout="constrained",
         squeeze=False,
     )
+
+
+def _fraction_panel(ax, title: str, percents) -> None:
+    """Title, one tick per tolerance, the [0, 1] probability range and its grid: the look of a P(recurrence) panel."""
+    ax.set_title(title, fontsize=9)
+    ax.set_xticks(range(len(percents)), [f"±{p:g} %" for p in percents])
+    ax.set_ylim(-0.03, 1.03)
+    ax.grid(axis="y", alpha=0.3)
+
+
+def plot_recurrence_fractions(ds, placements=None, *, width: float = 7.0):
+    """P(recurrence) with 95 % Clopper–Pearson bars: rows = variants, columns = N, x = tolerance, one series per placement."""
+    placements = [str(p) for p in ds["placement"].values] if placements is None else list(placements)
+    variants, sizes, percents = list(ds["variant"].values), list(ds["n"].values), ds["percent"].values
+    fig, axes = _grid(len(variants), len(sizes), width=width, row_height=1.9)
     step = 0.8 / max(len(placements), 1)
     for r, v in enumerate(variants):
         for c, n in enumerate(sizes):
@@ -92,10 +105,7 @@ def plot_recurrence_fractions(ds, placements=None, *, width: float = 7.0):
                     color=PLACEMENT_COLOURS.get(p, "0.5"),
                     label=p,
                 )
-            ax.set_title(f"{v}, N = {n}", fontsize=9)
-            ax.set_xticks(range(len(percents)), [f"±{p:g} %" for p in percents])
-            ax.set_ylim(-0.03, 1.03)
-            ax.grid(axis="y", alpha=0.3)
+            _fraction_panel(ax, f"{v}, N = {n}", percents)
         axes[r, 0].set_ylabel("P(recurrence)")
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside upper center", ncol=min(4, len(labels)), frameon=False, fontsize=8)
@@ -135,18 +145,8 @@ def plot_R_distributions(ds, percent: float, n: int, placements=None, *, width: 
 
 def plot_own_modes(ds, *, width: float = 7.0):
     """P(recurrence) of the same draws started and measured in sine or own modes: rows = N, columns = variants."""
-    import matplotlib.pyplot as plt
-
     variants, sizes, percents = list(ds["variant"].values), list(ds["n"].values), ds["percent"].values
-    fig, axes = plt.subplots(
-        len(sizes),
-        len(variants),
-        figsize=(width, 2.0 * len(sizes) + 0.6),
-        sharex=True,
-        sharey=True,
-        layout="constrained",
-        squeeze=False,
-    )
+    fig, axes = _grid(len(sizes), len(variants), width=width, row_height=2.0)
     keys = list(OWN_LABELS)
     step = 0.8 / len(keys)
     for r, n in enumerate(sizes):
@@ -168,10 +168,7 @@ def plot_own_modes(ds, *, width: float = 7.0):
                     color=MODE_COLOURS[j],
                     label=OWN_LABELS[start, measure],
                 )
-            ax.set_title(f"{v}, N = {n}", fontsize=9)
-            ax.set_xticks(range(len(percents)), [f"±{p:g} %" for p in percents])
-            ax.set_ylim(-0.03, 1.03)
-            ax.grid(axis="y", alpha=0.3)
+            _fraction_panel(ax, f"{v}, N = {n}", percents)
         axes[r, 0].set_ylabel("P(recurrence)")
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside upper center", ncol=2, frameon=False, fontsize=8)
