@@ -8,9 +8,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,7 +21,6 @@ from fpulib.__main__ import main
 from fpulib.ensemble import ensemble
 from fpulib.recurrence import homogeneous_return, recurrence_time
 
-ROOT = Path(__file__).resolve().parents[1]
 CONFIG = "grid:\n  n: 8\n  percent: [1.0, 20.0]\n  terms: both\n  coupling: [symmetric, asymmetric]\ndraws: 4\nseed: 3\nspan: 1.3\n"
 DRAWS, SEED, SPAN = 4, 3, 1.3
 
@@ -131,15 +127,8 @@ def test_incomplete_store_refused_unless_asked_and_missing_draws_are_not_recurre
     assert (ds["class"].values == part["class"].values).all()
 
 
-def test_cli_export_help_and_errors(made, tmp_path, capsys):
-    out = subprocess.run(
-        [sys.executable, "-m", "fpulib", "export", "--help"],
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=True,
-    ).stdout
+def test_cli_export_help_and_errors(made, tmp_path, capsys, run_cli):
+    out = run_cli("export", "--help").stdout
     for word in ("store", "out", "--allow-incomplete", "--no-ideal"):
         assert word in out
     _, store, _ = made

@@ -11,9 +11,7 @@ import math
 import os
 import signal
 import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,7 +24,6 @@ import fpulib.sweep as S
 from fpulib.__main__ import main
 from fpulib.ensemble import Setting, ensemble
 
-ROOT = Path(__file__).resolve().parents[1]
 GRID = {"n": [8, 16], "terms": ["both", "linear"], "coupling": ["symmetric", "asymmetric"], "percent": 2.0}
 DRAWS, SEED = 5, 7
 
@@ -134,14 +131,13 @@ def test_resume_after_failure_runs_only_missing_tasks(client, tmp_path, monkeypa
 
 
 @pytest.mark.timeout(300)
-def test_cli_killed_with_sigkill_resumes(client, tmp_path):
+def test_cli_killed_with_sigkill_resumes(client, tmp_path, run_cli):
     """`python -m fpulib sweep` SIGKILLed (with its cluster) after some tasks; run again: complete and identical."""
     config = tmp_path / "c.yaml"
     config.write_text("grid:\n  n: 64\ndraws: 24\nseed: 3\nbatch: 1\n")
     store = tmp_path / "k.zarr"
-    cmd = [sys.executable, "-m", "fpulib", "sweep", str(config), "--out", str(store), "--workers", "1", "--no-progress"]
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    proc = subprocess.Popen(cmd, env=env, cwd=tmp_path, start_new_session=True, stderr=subprocess.DEVNULL)
+    cmd = run_cli.argv("sweep", config, "--out", store, "--workers", "1", "--no-progress")
+    proc = subprocess.Popen(cmd, env=run_cli.env(), cwd=tmp_path, start_new_session=True, stderr=subprocess.DEVNULL)
     done = 0
     try:
         deadline = time.monotonic() + 120
@@ -277,15 +273,8 @@ def test_default_batch_follows_the_cost_model():
         assert b == min(draws, 2 ** math.ceil(max(0.0, math.log2(S.TASK_SECONDS / S.draw_seconds(n, 1.5)))))
 
 
-def test_cli_help():
-    out = subprocess.run(
-        [sys.executable, "-m", "fpulib", "sweep", "--help"],
-        env={**os.environ, "PYTHONPATH": str(ROOT)},
-        capture_output=True,
-        text=True,
-        timeout=120,
-        check=True,
-    ).stdout
+def test_cli_help(run_cli):
+    out = run_cli("sweep", "--help").stdout
     for flag in ("--out", "--scheduler", "--workers", "--dry-run", "CONFIG".lower()):
         assert flag in out.lower()
 
