@@ -153,6 +153,7 @@ def _cmd_recovery(ns) -> int:
     if ns.sizes:
         config["sizes"] = tuple(ns.sizes)
         config["search_sizes"] = tuple(n for n in CONFIG["search_sizes"] if n in ns.sizes) or (min(ns.sizes),)
+        config["own_sizes"] = tuple(n for n in CONFIG["own_sizes"] if n in ns.sizes) or (min(ns.sizes),)
     if ns.bags is not None:
         config["bags"] = ns.bags
     if ns.workers is not None and not 1 <= ns.workers <= 256:

@@ -4,8 +4,9 @@ One command regenerates it (from the repository root)::
 
     python -m fpulib recovery --out data/recovery.nc          # or: make recovery-data
 
-:data:`CONFIG` is the one place that says what is computed: N = 32, 64 and 128 (the R search at
-N = 32 only), ~1 core-hour in all, most of it N = 128 (``benchmarks/placement_results.md``).
+:data:`CONFIG` is the one place that says what is computed: the placements at N = 32, 64 and 128
+(the R search at N = 32 only), the own-mode comparison at N = 32 and 64; about an hour of two cores,
+most of it N = 128 (``benchmarks/placement_results.md``).
 
 What is stored
 --------------
@@ -19,7 +20,7 @@ Per-bag scalars only (no series), float64 and int8, written with xarray's ``scip
     100 draws).  ``leak`` is the proxy :func:`fpulib.placement.linear_leak`.
 ``own_R``, ``own_depth``, ``own_class_code``, ``own_diverged``
     dims ``(start, measure, variant, percent, n, bag)``: :func:`fpulib.own_modes.compare_own_modes`
-    on the same draws (``start="sine", measure="sine"`` is the paper's measurement and equals
+    on the same draws, at the sizes ``CONFIG["own_sizes"]`` (:data:`NOT_COMPUTED` / NaN elsewhere) (``start="sine", measure="sine"`` is the paper's measurement and equals
     ``placement="random"``).
 ``class_code``
     the index of the class in :data:`fpulib.recurrence.CLASSES` (attribute ``classes``), and
@@ -114,6 +115,7 @@ CONFIG = {
     "variants": tuple(VARIANTS),
     "placements": PLACEMENTS,  # random, sorted, pairing, pairing with random slots, matched, both searches
     "search_sizes": (32,),  # the R search (22 runs per bag) only here; NOT_COMPUTED elsewhere
+    "own_sizes": (32, 64),  # the own-mode comparison (2 runs a bag, states kept) only here; NOT_COMPUTED elsewhere
     "bags": 100,
     "seed": 0,
     "proxy_steps": 200,
@@ -147,7 +149,7 @@ def _check_config(config: dict) -> dict:
     if unknown:
         raise ValueError(f"config key {sorted(unknown)[0]!r} is not allowed; allowed keys: {', '.join(CONFIG)}")
     c = {**CONFIG, **config}
-    for key in ("sizes", "percents", "variants", "placements", "search_sizes"):
+    for key in ("sizes", "percents", "variants", "placements", "search_sizes", "own_sizes"):
         if isinstance(c[key], (str, bytes)) or not hasattr(c[key], "__iter__"):
             raise ParameterTypeError(f"config key {key!r} must be a sequence, got {c[key]!r}")
         c[key] = tuple(c[key])
@@ -161,9 +163,10 @@ def _check_config(config: dict) -> dict:
     for p in c["placements"]:
         if p not in PLACEMENTS:
             raise ValueError(f"config key 'placements': {p!r} is not one of {PLACEMENTS}")
-    extra = set(c["search_sizes"]) - set(c["sizes"])
-    if extra:
-        raise ValueError(f"config key 'search_sizes' must be among 'sizes' {c['sizes']}, got {sorted(extra)}")
+    for key in ("search_sizes", "own_sizes"):
+        extra = set(c[key]) - set(c["sizes"])
+        if extra:
+            raise ValueError(f"config key {key!r} must be among 'sizes' {c['sizes']}, got {sorted(extra)}")
     c["bags"] = check_int("bags", c["bags"], minimum=1, maximum=100_000)
     c["seed"] = check_int("seed", c["seed"], minimum=0)
     c["proxy_steps"] = check_int("proxy_steps", c["proxy_steps"], minimum=1, maximum=100_000)
@@ -188,7 +191,8 @@ def estimate_core_hours(config: dict | None = None) -> float:
     c = _check_config(config or {})
     total = 0.0
     for n in c["sizes"]:
-        runs = sum(runs_per_bag(p, c) for p in c["placements"] if _computed(p, n, c)) + len(STARTS)
+        runs = sum(runs_per_bag(p, c) for p in c["placements"] if _computed(p, n, c))
+        runs += len(STARTS) if n in c["own_sizes"] else 0
         total += runs * c["bags"] * len(c["variants"]) * len(c["percents"]) * draw_seconds(n, RUN_LENGTH)
     return total / 3600.0
 
@@ -235,6 +239,7 @@ def _cell_arrays(c: dict, n: int, variant: str, percent: float, workers) -> tupl
         "computed": list(names),
         "proxy_steps": c["proxy_steps"],
         "R_steps": c["R_steps"],
+        "own": int(n) in c["own_sizes"],
         "n": int(n),
         "variant": variant,
         "percent": float(percent),
@@ -270,12 +275,20 @@ def _cell_arrays(c: dict, n: int, variant: str, percent: float, workers) -> tupl
             arrays["leak"][j] = cmp.leak[name]
             arrays["class_code"][j] = _code(cmp.labels[name])
             arrays["diverged"][j] = cmp.diverged[name]
-        own = compare_own_modes(setting, bags, c["seed"], workers=workers)
-        keys = [[(a, b) for b in MEASURES] for a in STARTS]
-        arrays["own_R"] = np.array([[own.R[k] for k in row] for row in keys])
-        arrays["own_depth"] = np.array([[own.depth[k] for k in row] for row in keys])
-        arrays["own_class_code"] = np.array([[_code(own.labels[k]) for k in row] for row in keys], dtype=np.int8)
-        arrays["own_diverged"] = np.array([[own.diverged[k] for k in row] for row in keys], dtype=np.int8)
+        own_shape = (len(STARTS), len(MEASURES), bags)
+        arrays["own_R"] = np.full(own_shape, np.nan)
+        arrays["own_depth"] = np.full(own_shape, np.nan)
+        arrays["own_class_code"] = np.full(own_shape, NOT_COMPUTED, dtype=np.int8)
+        arrays["own_diverged"] = np.zeros(own_shape, dtype=np.int8)
+        if params["own"]:
+            own = compare_own_modes(setting, bags, c["seed"], workers=workers)
+            for a, start in enumerate(STARTS):
+                for b, measure in enumerate(MEASURES):
+                    key = (start, measure)
+                    arrays["own_R"][a, b] = own.R[key]
+                    arrays["own_depth"][a, b] = own.depth[key]
+                    arrays["own_class_code"][a, b] = _code(own.labels[key])
+                    arrays["own_diverged"][a, b] = own.diverged[key]
         arrays["seconds"] = np.array(time.perf_counter() - began)
         return arrays
 
@@ -340,6 +353,7 @@ def recovery_dataset(config: dict | None = None, *, workers: int | None = None, 
         "R_steps": c["R_steps"],
         "proxy_steps": c["proxy_steps"],
         "search_sizes": np.array(c["search_sizes"], dtype=np.int64),
+        "own_sizes": np.array(c["own_sizes"], dtype=np.int64),
         "classes": ",".join(CLASSES),
         "variants": "; ".join(f"{v}={VARIANTS[v][0]}/{VARIANTS[v][1]}" for v in variants),
         "command": REGENERATE,
@@ -404,18 +418,21 @@ def _compare(where: str, name: str, stored, fresh) -> None:
         raise RecheckError(f"{where}: stored {name} = {stored!r} but recomputed {fresh!r} (not bit for bit)")
 
 
-def recheck(ds, samples: int = 2, seed: int = 0, *, picks=None) -> list[str]:
+def recheck(ds, samples: int = 2, seed: int = 0, *, picks=None, n: int | None = None) -> list[str]:
     """Recompute ``samples`` seeded random bags of the cheapest cells and compare bit for bit (module docstring).
 
-    Each sample is one (variant, percent, bag) at the smallest N: every stored placement except the
-    R search, and the four own-mode measurements.  ``picks`` (a list of ``(variant index, percent
+    Each sample is one (variant, percent, bag) at the smallest N (or at ``n``): every stored
+    placement except the R search, and the four own-mode measurements where the dataset has them.  ``picks`` (a list of ``(variant index, percent
     index, bag)``) replaces the random sample.  Returns one line per sample checked; raises
     :class:`RecheckError` naming the cell, bag and variable at the first difference.
     """
     samples = check_int("samples", samples, minimum=1, maximum=100)
     seed = check_int("seed", seed, minimum=0)
     bags, data_seed = _settings_of(ds)
-    n = int(ds["n"].min())
+    sizes = [int(x) for x in ds["n"].values]
+    n = min(sizes) if n is None else check_int("n", n)
+    if n not in sizes:
+        raise ValueError(f"n must be one of the dataset's sizes {sizes}, got {n}")
     s_i = int(np.flatnonzero(ds["n"].values == n)[0])
     placements = [str(p) for p in ds["placement"].values if str(p) != "search (R)"]
     if picks is None:
@@ -442,6 +459,9 @@ def recheck(ds, samples: int = 2, seed: int = 0, *, picks=None) -> list[str]:
             _compare(w, "leak", float(ds["leak"].values[at]), float(lk))
             _compare(w, "class_code", int(ds["class_code"].values[at]), CLASSES.index(m.label))
             _compare(w, "diverged", int(ds["diverged"].values[at]), int(m.diverged))
+        if int(ds["own_class_code"].values[0, 0, v_i, p_i, s_i, d]) == NOT_COMPUTED:
+            done.append(f"{where}: {len(placements)} placements equal bit for bit (no own modes at this N)")
+            continue
         own = own_mode_draw(setting, bags, data_seed, d)
         for a, start in enumerate(STARTS):
             for b, measure in enumerate(MEASURES):

@@ -14,6 +14,7 @@ TINY = {
     "percents": (5.0, 10.0),
     "variants": ("Eq. 2 both", "Eq. 5 both"),
     "search_sizes": (8,),
+    "own_sizes": (8,),
     "bags": 3,
     "seed": 4,
     "proxy_steps": 5,
@@ -39,12 +40,16 @@ def test_dataset_holds_the_monte_carlo(tiny):
     assert np.all(cell["class_code"].sel(placement="search (R)").values == RC.NOT_COMPUTED)
     assert np.all(np.isnan(cell["R"].sel(placement="search (R)").values))
     assert np.all(tiny["class_code"].sel(placement="search (R)", n=8).values >= 0)
-    own = compare_own_modes(setting, 3, 4, workers=1)
+    # the own-mode comparison is computed at N = 8 only; elsewhere it is marked and NaN
+    assert np.all(cell["own_class_code"].values == RC.NOT_COMPUTED) and np.all(np.isnan(cell["own_R"].values))
+    small = RC.setting_of("Eq. 5 both", 8, 10.0)
+    own = compare_own_modes(small, 3, 4, workers=1)
+    cell8 = tiny.sel(variant="Eq. 5 both", percent=10.0, n=8)
     for (start, measure), R in own.R.items():
-        np.testing.assert_array_equal(cell["own_R"].sel(start=start, measure=measure).values, R)
-    # the paper's measurement of the drawn order is the random placement
+        np.testing.assert_array_equal(cell8["own_R"].sel(start=start, measure=measure).values, R)
+    # the paper's measurement of the drawn order is the random placement, bit for bit
     np.testing.assert_array_equal(
-        cell["own_R"].sel(start="sine", measure="sine").values, cell["R"].sel(placement="random").values
+        cell8["own_R"].sel(start="sine", measure="sine").values, cell8["R"].sel(placement="random").values
     )
     counts = RC.class_counts(cell)
     assert int(counts["computed"].sel(placement="random")) == 3
@@ -61,6 +66,10 @@ def test_round_trip_and_recheck(tiny, tmp_path):
     assert back.attrs["seed"] == 4 and list(back["placement"].values) == list(tiny["placement"].values)
     lines = RC.recheck(back, samples=2, seed=1)
     assert len(lines) == 2 and all("bit for bit" in line for line in lines)
+    lines = RC.recheck(back, samples=1, seed=1, n=10)  # a larger N: placements only (no own modes there)
+    assert "n=10" in lines[0] and "no own modes at this N" in lines[0]
+    with pytest.raises(ValueError, match=r"n must be one of the dataset's sizes \[8, 10\]"):
+        RC.recheck(back, n=12)
 
 
 def test_recheck_names_a_corrupted_value(tiny):
@@ -85,7 +94,9 @@ def test_bad_config():
     with pytest.raises(ValueError, match="config key 'draws' is not allowed"):
         RC.recovery_dataset({"draws": 3})
     with pytest.raises(ValueError, match="search_sizes"):
-        RC.recovery_dataset({"sizes": (8,), "search_sizes": (16,)})
+        RC.recovery_dataset({"sizes": (8,), "search_sizes": (16,), "own_sizes": (8,)})
+    with pytest.raises(ValueError, match="own_sizes"):
+        RC.recovery_dataset({"sizes": (8,), "search_sizes": (8,), "own_sizes": (16,)})
     with pytest.raises(ValueError, match="variant must be one of"):
         RC.recovery_dataset({"variants": ("Eq. 3",)})
     with pytest.raises(ValueError, match="bags must be >= 1"):
@@ -154,7 +165,7 @@ def test_cost_estimate_counts_the_runs(tiny):
     from fpulib.sweep import draw_seconds
 
     c = {**RC.CONFIG, **TINY}
-    per_bag = {8: 6 + 2 * (TINY["R_steps"] + 1) + 1 + 2, 10: 6 + 2}  # placements, the R search at N = 8, own modes
+    per_bag = {8: 6 + 2 * (TINY["R_steps"] + 1) + 1 + 2, 10: 6}  # placements, the R search and own modes at N = 8
     expected = sum(k * 3 * 2 * 2 * draw_seconds(n, RC.RUN_LENGTH) for n, k in per_bag.items()) / 3600
     assert RC.estimate_core_hours(TINY) == pytest.approx(expected)
     assert tiny.attrs["model_core_hours"] == pytest.approx(expected)

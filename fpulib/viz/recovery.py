@@ -144,8 +144,12 @@ def plot_R_distributions(ds, percent: float, n: int, placements=None, *, width: 
 
 
 def plot_own_modes(ds, *, width: float = 7.0):
-    """P(recurrence) of the same draws started and measured in sine or own modes: rows = N, columns = variants."""
-    variants, sizes, percents = list(ds["variant"].values), list(ds["n"].values), ds["percent"].values
+    """P(recurrence) of the same draws started and measured in sine or own modes: rows = N, columns = variants.
+
+    Only the sizes at which the dataset has the own-mode comparison (``CONFIG["own_sizes"]``) get a row.
+    """
+    variants, percents = list(ds["variant"].values), ds["percent"].values
+    sizes = [n for n in ds["n"].values if bool((ds["own_class_code"].sel(n=n) != NOT_COMPUTED).any())]
     fig, axes = _grid(len(sizes), len(variants), width=width, row_height=2.0)
     keys = list(OWN_LABELS)
     step = 0.8 / len(keys)
@@ -347,6 +351,8 @@ def glue_fractions(ds) -> int:
                     count += 1
                 for start, measure in OWN_LABELS:
                     codes = cell["own_class_code"].sel(start=start, measure=measure).values
+                    if np.all(codes == NOT_COMPUTED):
+                        continue
                     f, lo, hi, _, _ = recurrence_fraction(codes)
                     glue(f"own_{base}_{start[0]}{measure[0]}", f)
                     glue(f"ownci_{base}_{start[0]}{measure[0]}", f"[{lo:.0%}, {hi:.0%}]")
