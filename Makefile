@@ -71,9 +71,11 @@ design-data: setup
 	  $(BIN)/python -m fpulib export $(SWEEP_DIR)/$$name.zarr data/$$name.nc; \
 	done
 
-# Chapter 10's committed dataset (fpulib.recovery.CONFIG; 12 min on 2 nearly free cores at N = 32 and 64).
+# Chapter 10's committed datasets (fpulib.recovery.CONFIG and SCAN_CONFIG; README "Chapter 10's dataset" has
+# their cost).  Resumable: each finished cell lands in the results cache, so after a kill run it again.
 recovery-data: setup
 	nice -n 10 $(BIN)/python -m fpulib recovery --out data/recovery.nc --workers 2
+	nice -n 10 $(BIN)/python -m fpulib recovery --scan --out data/recovery_scan.nc --workers 2
 
 clean:
 	rm -rf _build

@@ -147,13 +147,14 @@ def _class_counts(ds) -> str:
 
 
 def _cmd_recovery(ns) -> int:
-    from .recovery import CONFIG, recheck, recovery_dataset, write_dataset
+    from .recovery import CONFIG, SCAN_CONFIG, recheck, recovery_dataset, write_dataset
 
-    config = {}
+    base = SCAN_CONFIG if ns.scan else CONFIG
+    config = dict(base)
     if ns.sizes:
         config["sizes"] = tuple(ns.sizes)
-        config["search_sizes"] = tuple(n for n in CONFIG["search_sizes"] if n in ns.sizes) or (min(ns.sizes),)
-        config["own_sizes"] = tuple(n for n in CONFIG["own_sizes"] if n in ns.sizes) or (min(ns.sizes),)
+        config["search_sizes"] = tuple(n for n in base["search_sizes"] if n in ns.sizes)
+        config["own_sizes"] = tuple(n for n in base["own_sizes"] if n in ns.sizes)
     if ns.bags is not None:
         config["bags"] = ns.bags
     if ns.workers is not None and not 1 <= ns.workers <= 256:
@@ -212,6 +213,9 @@ def parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--out", required=True, help="netCDF file to write (e.g. data/recovery.nc)")
     r.add_argument("--workers", type=int, help="threads (default: all cores)")
+    r.add_argument(
+        "--scan", action="store_true", help="the tolerance scan (fpulib.recovery.SCAN_CONFIG: data/recovery_scan.nc)"
+    )
     r.add_argument("--sizes", type=int, nargs="+", help="override CONFIG['sizes']")
     r.add_argument("--bags", type=int, help="override CONFIG['bags']")
     r.set_defaults(func=_cmd_recovery)

@@ -122,14 +122,29 @@ CONFIG = {
     "R_steps": 10,
 }
 
+#: The tolerance scan behind chapter 10's τ_90 per placement (:func:`placement_levels`): Eq. 2 both terms,
+#: random, sorted and paired placement of the same bags on chapter 09's kind of grid (log-spaced τ).
+SCAN_CONFIG = {
+    **CONFIG,
+    "percents": (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0),
+    "variants": ("Eq. 2 both",),
+    "placements": ("random", "sorted", "pairing"),
+    "search_sizes": (),
+    "own_sizes": (),
+}
+
 #: Length of every run, in T_R: the last recurrence window ends at 1 + WINDOW, plus the own-mode margin.
 RUN_LENGTH = 1.0 + WINDOW + SPAN_MARGIN
 #: The class code of a cell that was not computed.
 NOT_COMPUTED = -1
 #: Where the chapter reads the dataset, relative to the repository root.
 DEFAULT_PATH = Path(__file__).resolve().parents[1] / "data" / "recovery.nc"
+#: Where the chapter reads the tolerance scan (:data:`SCAN_CONFIG`).
+SCAN_PATH = DEFAULT_PATH.with_name("recovery_scan.nc")
 #: The one command that regenerates it.
 REGENERATE = "python -m fpulib recovery --out data/recovery.nc  (or: make recovery-data)"
+#: The one command that regenerates the scan.
+REGENERATE_SCAN = "python -m fpulib recovery --scan --out data/recovery_scan.nc  (or: make recovery-data)"
 
 
 class RecheckError(AssertionError):
@@ -384,16 +399,17 @@ def write_dataset(ds, path) -> Path:
     return path
 
 
-def load_dataset(path=None):
-    """The committed dataset (:data:`DEFAULT_PATH` unless ``path``), loaded into memory.
+def load_dataset(path=None, *, scan: bool = False):
+    """The committed dataset (:data:`DEFAULT_PATH`, or :data:`SCAN_PATH` with ``scan``, unless ``path``), in memory.
 
     A missing file raises ``FileNotFoundError`` naming the command that regenerates it.
     """
     import xarray as xr
 
-    path = DEFAULT_PATH if path is None else Path(path)
+    path = (SCAN_PATH if scan else DEFAULT_PATH) if path is None else Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"the recovery dataset {path} does not exist; regenerate it with: {REGENERATE}")
+        command = REGENERATE_SCAN if scan else REGENERATE
+        raise FileNotFoundError(f"the recovery dataset {path} does not exist; regenerate it with: {command}")
     with xr.open_dataset(path, engine="scipy") as ds:
         return ds.load()
 
@@ -571,3 +587,48 @@ def tau_crossing(ds, placement: str, variant: str, n: int, level: float = 0.9) -
         return float(tau), f"{tau:.2g} %"
     first = k[0] / m[0]
     return float("nan"), (f"below {percents[0]:g} %" if first < level else f"above {percents[-1]:g} %")
+
+
+def placement_grid(ds, placement: str, variant: str = "Eq. 2 both"):
+    """The bags of one placement and variant as a :class:`fpulib.design.DesignGrid` (sizes × tolerances × bags).
+
+    Slot ``d`` is bag ``d``; a bag "keeps recurrence" by :func:`fpulib.design.success` (R ≥ the
+    threshold after an exchange, not diverged), the rule of the class "recurrence".  The ideal
+    chain's return is left unknown (it passes 0.8 at every N ≤ 128 of the chart: chapter 09).
+    """
+    from .design import DesignGrid
+
+    if placement not in [str(p) for p in ds["placement"].values]:
+        raise ValueError(
+            f"placement must be one of the dataset's {[str(p) for p in ds['placement'].values]}, got {placement!r}"
+        )
+    if variant not in [str(v) for v in ds["variant"].values]:
+        raise ValueError(
+            f"variant must be one of the dataset's {[str(v) for v in ds['variant'].values]}, got {variant!r}"
+        )
+    cell = ds[["R", "depth", "diverged", "class_code"]].sel(placement=placement, variant=variant)
+    cell = cell.transpose("n", "percent", "bag")
+    codes = cell["class_code"].values
+    draws = (codes != NOT_COMPUTED).sum(axis=-1).astype(np.int64)
+    return DesignGrid(
+        coupling=VARIANTS[variant][0],
+        sizes=ds["n"].values.astype(np.int64),
+        percents=ds["percent"].values.astype(float),
+        R=np.where(cell["diverged"].values.astype(bool), np.nan, cell["R"].values),
+        depth=cell["depth"].values,
+        diverged=cell["diverged"].values.astype(bool),
+        draws=draws,
+    )
+
+
+def placement_levels(
+    ds, placements, variant: str = "Eq. 2 both", level: float = 0.9, *, n_boot: int = 1000, seed: int = 0
+):
+    """``{placement: LevelResult}``: chapter 09's τ_level(N) (:func:`fpulib.design.tolerance_levels`) per placement.
+
+    Logistic fit per size over the scan's tolerances, a 90 % bootstrap interval over bags and the
+    model-free crossing, for each placement of the same bags (:func:`placement_grid`).
+    """
+    from .design import tolerance_levels
+
+    return {p: tolerance_levels(placement_grid(ds, p, variant), level, n_boot=n_boot, seed=seed) for p in placements}

@@ -240,3 +240,32 @@ def test_a_killed_run_resumes_with_the_cells_it_finished(tmp_path, monkeypatch):
     # another config never reads these cells: one more bag recomputes everything
     monkeypatch.setenv("FPULIB_CACHE_DIR", str(tmp_path / "cache"))
     assert RC.recovery_dataset({**config, "bags": 3}, workers=1).attrs["resumed_cells"] == 0
+
+
+def test_placement_levels_read_the_bags_as_a_design_grid(tiny):
+    # the grid counts the same bags as the class codes, and τ_90 is chapter 09's tolerance_levels of it
+    from fpulib.design import tolerance_levels
+
+    grid = RC.placement_grid(tiny, "sorted", "Eq. 5 both")
+    k, m = grid.counts(0.8)
+    for s, n in enumerate(tiny["n"].values):
+        for j, p in enumerate(tiny["percent"].values):
+            codes = tiny["class_code"].sel(placement="sorted", variant="Eq. 5 both", n=n, percent=p).values
+            assert (k[s, j], m[s, j]) == RC.recurrence_fraction(codes)[3:]
+    assert grid.coupling == "asymmetric" and list(grid.sizes) == [8, 10]
+    levels = RC.placement_levels(tiny, ["random", "sorted"], "Eq. 5 both", n_boot=50)
+    direct = tolerance_levels(grid, 0.9, n_boot=50)
+    np.testing.assert_array_equal(levels["sorted"].tau, direct.tau)
+    np.testing.assert_array_equal(levels["sorted"].low, direct.low)
+    with pytest.raises(ValueError, match="placement must be one of"):
+        RC.placement_grid(tiny, "shuffled")
+    with pytest.raises(ValueError, match="variant must be one of"):
+        RC.placement_grid(tiny, "sorted", "Eq. 3")
+
+
+def test_scan_config_is_valid_and_its_file_is_named():
+    c = RC._check_config(RC.SCAN_CONFIG)
+    assert c["own_sizes"] == () and c["search_sizes"] == () and set(c["placements"]) <= set(RC.CONFIG["placements"])
+    assert RC.SCAN_PATH.name == "recovery_scan.nc"
+    with pytest.raises(FileNotFoundError, match="--scan"):
+        RC.load_dataset(RC.SCAN_PATH.with_name("missing_scan.nc"), scan=True)
