@@ -82,15 +82,23 @@ __all__ = [
     "DEFAULT_PATH",
     "NOT_COMPUTED",
     "REGENERATE",
+    "REGENERATE_SCAN",
+    "SCAN_CONFIG",
+    "SCAN_PATH",
     "VARIANTS",
     "RecheckError",
     "calibrated_core_hours",
     "class_counts",
+    "combine_datasets",
     "cost_scale",
     "estimate_core_hours",
+    "level_ratio",
     "load_dataset",
     "own_test",
     "paired_test",
+    "placement_grid",
+    "placement_laws",
+    "placement_levels",
     "placement_test",
     "recheck",
     "recovery_dataset",
@@ -116,6 +124,8 @@ CONFIG = {
     "placements": PLACEMENTS,  # random, sorted, pairing, pairing with random slots, matched, both searches
     "search_sizes": (32,),  # the R search (22 runs per bag) only here; NOT_COMPUTED elsewhere
     "own_sizes": (32, 64),  # the own-mode comparison (2 runs a bag, states kept) only here; NOT_COMPUTED elsewhere
+    # at these sizes only these placements (the costly N = 128: random, sorted, the pairing and exact symmetry)
+    "placements_at": {128: ("random", "sorted", "pairing", "matched")},
     "bags": 100,
     "seed": 0,
     "proxy_steps": 200,
@@ -131,6 +141,7 @@ SCAN_CONFIG = {
     "placements": ("random", "sorted", "pairing"),
     "search_sizes": (),
     "own_sizes": (),
+    "placements_at": {},
 }
 
 #: Length of every run, in T_R: the last recurrence window ends at 1 + WINDOW, plus the own-mode margin.
@@ -171,6 +182,21 @@ def _check_config(config: dict) -> dict:
     if not c["sizes"] or not c["percents"] or not c["variants"] or not c["placements"]:
         raise ValueError("config keys 'sizes', 'percents', 'variants' and 'placements' must each be non-empty")
     c["sizes"] = tuple(check_int("sizes", n, minimum=2, maximum=512) for n in c["sizes"])
+    if not isinstance(c["placements_at"], dict):
+        raise ParameterTypeError(
+            f"config key 'placements_at' must be a dict {{N: placements}}, got {c['placements_at']!r}"
+        )
+    at = {}
+    for n, names in c["placements_at"].items():
+        n = check_int("placements_at", n, minimum=2, maximum=512)
+        names = (names,) if isinstance(names, str) else tuple(names)
+        bad = [p for p in names if p not in c["placements"]]
+        if bad or not names:
+            raise ValueError(
+                f"config key 'placements_at' at N = {n}: {names!r} must be among 'placements' {c['placements']}"
+            )
+        at[n] = names
+    c["placements_at"] = at
     for v in c["variants"]:
         setting_of(v, c["sizes"][0], c["percents"][0])  # checks the variant and the tolerance
     for p in c["percents"]:
@@ -226,7 +252,8 @@ def calibrated_core_hours(ds, config: dict | None = None) -> float:
 
 
 def _computed(placement: str, n: int, config: dict) -> bool:
-    return placement != "search (R)" or n in config["search_sizes"]
+    only = config["placements_at"].get(int(n))
+    return (placement != "search (R)" or n in config["search_sizes"]) and (only is None or placement in only)
 
 
 def _code(labels) -> np.ndarray:
@@ -369,6 +396,7 @@ def recovery_dataset(config: dict | None = None, *, workers: int | None = None, 
         "proxy_steps": c["proxy_steps"],
         "search_sizes": np.array(c["search_sizes"], dtype=np.int64),
         "own_sizes": np.array(c["own_sizes"], dtype=np.int64),
+        "placements_at": "; ".join(f"N = {n}: {', '.join(p)}" for n, p in c["placements_at"].items()) or "all",
         "classes": ",".join(CLASSES),
         "variants": "; ".join(f"{v}={VARIANTS[v][0]}/{VARIANTS[v][1]}" for v in variants),
         "command": REGENERATE,
@@ -632,3 +660,96 @@ def placement_levels(
     from .design import tolerance_levels
 
     return {p: tolerance_levels(placement_grid(ds, p, variant), level, n_boot=n_boot, seed=seed) for p in placements}
+
+
+def level_ratio(a, b, confidence: float = 0.9) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(ratio, low, high)`` per size: τ_q of placement ``a`` over that of ``b`` (two :func:`placement_levels` results).
+
+    The interval is the ``confidence`` percentile interval of the replicate ratios.  Both results
+    must come from the same bags, seed and ``n_boot``: :func:`fpulib.design.bootstrap_counts` then
+    resamples the same bag indices for both, so the ratio is a paired bootstrap.
+    """
+    from ._validate import check_real
+
+    confidence = check_real(
+        "confidence", confidence, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False
+    )
+    if a.boot_tau.shape != b.boot_tau.shape or not np.array_equal(a.sizes, b.sizes):
+        raise ValueError("a and b must be placement_levels of the same dataset, sizes and n_boot")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = a.tau / b.tau
+        boot = a.boot_tau / b.boot_tau
+    alpha = 1.0 - confidence
+    low, high = np.full(ratio.shape, np.nan), np.full(ratio.shape, np.nan)
+    some = np.any(np.isfinite(boot), axis=0)
+    low[some] = np.nanquantile(boot[:, some], alpha / 2, axis=0)
+    high[some] = np.nanquantile(boot[:, some], 1 - alpha / 2, axis=0)
+    return ratio, low, high
+
+
+def placement_laws(levels: dict) -> dict:
+    """``{placement: law or None}``: :func:`fpulib.design.scaling_law` of each :func:`placement_levels` result.
+
+    None where τ_q lies inside the scan's tolerances at fewer than two sizes (no power law to fit).
+    """
+    from .design import scaling_law
+
+    return {p: (scaling_law(lv) if int(lv.inside.sum()) >= 2 else None) for p, lv in levels.items()}
+
+
+#: Attributes that must agree for datasets to be combined (:func:`combine_datasets`).
+_SAME = ("seed", "bags", "span", "run_length", "method", "R_steps", "proxy_steps", "classes", "variants")
+
+
+def combine_datasets(parts):
+    """One dataset from runs of :func:`recovery_dataset` over disjoint sizes (e.g. on different machines).
+
+    The runs must share the config's bags, seed, steps, method, classes and coordinates (placement,
+    variant, percent, start, measure), and no N; the result is ordered by N.  Attributes: ``seconds``,
+    ``resumed_cells`` and ``model_core_hours`` add up, ``workers`` is the largest, ``search_sizes``
+    and ``own_sizes`` are joined, and ``git_hash`` / ``fpulib_version`` / ``placements_at`` name each
+    part's sizes when they differ (the provenance of every number stays on record).
+    """
+    import xarray as xr
+
+    parts = sorted(parts, key=lambda d: int(d["n"].min()))
+    if len(parts) < 2:
+        raise ValueError(f"parts must hold at least two datasets, got {len(parts)}")
+    first = parts[0]
+    sizes = [int(n) for d in parts for n in d["n"].values]
+    if len(set(sizes)) != len(sizes):
+        raise ValueError(f"parts must cover disjoint sizes, got N = {sizes}")
+    for d in parts[1:]:
+        for key in _SAME:
+            if str(d.attrs[key]) != str(first.attrs[key]):
+                raise ValueError(f"parts differ in attribute {key!r}: {first.attrs[key]!r} and {d.attrs[key]!r}")
+        for coord in ("placement", "variant", "percent", "start", "measure"):
+            if list(d[coord].values) != list(first[coord].values):
+                raise ValueError(f"parts differ in coordinate {coord!r}")
+    out = xr.concat(parts, dim="n", data_vars="all", coords="minimal", compat="equals", combine_attrs="override")
+
+    def per_part(key):
+        values = [str(d.attrs.get(key, "")) for d in parts]
+        if len(set(values)) == 1:
+            return values[0]
+        return "; ".join(
+            f"{v} (N = {', '.join(str(int(n)) for n in d['n'].values)})" for v, d in zip(values, parts, strict=True)
+        )
+
+    attrs = dict(first.attrs)
+    attrs.update(
+        seconds=round(sum(float(d.attrs["seconds"]) for d in parts), 1),
+        resumed_cells=sum(int(d.attrs.get("resumed_cells", 0)) for d in parts),
+        model_core_hours=sum(float(d.attrs["model_core_hours"]) for d in parts),
+        workers=max(int(d.attrs["workers"]) for d in parts),
+        search_sizes=np.array(
+            sorted({int(n) for d in parts for n in np.ravel(d.attrs["search_sizes"])}), dtype=np.int64
+        ),
+        own_sizes=np.array(sorted({int(n) for d in parts for n in np.ravel(d.attrs["own_sizes"])}), dtype=np.int64),
+        git_hash=per_part("git_hash"),
+        fpulib_version=per_part("fpulib_version"),
+        placements_at=per_part("placements_at"),
+        combined_from=len(parts),
+    )
+    out.attrs = attrs
+    return out

@@ -269,3 +269,39 @@ def test_scan_config_is_valid_and_its_file_is_named():
     assert RC.SCAN_PATH.name == "recovery_scan.nc"
     with pytest.raises(FileNotFoundError, match="--scan"):
         RC.load_dataset(RC.SCAN_PATH.with_name("missing_scan.nc"), scan=True)
+
+
+def test_level_ratio_is_a_paired_bootstrap(tiny):
+    # the same bags resampled for both placements: a placement against itself is exactly 1, interval [1, 1]
+    levels = RC.placement_levels(tiny, ["random", "sorted"], "Eq. 2 both", n_boot=40)
+    again = RC.placement_levels(tiny, ["sorted"], "Eq. 2 both", n_boot=40)
+    ratio, low, high = RC.level_ratio(levels["sorted"], again["sorted"])
+    finite = np.isfinite(levels["sorted"].tau)
+    assert np.all(ratio[finite] == 1.0) and np.all(low[finite] == 1.0) and np.all(high[finite] == 1.0)
+    ratio, low, high = RC.level_ratio(levels["sorted"], levels["random"])
+    np.testing.assert_array_equal(ratio, levels["sorted"].tau / levels["random"].tau)
+    ok = np.isfinite(low)
+    assert np.all(low[ok] <= high[ok])
+    with pytest.raises(ValueError, match="same dataset"):
+        RC.level_ratio(levels["sorted"], RC.placement_levels(tiny, ["random"], "Eq. 2 both", n_boot=20)["random"])
+
+
+def test_runs_over_disjoint_sizes_combine_into_the_whole(tiny):
+    # N = 8 and N = 10 run apart (as on two machines) give, combined, the bits of the single run
+    a = RC.recovery_dataset({**TINY, "sizes": (8,)}, workers=1)
+    b = RC.recovery_dataset({**TINY, "sizes": (10,), "search_sizes": (), "own_sizes": ()}, workers=2)
+    both = RC.combine_datasets([b, a])
+    assert list(both["n"].values) == [8, 10]
+    for name in tiny.data_vars:
+        np.testing.assert_array_equal(both[name].values, tiny[name].values)
+    assert both.attrs["seconds"] == pytest.approx(a.attrs["seconds"] + b.attrs["seconds"], abs=0.11)
+    assert both.attrs["model_core_hours"] == pytest.approx(tiny.attrs["model_core_hours"])
+    assert list(both.attrs["search_sizes"]) == [8] and list(both.attrs["own_sizes"]) == [8]
+    assert both.attrs["combined_from"] == 2
+    RC.recheck(both, samples=1, seed=2, n=10)
+    with pytest.raises(ValueError, match="disjoint"):
+        RC.combine_datasets([a, a])
+    with pytest.raises(ValueError, match="bags"):
+        RC.combine_datasets(
+            [a, RC.recovery_dataset({**TINY, "sizes": (10,), "bags": 2, "own_sizes": (), "search_sizes": ()})]
+        )

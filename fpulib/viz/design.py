@@ -208,7 +208,8 @@ def plot_levels(ax, levels: dict, laws: dict, *, names: dict, colours: dict, mor
 
     ``more_laws`` (coupling -> law of :func:`fpulib.design.scaling_law`), e.g. the law of all sizes beside
     that of N ≤ 128, is drawn dotted.  A size where τ_q is not defined (``LevelResult.defined``) is marked
-    by an open triangle at the bottom of the axes."""
+    by an open triangle at the bottom of the axes.  A coupling without a law (``laws[c]`` None or
+    missing) gets its points only."""
     first = next(iter(levels.values()))
     n_line = np.geomspace(first.sizes.min() * 0.9, first.sizes.max() * 1.1, 50)
     for c, law in (more_laws or {}).items():
@@ -235,7 +236,7 @@ def plot_levels(ax, levels: dict, laws: dict, *, names: dict, colours: dict, mor
                 transform=ax.get_xaxis_transform(),
                 label=f"{names[c]}: not defined (ideal return < threshold)",
             )
-        law, colour = laws[c], colours[c]
+        law, colour = laws.get(c), colours[c]
         x = lv.sizes * (1 + 0.04 * (2 * i - 1))
         ax.errorbar(
             x,
@@ -248,6 +249,8 @@ def plot_levels(ax, levels: dict, laws: dict, *, names: dict, colours: dict, mor
             label=f"{names[c]}: logistic fit, {lv.confidence:.0%} bootstrap interval",
         )
         ax.plot(x, lv.crossing, "x", color=colour, ms=6, label=f"{names[c]}: model-free crossing")
+        if law is None:  # fewer than two sizes with τ_q inside the grid: no law to draw
+            continue
         ax.plot(
             n_line,
             law["c"] * n_line ** -law["q"],

@@ -20,11 +20,13 @@ __all__ = [
     "VARIANT_TAGS",
     "fraction_table",
     "glue_fractions",
+    "levels_table",
     "parse_values",
     "parts_widget",
     "plan_summary",
     "plot_R_distributions",
     "plot_own_modes",
+    "plot_placement_levels",
     "plot_plan",
     "plot_recurrence_fractions",
     "tau_table",
@@ -370,4 +372,34 @@ def tau_table(ds, placements, level: float = 0.9) -> str:
         for v in ds["variant"].values
         for n in ds["n"].values
     ]
+    return head + "\n".join(rows)
+
+
+def plot_placement_levels(ax, levels: dict, laws: dict, *, title=None):
+    """τ_90(N) of each placement (:func:`fpulib.recovery.placement_levels`) with chapter 09's figure (:func:`fpulib.viz.design.plot_levels`)."""
+    from .design import plot_levels
+
+    names = {p: SHORT_NAMES.get(p, p) for p in levels}
+    colours = {p: PLACEMENT_COLOURS[p] for p in levels}
+    plot_levels(ax, levels, laws, names=names, colours=colours, title=title)
+
+
+def levels_table(levels: dict, ratios: dict) -> str:
+    """Markdown: τ_90(N) [90 % interval] per placement (columns) and N (rows), and each ratio to random placement."""
+    first = next(iter(levels.values()))
+    names = list(levels)
+    head = "| N | " + " | ".join(f"τ_90, {SHORT_NAMES.get(p, p)} (%)" for p in names)
+    head += "".join(f" | {SHORT_NAMES.get(p, p)} ÷ random" for p in ratios) + " |\n"
+    head += "|---|" + "---|" * (len(names) + len(ratios)) + "\n"
+
+    def cell(v, lo, hi, inside=True):
+        if not np.isfinite(v):
+            return "—"
+        return f"{v:.2g} [{lo:.2g}, {hi:.2g}]" + ("" if inside else " (outside the grid)")
+
+    rows = []
+    for s, n in enumerate(first.sizes):
+        row = [cell(lv.tau[s], lv.low[s], lv.high[s], bool(lv.inside[s])) for lv in levels.values()]
+        row += [cell(r[0][s], r[1][s], r[2][s]) for r in ratios.values()]
+        rows.append(f"| {int(n)} | " + " | ".join(row) + " |")
     return head + "\n".join(rows)
