@@ -36,7 +36,8 @@ README's `make clean-numba` note covers them).
 
 :func:`barrier_indicator` returns ``min_j α b_j (y_{j+1} - y_j)``.  When that value is
 below ``-1`` a bond has passed the barrier of the cubic potential
-``V(r) = r^2/2 + α r^3/3`` at ``r = -1/α`` and the chain escapes (diverges).
+``V(r) = r^2/2 + α r^3/3`` at ``r = -1/α`` and the chain escapes (diverges);
+:func:`past_barrier` is that test in the form the splitting kernel uses.
 """
 
 from __future__ import annotations
@@ -53,6 +54,7 @@ __all__ = [
     "bond_forces_into",
     "bond_forces_y_conservative",
     "bond_forces_y_general",
+    "past_barrier",
 ]
 
 
@@ -141,6 +143,26 @@ def barrier_indicator(y, alpha_bonds):
     if worst != worst:
         return -np.inf
     return worst
+
+
+@nb.njit(cache=True, nogil=True, boundscheck=False)
+def past_barrier(y, alpha_bonds):
+    """``barrier_indicator(y, alpha_bonds) < -1``, computed so that the compiler can vectorise it.
+
+    The same decision, term by term: :func:`barrier_indicator` takes ``min(worst, t)`` as Python
+    does (``t if t < worst else worst``), so a NaN term is never picked except the first, which then
+    stays; the result is below -1 (or NaN, read as ``-inf``) exactly when the first term is NaN or
+    some term is below -1.  That is what this returns, with an ``or`` over the bonds instead of a
+    chain of minima, which the splitting kernel's compiler runs several bonds at a time.  It only
+    decides; the numbers of a run do not go through it.
+    """
+    n = y.shape[0]
+    first = alpha_bonds[0] * y[0]
+    past = first != first or first < -1.0
+    for j in range(1, n):
+        past |= alpha_bonds[j] * (y[j] - y[j - 1]) < -1.0
+    past |= -alpha_bonds[n] * y[n - 1] < -1.0
+    return past
 
 
 @nb.njit(cache=True, nogil=True)

@@ -44,11 +44,11 @@ from numba.core import types
 from numba.extending import intrinsic
 
 from ..forces import (
-    barrier_indicator,
     bond_force,
     bond_force_general,
     bond_forces_y_conservative,
     bond_forces_y_general,
+    past_barrier,
 )
 from ..status import Status, diverged
 from .raw import RawRun
@@ -226,8 +226,16 @@ def _load_flag(typingctx, flag):
 
 @nb.njit(cache=True, nogil=True, inline="always")
 def _private(n, dtype):
-    """A zeroed array of ``n`` items with no other data within ``_PAD`` items of it."""
-    return np.zeros(n + 2 * _PAD, dtype)[_PAD : _PAD + n]
+    """A zeroed array of ``n`` items with no other data within ``_PAD`` items of it, starting on a
+    64-byte boundary (one cache line, one AVX-512 register).
+
+    numba aligns its arrays to 32 bytes only; the kernels' 512-bit loads and stores (:func:`_wide_vectors`)
+    that straddle two cache lines cost about twice as much.  Where an array starts does not change
+    any arithmetic.
+    """
+    base = np.zeros(n + 2 * _PAD + 64, dtype)  # 64 items of slack: at least one cache line for any dtype
+    skip = ((64 - (np.int64(base.ctypes.data) & 63)) & 63) // base.itemsize
+    return base[_PAD + skip : _PAD + skip + n]
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -259,6 +267,26 @@ def _distinct_kicks(kicks):
     return distinct[:n_distinct], kick_row
 
 
+@intrinsic
+def _wide_vectors(typingctx):
+    """Let LLVM use 512-bit vectors in the function that calls this (no code of its own).
+
+    LLVM's x86 back end prefers 256-bit vectors on AVX-512 CPUs by default; the function
+    attribute ``"prefer-vector-width"="512"`` lifts that for the caller only.  Vectorising
+    across lanes (the batch kernel) or across sites (the scalar kernel's loops, whose only
+    carried value is the left neighbour, a first-order recurrence LLVM moves with a shuffle)
+    does not reorder anyone's arithmetic, so the numbers are unchanged.
+    """
+    sig = types.none()
+
+    def codegen(context, builder, signature, args):
+        # llvmlite checks attribute names against LLVM's keyword list; a string attribute goes in as is
+        set.add(builder.function.attributes, '"prefer-vector-width"="512"')
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
 @nb.njit(cache=True, nogil=True, boundscheck=False)
 def _bond_forces(y, ratio, alpha_bonds, conservative, g):
     """The bond forces ``g`` of ``y`` (:mod:`fpulib.forces`), the fast form when ``conservative``."""
@@ -266,6 +294,57 @@ def _bond_forces(y, ratio, alpha_bonds, conservative, g):
         bond_forces_y_conservative(y, alpha_bonds, g)
     else:
         bond_forces_y_general(y, ratio, alpha_bonds, g)
+
+
+@nb.njit(cache=True, nogil=True, boundscheck=False)
+def _interval_pairs(y, w, g, ratio, alpha_bonds, conservative, kick_mass, kick_row, drift_h, check, stop):
+    """The (kick, drift) pairs of one sample interval of :func:`_integrate_kernel`, in place on ``y, w, g``.
+
+    Pair ``p`` kicks with row ``kick_row[p]`` of ``kick_mass`` and drifts by ``drift_h[p]`` (``a_p h``,
+    tabled by the kernel with the rounding of the loop).  Returns ``(status, pairs_done)``: OK after
+    all pairs, or BARRIER / INTERRUPTED at the end of the step in which the run stopped (the pairs
+    up to and including that one counted).
+
+    A function of its own so that the compiler keeps the pointers of the hot loop in registers
+    (inside the whole kernel it reloaded them from the stack for every pair); called once per
+    sample interval, hundreds of pairs.
+    """
+    _wide_vectors()
+    n = y.shape[0]
+    pairs = kick_row.shape[0]
+    for p in range(pairs):
+        kick = kick_mass[kick_row[p]]
+        a = drift_h[p]
+        if a == 0.0:
+            for i in range(n):
+                w[i] += kick[i] * (g[i + 1] - g[i])
+        elif conservative:
+            left = 0.0  # the wall
+            for i in range(n):
+                w[i] += kick[i] * (g[i + 1] - g[i])
+                yi = y[i] + a * w[i]
+                y[i] = yi
+                g[i] = bond_force(yi - left, alpha_bonds[i])
+                left = yi
+            g[n] = bond_force(-left, alpha_bonds[n])
+        else:
+            left = 0.0
+            u_left = 0.0
+            for i in range(n):
+                w[i] += kick[i] * (g[i + 1] - g[i])
+                yi = y[i] + a * w[i]
+                y[i] = yi
+                u = ratio[i] * yi
+                g[i] = bond_force_general(u - u_left, yi - left, alpha_bonds[i])
+                left = yi
+                u_left = u
+            g[n] = bond_force_general(-u_left, -left, alpha_bonds[n])
+        if check[p]:
+            if past_barrier(y, alpha_bonds):
+                return _BARRIER, p + 1
+            if _load_flag(stop) != 0:
+                return _INTERRUPTED, p + 1
+    return _OK, pairs
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
@@ -307,6 +386,7 @@ def _integrate_kernel(
     step, keeping the samples before it.  The stop flag is only read, so it does not change
     the arithmetic.
     """
+    _wide_vectors()
     lead, kicks, drifts, check = program
     n = y0.shape[0]
     store_states = out_x.shape[0] > 0
@@ -315,7 +395,9 @@ def _integrate_kernel(
     y = _private_copy(y0)
     w = _private_copy(w0)
     ratio = _private_copy(ratio)
-    drifts = _private_copy(drifts)
+    drift_h = _private(pairs, np.float64)
+    for p in range(pairs):
+        drift_h[p] = drifts[p] * h
     check = _private_copy(check)
     alpha_bonds = _private(n + 1, np.float64)
     for j in range(n + 1):
@@ -330,7 +412,7 @@ def _integrate_kernel(
     v = _private(n, np.float64)
     a0 = lead * h
     done = 0
-    if barrier_indicator(y, alpha_bonds) < -1.0:
+    if past_barrier(y, alpha_bonds):
         return _BARRIER, 1, 0  # started past the barrier
     _bond_forces(y, ratio, alpha_bonds, conservative, g)
     for s in range(1, n_samples):
@@ -338,39 +420,12 @@ def _integrate_kernel(
             for i in range(n):
                 y[i] += a0 * w[i]
             _bond_forces(y, ratio, alpha_bonds, conservative, g)
-        for p in range(pairs):
-            kick = kick_mass[kick_row[p]]
-            a = drifts[p] * h
-            if a == 0.0:
-                for i in range(n):
-                    w[i] += kick[i] * (g[i + 1] - g[i])
-            elif conservative:
-                left = 0.0  # the wall
-                for i in range(n):
-                    w[i] += kick[i] * (g[i + 1] - g[i])
-                    yi = y[i] + a * w[i]
-                    y[i] = yi
-                    g[i] = bond_force(yi - left, alpha_bonds[i])
-                    left = yi
-                g[n] = bond_force(-left, alpha_bonds[n])
-            else:
-                left = 0.0
-                u_left = 0.0
-                for i in range(n):
-                    w[i] += kick[i] * (g[i + 1] - g[i])
-                    yi = y[i] + a * w[i]
-                    y[i] = yi
-                    u = ratio[i] * yi
-                    g[i] = bond_force_general(u - u_left, yi - left, alpha_bonds[i])
-                    left = yi
-                    u_left = u
-                g[n] = bond_force_general(-u_left, -left, alpha_bonds[n])
-            done += 1
-            if check[p]:
-                if barrier_indicator(y, alpha_bonds) < -1.0:
-                    return _BARRIER, s, done
-                if _load_flag(stop) != 0:
-                    return _INTERRUPTED, s, done
+        status, did = _interval_pairs(
+            y, w, g, ratio, alpha_bonds, conservative, kick_mass, kick_row, drift_h, check, stop
+        )
+        done += did
+        if status != _OK:
+            return status, s, done
         for i in range(n):
             x[i] = y[i] / mass[i]
             v[i] = w[i] / mass[i]
@@ -404,24 +459,6 @@ def _integrate_kernel(
 #: thread, one AVX-512 register of doubles.  Chosen by the benchmark (``benchmarks/run_benchmarks.py``,
 #: section e, which also times 16 and 32 lanes).
 LANES = 8
-
-
-@intrinsic
-def _wide_vectors(typingctx):
-    """Let LLVM use 512-bit vectors in the function that calls this (no code of its own).
-
-    LLVM's x86 back end prefers 256-bit vectors on AVX-512 CPUs by default; the function
-    attribute ``"prefer-vector-width"="512"`` lifts that for the caller only.  Vectorising
-    across lanes does not reorder any lane's arithmetic, so the numbers are unchanged.
-    """
-    sig = types.none()
-
-    def codegen(context, builder, signature, args):
-        # llvmlite checks attribute names against LLVM's keyword list; a string attribute goes in as is
-        set.add(builder.function.attributes, '"prefer-vector-width"="512"')
-        return context.get_dummy_value()
-
-    return sig, codegen
 
 
 # The batch kernel's arrays are flat, lanes innermost.  The per-site arrays of the hot loops
