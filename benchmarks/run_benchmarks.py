@@ -890,14 +890,15 @@ def batch_inputs(inp: KernelInput, lanes: int):
     return stack
 
 
-def run_numba_batch(inp: KernelInput, lanes: int) -> tuple[float, int, int, int, float]:
-    """One call of the batch kernel on ``lanes`` copies of the chain: ``(CPU seconds, status, samples, pairs,
-    E_1 of lane 0 at the last sample)``; the CPU time of this thread (``time.thread_time``) around the call."""
+def _batch_call(kernel, inp: KernelInput, lanes: int = LANES):
+    """One call of ``kernel`` (the batch kernel, or a fresh compile of it) on ``lanes`` copies of the chain of
+    ``inp``: ``(CPU seconds, status, written, pairs, out_e)``, the CPU time of this thread (``time.thread_time``)
+    around the call only."""
     y0, w0, m, ratio, bonds = batch_inputs(inp, lanes)
     out_e = np.full((inp.n_samples, MODES, lanes), np.nan)
     out_total = np.full((inp.n_samples, lanes), np.nan)
     start = time.thread_time()
-    status, written, pairs = _integrate_batch_kernel(
+    status, written, pairs = kernel(
         y0,
         w0,
         m,
@@ -915,6 +916,13 @@ def run_numba_batch(inp: KernelInput, lanes: int) -> tuple[float, int, int, int,
         (0,) * lanes,
     )
     seconds = time.thread_time() - start
+    return seconds, status, written, pairs, out_e
+
+
+def run_numba_batch(inp: KernelInput, lanes: int) -> tuple[float, int, int, int, float]:
+    """One call of the batch kernel on ``lanes`` copies of the chain: ``(CPU seconds, status, samples, pairs,
+    E_1 of lane 0 at the last sample)``; the CPU time of this thread (``time.thread_time``) around the call."""
+    seconds, status, written, pairs, out_e = _batch_call(_integrate_batch_kernel, inp, lanes)
     return seconds, int(status[0]), int(written[0]), int(pairs[0]), float(out_e[written[0] - 1, 0, 0])
 
 
@@ -958,27 +966,7 @@ def vector_mix() -> dict:
     import re
 
     fresh = numba.njit(nogil=True, boundscheck=False)(_integrate_batch_kernel.py_func)
-    inp = kernel_input(2)
-    y0, w0, m, ratio, bonds = batch_inputs(inp, LANES)
-    out_e = np.full((inp.n_samples, MODES, LANES), np.nan)
-    out_total = np.full((inp.n_samples, LANES), np.nan)
-    fresh(
-        y0,
-        w0,
-        m,
-        ratio,
-        bonds,
-        ALPHA,
-        True,
-        inp.h,
-        inp.program,
-        inp.n_samples,
-        inp.proj,
-        out_e,
-        out_total,
-        np.zeros(1, dtype=np.uint8),
-        (0,) * LANES,
-    )
+    _batch_call(fresh, kernel_input(2))
     asm = "\n".join(fresh.inspect_asm().values())
     count = lambda pattern: len(re.findall(pattern, asm))  # noqa: E731
     return {
@@ -1109,11 +1097,11 @@ def batch_speed(cfg: Config) -> tuple[str, dict]:
             f"{(inp.n + 1) * LANES * 8 * 4 / 1024:.0f} KiB plus the kick table, stays in L1/L2): "
             f"{gflops:.1f} Gflop/s at {engine_ns:.2f} ns per oscillator-step, **{gflops / peaks['zmm']:.0%} of the zmm "
             f"peak**; at that peak it would take {flops / peaks['zmm']:.2f} ns.  The scalar kernel "
-            f"({scalar:.2f} ns, {flops / scalar:.1f} Gflop/s) is already vectorised by LLVM across sites (4 doubles, "
-            f"the carried left neighbour as a first-order recurrence), at {flops / scalar / peaks['ymm']:.0%} of the "
-            f"ymm peak.  So 8 lanes do not buy 8×: at equal efficiency the lanes gain the zmm ÷ ymm peak ratio, "
-            f"{peaks['zmm'] / peaks['ymm']:.2f}×, and the rest of the gain is the batch kernel's higher share of its "
-            "peak (no recurrence shuffles)."
+            f"({scalar:.2f} ns, {flops / scalar:.1f} Gflop/s) is already vectorised by LLVM across sites (8 doubles "
+            f"with `_wide_vectors` too, the carried left neighbour as a first-order recurrence), at "
+            f"{flops / scalar / peaks['zmm']:.0%} of the zmm peak.  So 8 lanes do not buy 8×: the gain is the batch "
+            "kernel's higher share of the same peak (no recurrence shuffles, one loop set-up per pair for 8 draws, "
+            "no straddled cache lines in the loads of the neighbouring bond force)."
         )
     text = "\n".join(
         [
