@@ -1100,8 +1100,7 @@ def batch_speed(cfg: Config) -> tuple[str, dict]:
             f"({scalar:.2f} ns, {flops / scalar:.1f} Gflop/s) is already vectorised by LLVM across sites (8 doubles "
             f"with `_wide_vectors` too, the carried left neighbour as a first-order recurrence), at "
             f"{flops / scalar / peaks['zmm']:.0%} of the zmm peak.  So 8 lanes do not buy 8×: the gain is the batch "
-            "kernel's higher share of the same peak (no recurrence shuffles, one loop set-up per pair for 8 draws, "
-            "no straddled cache lines in the loads of the neighbouring bond force)."
+            "kernel's higher share of the same peak (no recurrence shuffles, one loop set-up per pair for 8 draws)."
         )
     text = "\n".join(
         [
