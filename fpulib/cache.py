@@ -12,7 +12,14 @@ entry is never read.  Parameters are encoded canonically *with their types*
 
 Entries are written atomically (a hidden temporary file, created with the
 permissions the umask allows, renamed into place only after the computation
-has returned), so an interrupt or an exception leaves no partial entry.  They
+has returned), so an interrupt or an exception leaves no partial entry.  Processes that share the
+folder (the book build runs two notebooks at a time) compute each missing entry once: the first
+holds an exclusive lock on it (:func:`fcntl.flock` on a hidden ``.<entry>.lock`` file, removed when
+done, released by the system if the process dies) while it computes, and the others wait for it
+(at most :data:`LOCK_WAIT` seconds, checking every :data:`LOCK_POLL` s, so Ctrl-C stops them
+at once) and then read its entry.  A wait that times out, or a folder where the lock cannot be
+made, computes without the lock: the same result, written atomically, so at worst the work is
+done twice and the last of the identical files stays.  Entries are
 are checked when read (the stored key must equal the requested key and the
 arrays must load); a corrupt, unreadable or truncated file is recomputed and
 replaced, not trusted.  A folder that cannot be written does not lose the
@@ -28,12 +35,19 @@ import inspect
 import json
 import os
 import secrets
+import time
 import warnings
+from contextlib import contextmanager, suppress
 from functools import lru_cache
 from pathlib import Path
 
 import numba
 import numpy as np
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: no cross-process lock, entries are still written atomically
+    fcntl = None
 
 from .ensemble import EnsembleResult, Setting, _check_arguments, ensemble
 
@@ -71,6 +85,10 @@ PRESENTATION = ("viz",)
 
 #: ``ensemble`` options that change how it runs, not what it returns: not part of the key.
 _RUN_ONLY = ("workers", "progress")
+
+#: Longest wait (s) for another process computing the same entry, and how often it is checked.  Longer
+#: than the book's cell timeout (600 s, _config.yml), so a wait ends with the other process's entry.
+LOCK_WAIT, LOCK_POLL = 900.0, 0.1
 
 _warned_folders: set[str] = set()
 #: ``ensemble``'s parameters and defaults (read once, so a wrapped ``ensemble`` cannot change the key).
@@ -187,19 +205,72 @@ def _entry(name: str, key: str) -> Path:
     return path
 
 
+@contextmanager
+def _compute_lock(path: Path, wait: float | None = None):
+    """Hold the exclusive lock on computing entry ``path`` (yields ``True``), or give up (yields ``False``).
+
+    Gives up when the lock file cannot be made (no ``fcntl``, a folder that cannot be written) or
+    when another process still holds the lock after ``wait`` seconds (default :data:`LOCK_WAIT`).
+    The holder removes the lock file before releasing it; a waiter that then gets the lock on the
+    removed file sees that the file at the path is another one (or none) and tries again.
+    """
+    if fcntl is None:
+        yield False
+        return
+    lock = path.with_name(f".{path.name}.lock")
+    deadline = time.monotonic() + (LOCK_WAIT if wait is None else wait)
+    fd = None
+    try:
+        while True:
+            try:
+                fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
+            except OSError:
+                break  # cannot make the lock file: compute without it
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                try:
+                    if os.fstat(fd).st_ino == os.stat(lock).st_ino:
+                        break  # ours, and still the file at the path
+                except FileNotFoundError:
+                    pass  # locked a file its holder had already removed
+            except BlockingIOError:
+                pass  # another process computes this entry
+            os.close(fd)
+            fd = None
+            if time.monotonic() >= deadline:
+                break
+            time.sleep(LOCK_POLL)
+        yield fd is not None
+    finally:
+        if fd is not None:
+            with suppress(OSError):
+                os.unlink(lock)
+            os.close(fd)
+
+
 def _cached(path: Path, key: str, load, compute, save, refresh: bool):
-    """``load(path, key)`` if that works, else ``compute()`` and ``save(result, path, key)`` (never loses the result)."""
+    """``load(path, key)`` if that works, else ``compute()`` and ``save(result, path, key)`` (never loses the result).
+
+    The computation holds the entry's lock (:func:`_compute_lock`): a process that waited for it
+    reads the entry the holder wrote instead of computing it again.
+    """
     if path.exists() and not refresh:
         try:
             return load(path, key)
         except ValueError:
             pass  # corrupt, unreadable or stale: recompute below and replace it
-    result = compute()
-    try:
-        save(result, path, key)
-    except OSError as exc:
-        _warn_unwritable(path.parent, exc)
-    return result
+    with _compute_lock(path) as locked:
+        if locked and path.exists() and not refresh:
+            try:
+                return load(path, key)  # written by the process we waited for
+            except ValueError:
+                pass
+        result = compute()
+        try:
+            save(result, path, key)
+        except OSError as exc:
+            _warn_unwritable(path.parent, exc)
+        return result
 
 
 def save_ensemble(result: EnsembleResult, path: Path, key: str = "") -> None:
