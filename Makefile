@@ -23,7 +23,8 @@ _vendor/mathjax/tex-chtml.js: tools/vendor/package.json tools/vendor/package-loc
 vendor: _vendor/mathjax/tex-chtml.js
 
 # Build the HTML book (executes every chapter; expensive ensembles come from the results cache).
-# tools/nbexec.py is jupyter-book with a bounded wait on the kernel's sockets (README, "Soak").
+# tools/nbexec.py is jupyter-book with a bounded wait on the kernel's sockets (README, "Soak"), that first
+# executes the notebooks jupyter-cache does not hold two at a time (README, "Book build time"; --jobs 1: one by one).
 book: setup vendor
 	time $(BIN)/python tools/nbexec.py build . --warningiserror --nitpick --keep-going
 
