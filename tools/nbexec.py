@@ -27,6 +27,12 @@ did.  The notebooks share fpulib's results cache, which computes each missing en
 processes (fpulib/cache.py).  Bounded: a child that runs longer than ``timeout`` times its code cells
 (plus :data:`GRACE` s) is killed with its kernel; Ctrl-C or an error kills every child and its
 kernel within :data:`KILL_WAIT` s and re-raises.
+
+Measured from empty caches in clean clones, side by side on the 2-core machine with two 2-worker jobs
+running (1-min load 6.5-7, 2026-12-16): 1062 s for git a3bb36b (one at a time), 680 s with
+``--jobs 2`` (ratio 0.64; 06 ran first and computed what 02-04 then read; 109 s of waits on entries
+another notebook was computing).  More runnable threads also take a larger share of a loaded
+machine, so a quiet machine gains less: the cold build's 804 CPU-seconds bound it by ~400 s on 2 cores.
 """
 
 from __future__ import annotations
