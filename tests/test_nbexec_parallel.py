@@ -33,13 +33,25 @@ CONFIG = """execute:
 """
 
 
-def _notebook(folder: Path, name: str, seconds: float, fail: bool = False) -> Path:
-    """A notebook that writes its kernel's pid and its start and end times beside the book, sleeping in between."""
+def _notebook(folder: Path, name: str, seconds: float, fail: bool = False, partner: str | None = None) -> Path:
+    """A notebook that writes its kernel's pid and its start and end times beside the book, sleeping in between.
+
+    With ``partner`` it first waits (at most 60 s) until the partner notebook has started, so two
+    notebooks run at the same time only if they are executed concurrently, however loaded the machine.
+    """
+    wait = (
+        f"deadline = time.monotonic() + 60\n"
+        f"while not (d / 'start-{partner}').exists() and time.monotonic() < deadline:\n"
+        "    time.sleep(0.05)\n"
+        if partner
+        else ""
+    )
     code = (
         "import os, pathlib, time\n"
         f"d = pathlib.Path({str(folder)!r})\n"
         f"(d / 'pid-{name}').write_text(str(os.getpid()))\n"
         f"(d / 'start-{name}').write_text(repr(time.time()))\n"
+        f"{wait}"
         f"time.sleep({seconds})\n"
         f"(d / 'end-{name}').write_text(repr(time.time()))\n"
     )
@@ -54,15 +66,18 @@ def _notebook(folder: Path, name: str, seconds: float, fail: bool = False) -> Pa
     return path
 
 
-def _book(tmp_path: Path, notebooks: dict, timeout: int = 60) -> Path:
-    """A book folder with ``_toc.yml`` and ``_config.yml`` and one notebook per ``{name: seconds or (seconds, fail)}``."""
+def _book(tmp_path: Path, notebooks: dict, timeout: int = 60, partners: dict | None = None) -> Path:
+    """A book folder with ``_toc.yml`` and ``_config.yml`` and one notebook per ``{name: seconds or (seconds, fail)}``.
+
+    ``partners`` (``{name: other}``): the notebooks that wait for another to start (:func:`_notebook`).
+    """
     names = list(notebooks)
     toc = f"format: jb-book\nroot: book/{names[0]}\nchapters:\n" + "".join(f"  - file: book/{n}\n" for n in names[1:])
     (tmp_path / "_toc.yml").write_text(toc)
     (tmp_path / "_config.yml").write_text(CONFIG.format(timeout=timeout))
     for name, spec_ in notebooks.items():
         seconds, fail = spec_ if isinstance(spec_, tuple) else (spec_, False)
-        _notebook(tmp_path, name, seconds, fail)
+        _notebook(tmp_path, name, seconds, fail, (partners or {}).get(name))
     return tmp_path
 
 
@@ -88,7 +103,7 @@ def _gone(pid: int, seconds: float = 10.0) -> bool:
 
 
 def test_notebooks_run_two_at_a_time_into_the_cache_the_build_reads(tmp_path):
-    book = _book(tmp_path, {"a": 3.0, "b": 3.0, "c": 0.1})
+    book = _book(tmp_path, {"a": 3.0, "b": 3.0, "c": 0.1}, partners={"a": "b", "b": "a"})
     lines = []
     outcome = nbexec.preexecute(book, 2, log=lines.append)
     assert outcome == {"a": "executed", "b": "executed", "c": "executed"}
