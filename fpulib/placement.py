@@ -109,6 +109,7 @@ __all__ = [
     "matched_pairs",
     "nearest_pairing",
     "pairing_cost",
+    "placed_chain",
     "placement_bag",
     "placement_score",
     "proxy_rank_check",
@@ -639,6 +640,23 @@ def placement_bag(
     return _placement_bags(s, bags, seed, [d], placements, {"proxy": proxy_steps, "R": R_steps}, stop)[0]
 
 
+def placed_chain(setting: Setting, bags: int, seed: int, d: int, placement: str, steps=None):
+    """``(chain, leak)``: placement ``placement`` of bag ``d`` of :func:`compare_placements` ``(setting, bags, seed)``.
+
+    The same seeds as the Monte Carlo (children of the bag's seed, module docstring), so the chain is
+    the one it ran; ``steps`` (``{"proxy": .., "R": ..}``, default 200 and 10) only matters for the
+    searches.  ``leak`` is :func:`linear_leak` (NaN without linear tolerance).
+    """
+    s = _check_setting(setting)
+    steps = {"proxy": 200, "R": 10} if steps is None else steps
+    sites, bonds = draw_bag(s, seed, bags, d)
+    children = draw_seed(seed, bags, d).spawn(len(PLACEMENTS))
+    rng = np.random.default_rng(children[PLACEMENTS.index(check_choice("placements", placement, PLACEMENTS))])
+    si, bo = _placed(placement, s, sites, bonds, rng, steps)
+    lk = linear_leak(si, s.mode) if (si is not None and s.terms != "nonlinear") else np.nan
+    return chain_from_parts(s, si, bo), lk
+
+
 #: Bags whose placed chains one job of :func:`compare_placements` runs together in the batch kernel
 #: (5–7 placements a bag: 4 bags fill 3–4 batches of :data:`fpulib.integrators.splitting.LANES`).
 BAGS_PER_JOB = 4
@@ -648,13 +666,10 @@ def _placement_bags(s: Setting, bags: int, seed: int, which, placements, steps, 
     """``[{name: (metrics, leak)}]`` for bags ``which``: every placement placed, then all run in the batch kernel."""
     chains, leaks, names = [], [], []
     for d in which:
-        sites, bonds = draw_bag(s, seed, bags, d)
-        children = draw_seed(seed, bags, d).spawn(len(PLACEMENTS))
         for p in placements:
-            rng = np.random.default_rng(children[PLACEMENTS.index(check_choice("placements", p, PLACEMENTS))])
-            si, bo = _placed(p, s, sites, bonds, rng, steps)
-            chains.append(chain_from_parts(s, si, bo))
-            leaks.append(linear_leak(si, s.mode) if (si is not None and s.terms != "nonlinear") else np.nan)
+            chain, lk = placed_chain(s, bags, seed, d, p, steps)
+            chains.append(chain)
+            leaks.append(lk)
             names.append((d, p))
     runs = measure_chains(s, chains, stop=stop)
     out = {d: {} for d in which}

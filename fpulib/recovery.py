@@ -103,6 +103,7 @@ __all__ = [
     "recheck",
     "recovery_dataset",
     "recurrence_fraction",
+    "scheme_check",
     "setting_of",
     "tau_crossing",
     "write_dataset",
@@ -486,10 +487,14 @@ def recheck(ds, samples: int = 2, seed: int = 0, *, picks=None, n: int | None = 
             for _ in range(samples)
         ]
     done = []
+    names = [str(p) for p in ds["placement"].values]
+    every = placements
     for v_i, p_i, d in picks:
         variant, pct = str(ds["variant"].values[v_i]), float(ds["percent"].values[p_i])
         setting = setting_of(variant, n, pct)
         where = f"cell (variant={variant!r}, percent={pct:g}, n={n}), bag {d}"
+        codes = ds["class_code"].values
+        placements = [p for p in every if int(codes[names.index(p), v_i, p_i, s_i, d]) != NOT_COMPUTED]
         fresh = placement_bag(
             setting, bags, data_seed, d, placements, int(ds.attrs["proxy_steps"]), int(ds.attrs["R_steps"])
         )
@@ -728,8 +733,8 @@ def combine_datasets(parts):
                 raise ValueError(f"parts differ in coordinate {coord!r}")
     out = xr.concat(parts, dim="n", data_vars="all", coords="minimal", compat="equals", combine_attrs="override")
 
-    def per_part(key):
-        values = [str(d.attrs.get(key, "")) for d in parts]
+    def per_part(key, missing=""):
+        values = [str(d.attrs.get(key, missing)) for d in parts]
         if len(set(values)) == 1:
             return values[0]
         return "; ".join(
@@ -748,8 +753,28 @@ def combine_datasets(parts):
         own_sizes=np.array(sorted({int(n) for d in parts for n in np.ravel(d.attrs["own_sizes"])}), dtype=np.int64),
         git_hash=per_part("git_hash"),
         fpulib_version=per_part("fpulib_version"),
-        placements_at=per_part("placements_at"),
+        placements_at=per_part("placements_at", "all"),  # a run from before the key computed every placement
         combined_from=len(parts),
     )
     out.attrs = attrs
     return out
+
+
+def scheme_check(ds, placement: str, variant: str, n: int, percent: float, bag: int, method: str = "yoshida4"):
+    """One stored bag rerun with another integrator: ``(stored R, stored class, recomputed metrics)``.
+
+    An independent check that a result is physics and not the default scheme's error: the bag's
+    placed chain (:func:`fpulib.placement.placed_chain`, the Monte Carlo's seeds) measured in sine
+    modes (:func:`fpulib.own_modes.measure_chain`) with ``method`` instead of the default.
+    """
+    from .own_modes import measure_chain
+    from .placement import placed_chain
+
+    cell = ds.sel(placement=placement, variant=variant, n=int(n), percent=float(percent), bag=int(bag))
+    if int(cell["class_code"]) == NOT_COMPUTED:
+        raise ValueError(f"the dataset has no {placement!r} at N = {n}, ±{percent:g} %, {variant}")
+    setting = setting_of(variant, n, percent)
+    steps = {"proxy": int(ds.attrs["proxy_steps"]), "R": int(ds.attrs["R_steps"])}
+    chain, _ = placed_chain(setting, int(ds.attrs["bags"]), int(ds.attrs["seed"]), int(bag), placement, steps)
+    fresh = measure_chain(setting, chain, measures=("sine",), method=method).metrics["sine"][0]
+    return float(cell["R"]), CLASSES[int(cell["class_code"])], fresh

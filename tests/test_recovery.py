@@ -305,3 +305,27 @@ def test_runs_over_disjoint_sizes_combine_into_the_whole(tiny):
         RC.combine_datasets(
             [a, RC.recovery_dataset({**TINY, "sizes": (10,), "bags": 2, "own_sizes": (), "search_sizes": ()})]
         )
+
+
+def test_scheme_check_reruns_the_stored_bag(tiny):
+    # with the default scheme it is the stored bag bit for bit; with another scheme it agrees to solver error
+    R, label, same = RC.scheme_check(tiny, "sorted", "Eq. 2 both", 8, 5.0, 1, method="bm6")
+    assert same.R == R and same.label == label
+    R, label, other = RC.scheme_check(tiny, "sorted", "Eq. 2 both", 8, 5.0, 1, method="yoshida4")
+    assert abs(other.R - R) < 1e-2 and other.R != R
+    with pytest.raises(ValueError, match="has no 'search \\(R\\)'"):
+        RC.scheme_check(tiny, "search (R)", "Eq. 2 both", 10, 5.0, 1)
+
+
+def test_placements_at_computes_only_those_and_the_recheck_skips_the_rest():
+    config = {**TINY, "sizes": (8,), "search_sizes": (), "placements_at": {8: ("random", "sorted")}, "bags": 2}
+    ds = RC.recovery_dataset(config, workers=1)
+    codes = ds["class_code"].sel(n=8)
+    for p in ds["placement"].values:
+        computed = bool((codes.sel(placement=p) != RC.NOT_COMPUTED).all())
+        assert computed == (str(p) in ("random", "sorted"))
+    assert ds.attrs["placements_at"] == "N = 8: random, sorted"
+    lines = RC.recheck(ds, samples=2, seed=0)
+    assert all("2 placements" in line for line in lines)
+    with pytest.raises(ValueError, match="placements_at"):
+        RC.recovery_dataset({**config, "placements_at": {8: ("shuffled",)}})

@@ -366,9 +366,13 @@ def tau_table(ds, placements, level: float = 0.9) -> str:
     """Markdown: the model-free τ_level (:func:`fpulib.recovery.tau_crossing`) per variant and N (rows), placement (columns)."""
     from ..recovery import tau_crossing
 
+    def text(p, v, n):
+        codes = ds["class_code"].sel(placement=p, variant=v, n=n).values
+        return "—" if np.all(codes == NOT_COMPUTED) else tau_crossing(ds, p, str(v), int(n), level)[1]
+
     head = "| variant | N | " + " | ".join(placements) + " |\n|---|---|" + "---|" * len(placements) + "\n"
     rows = [
-        f"| {v} | {int(n)} | " + " | ".join(tau_crossing(ds, p, str(v), int(n), level)[1] for p in placements) + " |"
+        f"| {v} | {int(n)} | " + " | ".join(text(p, v, n) for p in placements) + " |"
         for v in ds["variant"].values
         for n in ds["n"].values
     ]
