@@ -91,11 +91,11 @@ COLD_SECONDS = {
     "08_solver_fidelity": 90,
     "09_design_chart": 58,
     "04_array_size": 52,
+    "10_recovering_recurrence": 40,  # since the N = 128 rechecks (T_R(128), one batch of N = 128 chains)
     "03_linear_vs_nonlinear": 33,
     "02_tolerance_levels": 25,
     "01_ideal_chain": 11,
     "07_energy_bookkeeping": 9,
-    "10_recovering_recurrence": 7,
     "intro": 4,
 }
 #: Extra seconds a child may run beyond ``timeout`` times its code cells (kernel start, imports).

@@ -518,8 +518,11 @@ _HETEROGENEITY = (
     "taken into account."
 )
 _RECOVERY = (("recovery", recovery_evidence),)
-_PLACEMENT_CLAIMS = tuple(
-    Claim(
+
+
+def _placement_claim(cid: str, placement: str, cell, text: str) -> Claim:
+    """A chapter-10 claim that ``placement`` recovers recurrence against random placement in ``cell``."""
+    return Claim(
         cid,
         text,
         _HETEROGENEITY,
@@ -530,6 +533,10 @@ _PLACEMENT_CLAIMS = tuple(
         chapter="10",
         evidence=_RECOVERY,
     )
+
+
+_PLACEMENT_CLAIMS = tuple(
+    _placement_claim(cid, placement, cell, text)
     for cid, placement, cell, text in (
         (
             "RC1",
@@ -558,6 +565,11 @@ _PLACEMENT_CLAIMS = tuple(
             "Exact centrosymmetry (matched pairs, as binned parts give it) recovers recurrence "
             "(Eq. 2 both, ±5 %, N = 64)",
         ),
+    )
+)
+_LARGE_PLACEMENT_CLAIMS = tuple(
+    _placement_claim(cid, placement, cell, text)
+    for cid, placement, cell, text in (
         (
             "RC7",
             "sorted",
@@ -601,5 +613,6 @@ RECOVERY_CLAIMS: tuple[Claim, ...] = (
         chapter="10",
         evidence=_RECOVERY,
     ),
+    *_LARGE_PLACEMENT_CLAIMS,
 )
 CLAIMS = (*CLAIMS, *RECOVERY_CLAIMS)
