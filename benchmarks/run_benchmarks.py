@@ -38,6 +38,7 @@ import numpy as np
 import scipy
 
 import fpulib as F
+from fpulib._interrupt import run_jobs
 from fpulib.ensemble import Setting, ensemble
 from fpulib.fidelity import (
     ALPHA,
@@ -1022,7 +1023,7 @@ def scalar_ensemble(setting: Setting, draws: int, workers: int):
         )
         return chain, res.energies[:, :4], res, metrics
 
-    E._run_parallel(job, draws, workers, stop, collected.store)
+    run_jobs(job, draws, workers, stop, collected.store)
     return collected.result(plan)
 
 
@@ -1193,7 +1194,7 @@ def batch_ensemble(cfg: Config) -> tuple[str, dict]:
             f"### Ensemble, `ensemble(Setting(n={N}, alpha={ALPHA}, percent=1.0), draws={cfg.draws}, seed=0, workers=2)`",
             "",
             "Before: the ensemble's old runner (one draw per job, the scalar kernel), rebuilt in the benchmark "
-            "from `fpulib.ensemble._measure` and `_run_parallel`; after: `ensemble` itself.  Wall time, the two "
+            "from `fpulib.ensemble._measure` and `fpulib._interrupt.run_jobs`; after: `ensemble` itself.  Wall time, the two "
             f"taken in turns, {ENSEMBLE_REPEATS} rounds.",
             "",
             table(["run", "wall time", "slowest", "CPU ÷ wall"], rows),
