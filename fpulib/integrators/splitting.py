@@ -29,7 +29,7 @@ Schemes (coefficients from the cited papers, checked for order in the tests):
 The default scheme and step are chosen by the work–precision benchmark
 (``benchmarks/run_benchmarks.py``): ``bm6`` at step 0.5 has the smallest
 error per unit of work of all the schemes (3e-9 of the energy on E_1..E_4 over
-1.2 T_R for N = 64, about 60 ms), and the step 0.5 rather than 1.0 keeps the
+1.2 T_R for N = 64, about 53 ms), and the step 0.5 rather than 1.0 keeps the
 Hamiltonian of the ±10 % mass-disordered chain to 1e-7 (at step 1.0 it drifts
 to ~6e-6, because the disorder puts energy into the fastest modes).
 """
