@@ -345,21 +345,21 @@ def glue_fractions(ds) -> int:
                 cell = ds.sel(variant=v, percent=p, n=n)
                 for name in ds["placement"].values:
                     codes = cell["class_code"].sel(placement=name).values
-                    if np.all(codes == NOT_COMPUTED):
-                        continue
-                    f, lo, hi, _, _ = recurrence_fraction(codes)
-                    glue(f"rec_{base}_{PLACEMENT_TAGS[str(name)]}", f)
-                    glue(f"ci_{base}_{PLACEMENT_TAGS[str(name)]}", f"[{lo:.0%}, {hi:.0%}]")
-                    count += 1
+                    count += _glue_fraction(glue, "rec", "ci", f"{base}_{PLACEMENT_TAGS[str(name)]}", codes)
                 for start, measure in OWN_LABELS:
                     codes = cell["own_class_code"].sel(start=start, measure=measure).values
-                    if np.all(codes == NOT_COMPUTED):
-                        continue
-                    f, lo, hi, _, _ = recurrence_fraction(codes)
-                    glue(f"own_{base}_{start[0]}{measure[0]}", f)
-                    glue(f"ownci_{base}_{start[0]}{measure[0]}", f"[{lo:.0%}, {hi:.0%}]")
-                    count += 1
+                    count += _glue_fraction(glue, "own", "ownci", f"{base}_{start[0]}{measure[0]}", codes)
     return count
+
+
+def _glue_fraction(glue, value: str, interval: str, key: str, codes) -> int:
+    """Glue ``{value}_{key}`` (the recurrence fraction) and ``{interval}_{key}`` (its interval text); 0 if not computed."""
+    if np.all(codes == NOT_COMPUTED):
+        return 0
+    f, lo, hi, _, _ = recurrence_fraction(codes)
+    glue(f"{value}_{key}", f)
+    glue(f"{interval}_{key}", f"[{lo:.0%}, {hi:.0%}]")
+    return 1
 
 
 def tau_table(ds, placements, level: float = 0.9) -> str:
