@@ -764,10 +764,13 @@ print(json.dumps({"import": t1 - t0, "first": first, "second": second, "t_rec": 
 
 
 def compile_times() -> dict[str, dict]:
-    """Run COMPILE_PROBE in fresh processes with an empty numba cache, then with that cache filled."""
+    """Run COMPILE_PROBE in fresh processes with empty numba and results caches, then with both filled."""
     out = {}
-    with tempfile.TemporaryDirectory(prefix="numba_cache_") as cache:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+    with (
+        tempfile.TemporaryDirectory(prefix="numba_cache_") as cache,
+        tempfile.TemporaryDirectory(prefix="fpulib_cache_") as results,
+    ):
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache, "FPULIB_CACHE_DIR": results}
         for label in ("empty cache", "filled cache"):
             log(f"(c) fresh process, {label}")
             res = subprocess.run(
@@ -821,7 +824,8 @@ def ensemble_speed(cfg: Config) -> tuple[str, dict]:
         ["numba compile of the kernel (fresh process, empty cache: first call − second call)", fmt_s(compile_s)],
         ["loading the kernel from numba's on-disk cache (fresh process, filled cache)", fmt_s(load_s)],
         ["`import fpulib` (fresh process, filled cache)", fmt_s(warm["import"])],
-        ["T_R of the homogeneous N = 64 chain, first call in a process (then cached)", fmt_s(warm["t_rec"])],
+        ["T_R of the homogeneous N = 64 chain, computed (fresh process, empty results cache)", fmt_s(cold["t_rec"])],
+        ["T_R of the same, read from the results cache (fresh process)", fmt_s(warm["t_rec"])],
     ]
     text = "\n".join(
         [

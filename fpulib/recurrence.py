@@ -147,6 +147,26 @@ def _first_return_peak(t, f):
 
 @lru_cache(maxsize=64)
 def _recurrence_time(n: int, alpha: float, mode: int, amplitude: float) -> tuple[float, float]:
+    """``(T_R, f(T_R))``, cached per process here and across processes in the results cache.
+
+    T_R(128) takes ~25 s and every notebook kernel, worker and command-line run asks for it; the
+    results cache (:func:`fpulib.cache.cached_arrays`) keys it on the engine's sources, so an edit
+    of the integrator computes it again.
+    """
+    from .cache import cached_arrays  # fpulib.cache imports the ensembles, which import this module
+
+    params = {"n": n, "alpha": alpha, "mode": mode, "amplitude": amplitude}
+
+    def search():
+        t_r, peak = _search(n, alpha, mode, amplitude)
+        return {"t_r": np.float64(t_r), "peak": np.float64(peak)}
+
+    found = cached_arrays("recurrence_time", params, search)
+    return float(found["t_r"]), float(found["peak"])
+
+
+def _search(n: int, alpha: float, mode: int, amplitude: float) -> tuple[float, float]:
+    """The first return peak ``(t, f)`` of the homogeneous chain, in windows doubled from 400 T_1."""
     t1 = fundamental_period(n)
     x0, v0 = mode_initial_state(n, mode, amplitude)
     chain = eq1_homogeneous(n, alpha, x0=x0, v0=v0)
@@ -167,7 +187,8 @@ def recurrence_time(n: int, alpha: float = 0.25, *, mode: int = 1, amplitude: fl
     """First recurrence time ``T_R`` of the homogeneous chain (Eq. 1), in model time units.
 
     Computed with the default integrator from ``x_i = A sin(π i k/(N+1))``, ``ẋ = 0``
-    (the paper's Eq. 3–4 for ``k = 1``, ``A = 1``) and cached per process.  See
+    (the paper's Eq. 3–4 for ``k = 1``, ``A = 1``) and cached, per process and in the results
+    cache (:mod:`fpulib.cache`, keyed on the engine's sources).  See
     the module docstring for the definition.  Divide by
     :func:`fpulib.modes.fundamental_period` for units of ``T_1``.
     """

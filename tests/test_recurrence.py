@@ -96,3 +96,25 @@ def test_a_mode_that_never_gives_its_energy_away_is_no_exchange_not_recurrence()
     assert m.R > 0.9 and m.depth > 0.8
     assert m.label == "no exchange"
     assert classify(0.95, depth=0.3) == "recurrence" and classify(0.95, depth=0.6) == "no exchange"
+
+
+def test_recurrence_time_is_read_back_from_the_results_cache(tmp_path, monkeypatch):
+    """A second process (here: a cleared per-process cache) reads T_R instead of integrating again,
+    gets the very bits of the search, and another alpha is not served from that entry."""
+    import fpulib.recurrence as R
+
+    monkeypatch.setenv("FPULIB_CACHE_DIR", str(tmp_path))
+    R._recurrence_time.cache_clear()
+    direct = R._search(16, 0.25, 1, 1.0)
+    assert recurrence_time(16, 0.25) == direct[0]
+    assert homogeneous_return(16, 0.25) == direct[1]
+    R._recurrence_time.cache_clear()
+
+    def no_search(*args):
+        raise AssertionError("T_R was integrated again although the results cache holds it")
+
+    monkeypatch.setattr(R, "_search", no_search)
+    assert recurrence_time(16, 0.25) == direct[0]
+    with pytest.raises(AssertionError, match="integrated again"):
+        recurrence_time(16, 0.3)
+    R._recurrence_time.cache_clear()
