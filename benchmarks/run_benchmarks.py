@@ -43,6 +43,8 @@ from fpulib.ensemble import Setting, ensemble
 from fpulib.fidelity import (
     ALPHA,
     ERROR_WINDOW,
+    H_DRIFT_CHAIN,
+    H_DRIFT_LIMIT,
     MODES,
     ONCE_ABOVE,
     REFERENCE,
@@ -462,6 +464,7 @@ def work_precision(cfg: Config) -> tuple[str, dict]:
         "note",
     ]
     verdict, ratio = wp_verdict(rows, default)
+    limit_text, limit = step_limit(prob, rows, cfg)
     per_eval = prob.ref_seconds / prob.ref_nfev
     rhs = rhs_seconds(prob.chain)
     cost = (
@@ -498,9 +501,11 @@ def work_precision(cfg: Config) -> tuple[str, dict]:
             cost,
             "",
             verdict,
+            "",
+            limit_text,
         ]
     )
-    summary = {"wp_ratio": ratio, "default_error": default.error, "default_seconds": default.seconds}
+    summary = {**limit, "wp_ratio": ratio, "default_error": default.error, "default_seconds": default.seconds}
     problem = {
         "n": N,
         "alpha": ALPHA,
@@ -518,12 +523,81 @@ def work_precision(cfg: Config) -> tuple[str, dict]:
     return text, {**summary, "wp_problem": problem, "wp_rows": [r.as_json() for r in rows]}
 
 
+def fastest_scipy(rows: list[Row], error: float) -> Row | None:
+    """The fastest SciPy run (or the reference) with an E_k error ≤ ``error``, or None."""
+    good = [r for r in rows if r.kind in ("scipy", "reference") and math.isfinite(r.error) and r.error <= error]
+    return min(good, key=lambda r: r.seconds) if good else None
+
+
+def step_limit(prob: Problem, rows: list[Row], cfg: Config) -> tuple[str, dict]:
+    """What limits the ratio of (a): the energy requirement on the strongest mass disorder, per step of the default scheme.
+
+    A longer step is cheaper, and SciPy's error-matched run gets cheaper more slowly (order 8 vs 6),
+    so the ratio grows with the step; the step is capped by :data:`fpulib.fidelity.H_DRIFT_LIMIT`.
+    """
+    chain = F.tolerant_chain(N, ALPHA, **H_DRIFT_CHAIN)
+    body, found = [], []
+    for r in (r for r in rows if r.kind == "scheme" and r.method == DEFAULT_SCHEME):
+        log(f"(a) H drift, ±{H_DRIFT_CHAIN['percent']:g} % mass disorder, {DEFAULT_SCHEME} dt {r.nominal:g}")
+        res = F.simulate(chain, prob.t_end, prob.t1, method=DEFAULT_SCHEME, dt=r.nominal)
+        h = res.hamiltonian()
+        drift = float(np.max(np.abs(h / h[0] - 1.0))) if res.success else math.inf
+        best = fastest_scipy(rows, r.error)
+        ratio = best.seconds / r.seconds if best else math.nan
+        meets = drift <= H_DRIFT_LIMIT
+        found.append({"dt": r.nominal, "h_drift": drift, "meets": meets, "ratio": ratio})
+        body.append(
+            [
+                f"{r.nominal:g}" + (" (default)" if r.nominal == DEFAULT_DT else ""),
+                fmt_e(r.error),
+                fmt_s(r.seconds),
+                "—" if best is None else f"{best.method} rtol {best.setting}",
+                "—" if best is None else f"{ratio:.0f}×",
+                fmt_e(drift),
+                "yes" if meets else "**no**",
+            ]
+        )
+    headers = [
+        f"{DEFAULT_SCHEME} step",
+        "E_k error (homogeneous)",
+        "wall time",
+        "fastest SciPy run as accurate",
+        "SciPy ÷ this",
+        f"max abs(H/H0 − 1), ±{H_DRIFT_CHAIN['percent']:g} % masses",
+        f"≤ {H_DRIFT_LIMIT:g}",
+    ]
+    ok = [f for f in found if f["meets"]]
+    top = max(ok, key=lambda f: f["dt"]) if ok else None
+    closing = (
+        f"The longest step that keeps the requirement is {top['dt']:g}: {top['ratio']:.0f}×. "
+        if top
+        else "No step of the table keeps the requirement. "
+    )
+    text = "\n".join(
+        [
+            f"**What limits the ratio.** A longer step of {DEFAULT_SCHEME} is cheaper, and SciPy's error-matched run "
+            "gets cheaper more slowly (DOP853 is of order 8, bm6 of order 6), so the ratio grows with the step.  The step "
+            f"is capped by the energy requirement of the default (`fpulib.fidelity.H_DRIFT_LIMIT`): max abs(H/H0 − 1) "
+            f"≤ {H_DRIFT_LIMIT:g} over {cfg.window} T_R on the strongest mass disorder, Eq. 2 with "
+            f"±{H_DRIFT_CHAIN['percent']:g} % in both terms (seed {H_DRIFT_CHAIN['seed']}), whose light sites carry "
+            "the fastest modes.",
+            "",
+            table(headers, body),
+            "",
+            closing
+            + "The per-step cost is the other lever.  A single chain runs in the scalar kernel, which waits on the "
+            "latency from one force pass to the next rather than on its arithmetic: the same arithmetic runs about "
+            "twice as fast per draw in the batch kernel (section e), which has eight chains to interleave.",
+        ]
+    )
+    return text, {"step_limit": found}
+
+
 def wp_verdict(rows: list[Row], default: Row) -> tuple[str, float]:
     """The sentence comparing the default with the fastest SciPy run that is as accurate."""
     scipy_rows = [r for r in rows if r.kind in ("scipy", "reference") and math.isfinite(r.error)]
-    good = [r for r in scipy_rows if r.error <= default.error]
-    if good:
-        best = min(good, key=lambda r: r.seconds)
+    best = fastest_scipy(rows, default.error)
+    if best is not None:
         found = f"the fastest SciPy run reaching an E_k error ≤ the default's is **{best.method} rtol {best.setting}**"
     else:
         best = min(scipy_rows, key=lambda r: r.error)
@@ -1249,6 +1323,13 @@ def summary(res: dict, quick: bool) -> str:
             wp,
             f"{wp:.0f}×",
             lambda x: x >= 100,
+        ),
+        row(
+            "the same, issue 12's target (a)",
+            "≥ 300×",
+            wp,
+            f"{wp:.1f}× (what limits it: section a)",
+            lambda x: x >= 300,
         ),
         row(
             "numba kernel ÷ fastest plain C of the same scheme and rounding (b)",

@@ -64,6 +64,8 @@ __all__ = [
     "BENCHMARK_ROW_KEYS",
     "BENCHMARK_SCHEMA",
     "ERROR_WINDOW",
+    "H_DRIFT_CHAIN",
+    "H_DRIFT_LIMIT",
     "MODES",
     "ONCE_ABOVE",
     "REFERENCE",
@@ -98,6 +100,13 @@ REFERENCE = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-14}
 RUN_LENGTH = 1.26
 #: The benchmark's work–precision window, in units of T_R: the E_k error is measured on t <= this.
 ERROR_WINDOW = 1.2
+#: The energy requirement that sets the default step (:data:`fpulib.integrators.splitting.DEFAULT_DT`):
+#: max |H/H0 - 1| over 1.2 T_R of the strongest mass disorder, Eq. 2 with ±10 % in both terms (the
+#: chain of :data:`H_DRIFT_CHAIN`, N = 64).  Tested in tests/test_integrators.py; the benchmark's
+#: section (a) measures it for every step of the default scheme.
+H_DRIFT_LIMIT = 1e-7
+#: ``fpulib.tolerant_chain`` arguments (besides N and α) of that chain.
+H_DRIFT_CHAIN = {"percent": 10.0, "terms": "both", "coupling": "symmetric", "seed": 5}
 #: Runs shorter than this many seconds are timed best of 3 (:func:`best_of`), longer ones once.
 ONCE_ABOVE = 2.0
 #: Version of the layout of ``benchmarks/results.json`` (:func:`write_benchmark_results`).

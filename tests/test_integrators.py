@@ -71,9 +71,11 @@ def test_default_integrator_matches_dop853_for_the_chaotic_variants(n64, terms, 
 @pytest.mark.slow
 def test_hamiltonian_is_kept_for_the_strongest_mass_disorder(n64):
     n, t1, tr = n64
-    chain = F.tolerant_chain(n, 0.25, 10.0, terms="both", coupling="symmetric", seed=5)
+    from fpulib.fidelity import H_DRIFT_CHAIN, H_DRIFT_LIMIT
+
+    chain = F.tolerant_chain(n, 0.25, **H_DRIFT_CHAIN)
     h = F.simulate(chain, 1.2 * tr, t1).hamiltonian()
-    assert np.abs(h / h[0] - 1).max() <= 1e-7
+    assert np.abs(h / h[0] - 1).max() <= H_DRIFT_LIMIT
 
 
 @pytest.mark.parametrize("method", ["RK45", "LSODA", "DOP853"])
