@@ -254,17 +254,22 @@ def _cached(path: Path, key: str, load, compute, save, refresh: bool):
     The computation holds the entry's lock (:func:`_compute_lock`): a process that waited for it
     reads the entry the holder wrote instead of computing it again.
     """
-    if path.exists() and not refresh:
+
+    def stored():  # (True, the entry) or (False, None): missing, corrupt, unreadable or stale
+        if refresh or not path.exists():
+            return False, None
         try:
-            return load(path, key)
+            return True, load(path, key)
         except ValueError:
-            pass  # corrupt, unreadable or stale: recompute below and replace it
+            return False, None  # recomputed below and replaced
+
+    found, result = stored()
+    if found:
+        return result
     with _compute_lock(path) as locked:
-        if locked and path.exists() and not refresh:
-            try:
-                return load(path, key)  # written by the process we waited for
-            except ValueError:
-                pass
+        found, result = stored() if locked else (False, None)  # written by the process we waited for
+        if found:
+            return result
         result = compute()
         try:
             save(result, path, key)

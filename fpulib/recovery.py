@@ -479,7 +479,7 @@ def recheck(ds, samples: int = 2, seed: int = 0, *, picks=None, n: int | None = 
     if n not in sizes:
         raise ValueError(f"n must be one of the dataset's sizes {sizes}, got {n}")
     s_i = int(np.flatnonzero(ds["n"].values == n)[0])
-    placements = [str(p) for p in ds["placement"].values if str(p) != "search (R)"]
+    stored = [str(p) for p in ds["placement"].values if str(p) != "search (R)"]
     if picks is None:
         rng = np.random.default_rng(seed)
         picks = [
@@ -488,18 +488,17 @@ def recheck(ds, samples: int = 2, seed: int = 0, *, picks=None, n: int | None = 
         ]
     done = []
     names = [str(p) for p in ds["placement"].values]
-    every = placements
     for v_i, p_i, d in picks:
         variant, pct = str(ds["variant"].values[v_i]), float(ds["percent"].values[p_i])
         setting = setting_of(variant, n, pct)
         where = f"cell (variant={variant!r}, percent={pct:g}, n={n}), bag {d}"
         codes = ds["class_code"].values
-        placements = [p for p in every if int(codes[names.index(p), v_i, p_i, s_i, d]) != NOT_COMPUTED]
+        placements = [p for p in stored if int(codes[names.index(p), v_i, p_i, s_i, d]) != NOT_COMPUTED]
         fresh = placement_bag(
             setting, bags, data_seed, d, placements, int(ds.attrs["proxy_steps"]), int(ds.attrs["R_steps"])
         )
         for name in placements:
-            j = [str(p) for p in ds["placement"].values].index(name)
+            j = names.index(name)
             m, lk = fresh[name]
             at = (j, v_i, p_i, s_i, d)
             w = f"{where}, placement {name!r}"
