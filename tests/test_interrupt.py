@@ -63,6 +63,8 @@ def _interrupt_child(tmp_path, draws, t_end, linger=0.0):
     )
     try:
         assert child.stdout.readline().strip() == "ready", child.stderr.read()
+        # what the cache holds before the draws: T_R's entry (a finished computation, kept)
+        before = {p.name for p in cache.iterdir()}
         time.sleep(1.0)
         sent = time.time()
         child.send_signal(signal.SIGINT)
@@ -73,25 +75,26 @@ def _interrupt_child(tmp_path, draws, t_end, linger=0.0):
             child.kill()
             child.wait(10)
     lines = dict(line.split(" ", 1) for line in out.splitlines() if " " in line)
-    return sent, exited, lines, err, cache
+    added = sorted({p.name for p in cache.iterdir()} - before)  # none allowed: no entry, no temp file
+    return sent, exited, lines, err, added
 
 
 def test_sigint_stops_a_six_draw_cached_ensemble_within_two_seconds(tmp_path):
-    sent, exited, lines, err, cache = _interrupt_child(tmp_path, draws=6, t_end=3e6)
+    sent, exited, lines, err, added = _interrupt_child(tmp_path, draws=6, t_end=3e6)
     assert "finished" not in lines and "KeyboardInterrupt" in err, err
     caught = float(lines["caught"])
     assert caught - sent < 2.0, f"KeyboardInterrupt reached the caller {caught - sent:.1f} s after SIGINT"
     leaving = float(lines["atexit"])
     assert leaving - sent < 2.0, f"the interpreter started to exit {leaving - sent:.1f} s after SIGINT"
     assert exited - sent < TEARDOWN_BOUND, f"the process exited {exited - sent:.1f} s after SIGINT"
-    assert sorted(p.name for p in cache.iterdir()) == [], "an interrupted run left an entry or a temp file"
+    assert added == [], "an interrupted run left an entry or a temp file"
 
 
 def test_sigint_stops_a_single_long_draw_within_two_seconds(tmp_path):
     """Within a draw only the kernel can stop: it polls the StopToken once per step."""
-    sent, _, lines, err, cache = _interrupt_child(tmp_path, draws=1, t_end=2e7, linger=1.0)
+    sent, _, lines, err, added = _interrupt_child(tmp_path, draws=1, t_end=2e7, linger=1.0)
     assert "KeyboardInterrupt" in err, err
     alive, when = lines["alive"].split()
     assert float(lines["caught"]) - sent < 2.0
     assert int(alive) == 0, f"the draw was still running {float(when) - sent:.1f} s after SIGINT"
-    assert sorted(p.name for p in cache.iterdir()) == []
+    assert added == []

@@ -299,5 +299,8 @@ def test_mode_energies_on_the_scipy_path_match_the_states():
     full = F.simulate(chain, 100.0, 5.0, method="DOP853")
     fly = simulate_mode_energies(chain, 100.0, 5.0, 3, method="DOP853")
     assert fly.status == full.status == S.Status.OK
-    np.testing.assert_array_equal(fly.energies, F.mode_energies(full.x, full.v)[:, :3])
+    # the SciPy path projects its stored states with mode_energies(..., modes=3): the same bits
+    np.testing.assert_array_equal(fly.energies, F.mode_energies(full.x, full.v, modes=3))
+    # all N modes is another matrix product, which BLAS may sum in another order (1 ulp seen on an AMD EPYC)
+    np.testing.assert_allclose(fly.energies, F.mode_energies(full.x, full.v)[:, :3], rtol=1e-14, atol=1e-16)
     np.testing.assert_array_equal(fly.total, F.harmonic_energy(full.x, full.v))
