@@ -19,6 +19,11 @@ The grid
     (R, depth and class only use t ≤ 1.25 T_R, and 0.05 T_R ≈ 60 T_1 of margin is far more than
     the T_1 smoothing window, so these metrics are the same as with 1.5 T_R; 13 % cheaper), and only tolerances up to 0.5 % are run there (at 5 % — the other
     chapters' ensemble — no draw recurs already); cells at 1, 2 and 10 % for N = 128 are left empty.
+    These six 50-draw cells (:data:`GRID_DATA_SIZES`) are about 75 CPU-seconds of the book's cold build,
+    so they are computed once like the sizes past N = 128 below (``data/design_128.yaml`` and
+    ``.nc``, ``make design-data``) and read from there; :func:`design_grid` checks that file's grid
+    against this plan, and the book rechecks one of its draws bit for bit (:func:`recheck_committed`).
+    Without the file (or at another α) they are computed through the results cache as before.
     N = 8 and 16 still recur in most draws at 10 %, so for them (only; they are cheap) the grid
     goes on to :data:`WIDE_PERCENTS` = 20 %, so that their τ_q is bracketed by the grid.
 Past N = 128 (:func:`chart_grid`)
@@ -37,7 +42,8 @@ Past N = 128 (:func:`chart_grid`)
     draws show where R sits against the ideal chain's return (the relative statistic below), not a
     τ_90.  The book recomputes :data:`RECHECK_DRAWS` of the committed draws at build time
     (:func:`recheck_committed`), picked among the N = 256 cells only (:data:`RECHECK_SIZES`: an
-    N = 512 draw costs ~100 s plus T_R(512), past the chapter's budget).
+    N = 512 draw costs ~100 s plus T_R(512), past the chapter's budget), one draw per size of
+    :data:`RECHECK_SIZES` (N = 128 and 256).
 Success
     A draw "keeps recurrence" at threshold ``r`` if it did not diverge, its mode exchanged energy
     (depth ≤ :data:`fpulib.recurrence.EXCHANGE_THRESHOLD`, i.e. it is not "no exchange") and
@@ -102,6 +108,7 @@ __all__ = [
     "COUPLINGS",
     "DATA_DIR",
     "DRAWS_128",
+    "GRID_DATA_SIZES",
     "LARGE_SIZES",
     "PERCENTS",
     "SIZES",
@@ -281,23 +288,57 @@ def design_grid(coupling: str, *, alpha: float = 0.25) -> DesignGrid:
     """The design grid of one coupling, every cell through the results cache.
 
     100-draw cells come from :func:`fpulib.paper.paper_ensemble` (shared with the other chapters),
-    the 50-draw N = 128 cells from :func:`fpulib.cache.cached_ensemble` with seed 0 and
-    ``t_end = SPAN_128 T_R``.  Only R,
+    the 50-draw N = 128 cells from the committed ``data/design_128.nc`` (checked against this plan;
+    the module docstring), or, without it or at another ``alpha``, from
+    :func:`fpulib.cache.cached_ensemble` with seed 0 and ``t_end = SPAN_128 T_R`` (the same bits).  Only R,
     depth and the diverged flag of each draw are kept (the energy series of 60 ensembles would
     not fit in memory comfortably).
     """
 
+    plan = grid_plan(coupling, alpha=alpha)
+    stored = _grid_data(coupling, plan) if alpha == DATA_ALPHA else {}
     cells, ideal = {}, {}
-    for setting, draws in grid_plan(coupling, alpha=alpha):
-        if draws == BOOK_DRAWS:
-            ens = paper_ensemble(setting)
+    for setting, draws in plan:
+        key = (setting.n, setting.percent)
+        if key in stored:
+            cells[key] = stored[key]
         else:
-            t_end = SPAN_128 * setting.recurrence_time()
-            ens = cached_ensemble(setting, draws, BOOK_SEED, t_end=t_end, progress=False)
-        cells[setting.n, setting.percent] = _cell(ens)
+            if draws == BOOK_DRAWS:
+                ens = paper_ensemble(setting)
+            else:
+                t_end = SPAN_128 * setting.recurrence_time()
+                ens = cached_ensemble(setting, draws, BOOK_SEED, t_end=t_end, progress=False)
+            cells[key] = _cell(ens)
+            del ens
         ideal[setting.n] = homogeneous_return(setting.n, alpha)
-        del ens
     return _assemble(coupling, cells, ideal)
+
+
+def _grid_data(coupling: str, plan, data_dir=None) -> dict:
+    """The committed cells of :data:`GRID_DATA_SIZES` in ``plan`` (one coupling); ``{}`` if not committed.
+
+    The file must hold exactly the grid's cells of its size (both couplings, :func:`grid_plan`), with
+    :data:`DRAWS_128` draws, run to :data:`SPAN_128` with the book's seed: else ``ValueError`` (remake it
+    with ``make design-data``).
+    """
+    from .sweep import EXPORT_KEY_ATTR, export_settings
+
+    cells = {}
+    for n in GRID_DATA_SIZES:
+        if not committed_paths(n, data_dir)[1].is_file():
+            continue
+        ds = load_committed(n, data_dir)
+        args = json.loads(ds.attrs[EXPORT_KEY_ATTR])["args"]
+        have = {(st.percent, st.coupling) for _, st in export_settings(ds)}
+        want = {(st.percent, st.coupling) for c in COUPLINGS for st, d in grid_plan(c) if st.n == n and d != BOOK_DRAWS}
+        if have != want or (args["draws"], args["span"], args["seed"]) != (DRAWS_128, SPAN_128, BOOK_SEED):
+            raise ValueError(
+                f"the committed N = {n} cells are not the design grid's (fpulib.design.grid_plan: ±"
+                f"{', '.join(map(str, PERCENTS_128))} %, both couplings, {DRAWS_128} draws to {SPAN_128} T_R, "
+                f"seed {BOOK_SEED}); remake them with make design-data"
+            )
+        cells.update(committed_cells(coupling, data_dir, sizes=(n,))[0])
+    return {(st.n, st.percent): cells[st.n, st.percent] for st, _ in plan if (st.n, st.percent) in cells}
 
 
 # --- the committed cells past N = 128 (sweeps, fpulib.sweep) ---------------------------------------
@@ -306,17 +347,24 @@ def design_grid(coupling: str, *, alpha: float = 0.25) -> DesignGrid:
 DATA_DIR = Path(__file__).resolve().parents[1] / "data"
 #: The sizes past N = 128: each one sweep config ``data/design_<N>.yaml`` and its export ``data/design_<N>.nc``.
 LARGE_SIZES = (256, 512)
-#: Draws recomputed at build time (:func:`recheck_committed`) and the sizes they are picked from: one
-#: N = 512 draw costs ~100 s plus T_R(512) on one core, far past the chapter's budget, so only N = 256.
-RECHECK_DRAWS = 2
-RECHECK_SIZES = (256,)
+#: Sizes of the grid (N <= 128) whose cells of fewer than the book's draws are committed the same way
+#: (``data/design_128.yaml``): the six 50-draw cells of N = 128.
+GRID_DATA_SIZES = (128,)
+#: The coupling constant of every committed cell (the grid's α; :func:`design_grid` at another α computes).
+DATA_ALPHA = 0.25
+#: Draws recomputed at build time (:func:`recheck_committed`), per size, and the sizes they are picked
+#: from: one N = 512 draw costs ~100 s plus T_R(512) on one core, far past the chapter's budget.
+RECHECK_DRAWS = 1
+RECHECK_SIZES = (128, 256)
 
 
 def committed_paths(n: int, data_dir=None) -> tuple[Path, Path]:
     """``(config, export)`` paths of size ``n`` in ``data_dir`` (default :data:`DATA_DIR`)."""
     n = check_int("n", n, minimum=2)
-    if n not in LARGE_SIZES:
-        raise ValueError(f"n must be one of {', '.join(map(str, LARGE_SIZES))} (the committed sizes), got {n}")
+    if n not in GRID_DATA_SIZES + LARGE_SIZES:
+        raise ValueError(
+            f"n must be one of {', '.join(map(str, GRID_DATA_SIZES + LARGE_SIZES))} (the committed sizes), got {n}"
+        )
     folder = DATA_DIR if data_dir is None else Path(data_dir)
     return folder / f"design_{n}.yaml", folder / f"design_{n}.nc"
 
@@ -351,8 +399,10 @@ def load_committed(n: int, data_dir=None):
     return ds
 
 
-def committed_cells(coupling: str, data_dir=None) -> tuple[dict, dict]:
+def committed_cells(coupling: str, data_dir=None, *, sizes=None) -> tuple[dict, dict]:
     """``({(n, percent): (R, depth, diverged)}, {n: ideal return})`` of the committed sizes, one coupling.
+
+    ``sizes``: which committed sizes (default: those past N = 128, :func:`committed_sizes`).
 
     Every committed setting must be the chart's: tolerance in both terms, α = 0.25, mode 1, amplitude 1.
     """
@@ -360,7 +410,7 @@ def committed_cells(coupling: str, data_dir=None) -> tuple[dict, dict]:
 
     coupling = check_choice("coupling", coupling, COUPLINGS)
     cells, ideal = {}, {}
-    for n in committed_sizes(data_dir):
+    for n in committed_sizes(data_dir) if sizes is None else sizes:
         ds = load_committed(n, data_dir)
         dims = [d for d in ds["R"].dims if d != "draw"]
         for index, st in export_settings(ds):
@@ -397,15 +447,15 @@ def chart_grid(coupling: str, *, data_dir=None) -> DesignGrid:
 
 
 def recheck_committed(*, data_dir=None, sample: int = RECHECK_DRAWS, seed: int = BOOK_SEED) -> list:
-    """Recompute ``sample`` committed draws (among the :data:`RECHECK_SIZES` datasets, ``default_rng(seed)``)
+    """Recompute ``sample`` committed draws of each :data:`RECHECK_SIZES` dataset (``default_rng(seed)``)
     through :func:`fpulib.ensemble.simulate_draw`; :class:`fpulib.sweep.RecheckError` names the first that
     differs by a bit.  Returns the ``(setting, draw)`` pairs checked (none if no such dataset is committed)."""
     from .sweep import recheck
 
     checked = []
-    for n in committed_sizes(data_dir):
-        if n in RECHECK_SIZES:
-            checked += recheck(load_committed(n, data_dir), sample=sample, seed=seed, sizes=RECHECK_SIZES)
+    for n in RECHECK_SIZES:
+        if committed_paths(n, data_dir)[1].is_file():
+            checked += recheck(load_committed(n, data_dir), sample=sample, seed=seed, sizes=(n,))
     return checked
 
 

@@ -171,7 +171,11 @@ def test_committed_cells_load_and_check_their_config(made, monkeypatch, tmp_path
 
 @pytest.mark.parametrize(
     ("n", "percents", "couplings", "draws"),
-    [(256, (0.01, 0.025, 0.05, 0.1), ("symmetric", "asymmetric"), 16), (512, (0.01, 0.05), ("symmetric",), 6)],
+    [
+        (128, (0.1, 0.25, 0.5), ("symmetric", "asymmetric"), 50),
+        (256, (0.01, 0.025, 0.05, 0.1), ("symmetric", "asymmetric"), 16),
+        (512, (0.01, 0.05), ("symmetric",), 6),
+    ],
 )
 def test_committed_configs_are_the_grid_the_design_docstring_states(n, percents, couplings, draws):
     """data/design_<N>.yaml: the chart's setting (tolerance in both terms, α 0.25, mode 1) at the grid that
@@ -186,3 +190,36 @@ def test_committed_configs_are_the_grid_the_design_docstring_states(n, percents,
     assert args["span"] == D.SPAN_128 and args.get("seed", 0) == 0  # R, depth, class: t <= 1.25 T_R (test_design)
     for p in percents:
         assert f"{p:g}" in D.__doc__
+
+
+def test_the_committed_n128_cells_are_the_grid_plans_and_design_grid_reads_them(monkeypatch):
+    """data/design_128.nc holds exactly grid_plan's 50-draw N = 128 cells; design_grid takes them from there
+    (computing none), bit for bit the committed values; T_R and f(T_R) still come from the engine."""
+    plan = {c: [(s, d) for s, d in D.grid_plan(c) if s.n == 128 and d == D.DRAWS_128] for c in D.COUPLINGS}
+    assert [s.percent for s, _ in plan["symmetric"]] == list(D.PERCENTS_128)
+    ds = D.load_committed(128)
+
+    def no_ensemble(*args, **kwargs):
+        raise AssertionError("design_grid computed a committed N = 128 cell")
+
+    monkeypatch.setattr(D, "cached_ensemble", no_ensemble)
+    monkeypatch.setattr(D, "grid_plan", lambda coupling, alpha=0.25: plan[coupling])
+    for coupling in D.COUPLINGS:
+        grid = D.design_grid(coupling)
+        assert grid.sizes.tolist() == [128] and grid.percents.tolist() == list(D.PERCENTS_128)
+        assert (grid.draws == D.DRAWS_128).all()
+        for j, p in enumerate(D.PERCENTS_128):
+            cell = ds.sel(percent=p, coupling=coupling)
+            assert grid.R[0, j].tobytes() == cell["R"].values.astype(float).tobytes()
+            assert grid.depth[0, j].tobytes() == cell["depth"].values.astype(float).tobytes()
+            assert (grid.diverged[0, j] == (cell["class"].values == "diverged")).all()
+        assert grid.ideal_return[0] == homogeneous_return(128)
+
+
+def test_a_committed_grid_file_that_is_not_the_plan_is_refused(made, monkeypatch):
+    """The tiny N = 8 dataset standing in for the N = 128 file: its cells are not grid_plan's, so design_grid
+    must refuse it rather than mix another grid into the chart."""
+    folder, _, _ = made
+    monkeypatch.setattr(D, "GRID_DATA_SIZES", (8,))
+    with pytest.raises(ValueError, match="not the design grid's"):
+        D._grid_data("symmetric", D.grid_plan("symmetric"), folder)
