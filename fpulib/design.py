@@ -40,10 +40,11 @@ Past N = 128 (:func:`chart_grid`)
     0.05 %, Eq. 2 only, 6 draws.  The ideal chain returns f(T_R) = 0.70 there, below the class
     threshold 0.8, so no tolerance gives "recurrence" and τ_q at r = 0.8 is not defined; these few
     draws show where R sits against the ideal chain's return (the relative statistic below), not a
-    τ_90.  The book recomputes :data:`RECHECK_DRAWS` of the committed draws at build time
-    (:func:`recheck_committed`), picked among the N = 256 cells only (:data:`RECHECK_SIZES`: an
-    N = 512 draw costs ~100 s plus T_R(512), past the chapter's budget), one draw per size of
-    :data:`RECHECK_SIZES` (N = 128 and 256).
+    τ_90.  The book recomputes :data:`RECHECK_DRAWS` committed draw at build time
+    (:func:`recheck_committed`), picked among the N = 128 cells (:data:`RECHECK_SIZES`); the test
+    suite recomputes one N = 256 draw on every run (``tests/test_design_data.py``), which with its
+    T_R(256) costs ~25 CPU-seconds, a tenth of the cold build's margin.  An N = 512 draw costs
+    ~100 s plus T_R(512) and is checked by neither.
 Success
     A draw "keeps recurrence" at threshold ``r`` if it did not diverge, its mode exchanged energy
     (depth ≤ :data:`fpulib.recurrence.EXCHANGE_THRESHOLD`, i.e. it is not "no exchange") and
@@ -353,9 +354,10 @@ GRID_DATA_SIZES = (128,)
 #: The coupling constant of every committed cell (the grid's α; :func:`design_grid` at another α computes).
 DATA_ALPHA = 0.25
 #: Draws recomputed at build time (:func:`recheck_committed`), per size, and the sizes they are picked
-#: from: one N = 512 draw costs ~100 s plus T_R(512) on one core, far past the chapter's budget.
+#: from.  N = 256 is rechecked by the test suite instead (module docstring); one N = 512 draw costs
+#: ~100 s plus T_R(512) on one core.
 RECHECK_DRAWS = 1
-RECHECK_SIZES = (128, 256)
+RECHECK_SIZES = (128,)
 
 
 def committed_paths(n: int, data_dir=None) -> tuple[Path, Path]:

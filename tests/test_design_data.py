@@ -223,3 +223,11 @@ def test_a_committed_grid_file_that_is_not_the_plan_is_refused(made, monkeypatch
     monkeypatch.setattr(D, "GRID_DATA_SIZES", (8,))
     with pytest.raises(ValueError, match="not the design grid's"):
         D._grid_data("symmetric", D.grid_plan("symmetric"), folder)
+
+
+def test_a_committed_n256_draw_recomputes_bit_for_bit():
+    """The book rechecks only N = 128 at build time (fpulib.design.RECHECK_SIZES); the committed N = 256 file is
+    rechecked here on every test run: one draw and T_R(256) through simulate_draw, every value bit for bit."""
+    assert 256 not in D.RECHECK_SIZES
+    checked = S.recheck(D.load_committed(256), sample=1, seed=0, sizes=(256,))
+    assert len(checked) == 1 and checked[0][0].n == 256

@@ -83,19 +83,21 @@ def install() -> None:
 
 #: Notebooks executed at a time before the build (the machine of the README has 2 cores).
 JOBS = 2
-#: Seconds each notebook took in the last cold build (empty results cache, README "Book build time"), by
-#: file stem: only their order matters (longest first; an unknown notebook counts as the longest).
+#: Seconds each notebook takes from an empty results cache when it runs first (06) or after 06 (the
+#: others; 08's SciPy runs and 05's Eq. 5 ensembles are mostly their own), measured one at a time on the
+#: 2-core AMD EPYC of 2026-12-20 (README "Book build time"), by file stem: only their order matters
+#: (longest first; an unknown notebook counts as the longest).
 COLD_SECONDS = {
-    "06_claims_ledger": 195,
-    "05_asymmetric_coupling": 96,
-    "08_solver_fidelity": 90,
-    "09_design_chart": 58,
-    "04_array_size": 52,
-    "10_recovering_recurrence": 40,  # since the N = 128 rechecks (T_R(128), one batch of N = 128 chains)
-    "03_linear_vs_nonlinear": 33,
-    "02_tolerance_levels": 25,
-    "01_ideal_chain": 11,
-    "07_energy_bookkeeping": 9,
+    "06_claims_ledger": 160,
+    "08_solver_fidelity": 100,
+    "09_design_chart": 15,
+    "05_asymmetric_coupling": 23,
+    "10_recovering_recurrence": 16,
+    "04_array_size": 15,
+    "02_tolerance_levels": 14,
+    "03_linear_vs_nonlinear": 13,
+    "01_ideal_chain": 12,
+    "07_energy_bookkeeping": 11,
     "intro": 4,
 }
 #: Extra seconds a child may run beyond ``timeout`` times its code cells (kernel start, imports).
