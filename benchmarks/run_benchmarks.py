@@ -9,7 +9,9 @@ Run from the repository root::
 Sections: (a) work–precision of every integrator on the paper's N = 64 chain over 1.2 T_R
 against a tight DOP853 reference; (b) the compiled kernel against a plain C twin of it
 (``benchmarks/c/fput_bm6.c``); (c) a 100-draw ensemble, and the numba compile time measured
-in a fresh process; (d) one slider-sized run of the widgets.  Progress goes to stderr, the
+in a fresh process; (d) one slider-sized run of the widgets; (e) the batch kernel; (f), only when
+asked (``--sections f``, ~6 min): ``make book`` in a clean clone of the last commit from empty
+caches, as CI runs it.  Progress goes to stderr, the
 report (markdown) to stdout and to ``--output``; the run's description and the rows of (a) also go
 to the same path with the suffix ``.json`` (:func:`fpulib.fidelity.write_benchmark_results`), which
 the solver-fidelity chapter reads.  The chain, the reference, SciPy's defaults, the best-of-N timing
@@ -24,6 +26,8 @@ import json
 import math
 import os
 import platform
+import re
+import resource
 import shutil
 import subprocess
 import sys
@@ -148,6 +152,13 @@ def fmt_s(seconds: float) -> str:
     if not math.isfinite(seconds):
         return "—"
     return f"{seconds * 1000:.1f} ms" if seconds < 1.0 else f"{seconds:.2f} s"
+
+
+def fmt_min(seconds: float) -> str:
+    """``"267 s (4 min 27 s)"``."""
+    if not math.isfinite(seconds):
+        return "—"
+    return f"{seconds:.0f} s ({int(seconds // 60)} min {seconds % 60:.0f} s)"
 
 
 def fmt_e(x: float) -> str:
@@ -321,8 +332,14 @@ def make_problem(cfg: Config) -> Problem:
     )
 
 
+#: (a): a splitting scheme's run (20–300 ms) is timed best of this many; one of 3 was often a
+#: time slice short on this virtual machine (the default's best of 3 moved 36–44 ms between runs).
+SCHEME_REPEATS = 9
+
+
 def scheme_row(prob: Problem, scheme: str, dt: float) -> Row:
-    seconds, runs, res = best_of(partial(F.simulate, prob.chain, prob.t_end, prob.sample_every, method=scheme, dt=dt))
+    run = partial(F.simulate, prob.chain, prob.t_end, prob.sample_every, method=scheme, dt=dt)
+    seconds, runs, res = best_of(run, repeats=SCHEME_REPEATS)
     used_dt = res.options["dt"]
     if not res.success:
         return Row(scheme, f"{dt:g}", seconds, runs, res.nfev, *([math.nan] * 4), "scheme", res.message, dt, used_dt)
@@ -486,7 +503,8 @@ def work_precision(cfg: Config) -> tuple[str, dict]:
             f"f = E_1/ΣE_k smoothed over T_1 (the book's recurrence share); its max is taken on "
             f"[{1 - WINDOW:g} T_R, t_end] (the homogeneous chain returns ≈ 0.96 there).  "
             f"SciPy runs have atol = rtol·1e-2, except at SciPy's default rtol {SCIPY_DEFAULT_RTOL:g}.  "
-            f"Wall times: best of 3 for runs under {ONCE_ABOVE:g} s, one run otherwise.  "
+            f"Wall times: best of {SCHEME_REPEATS} for the splitting schemes and best of 3 for SciPy runs under "
+            f"{ONCE_ABOVE:g} s, one run otherwise.  "
             f"A SciPy run is first probed on {PIECES} short pieces of the window (started from the reference state); "
             f"if that projects more than {cfg.scipy_cap:g} s it is measured on longer pieces and *extrapolated* "
             "linearly in time, and its errors (over the pieces only) are lower bounds.",
@@ -1368,6 +1386,13 @@ def summary(res: dict, quick: bool) -> str:
             lambda x: x <= 1.5,
         ),
         row(
+            "whole book from empty caches, clean clone, `make book` (f)",
+            f"≤ {BOOK_TARGET / 60:g} min",
+            res.get("book_seconds", math.nan),
+            fmt_min(res.get("book_seconds", math.nan)),
+            lambda x: x <= BOOK_TARGET,
+        ),
+        row(
             "numba compile time of the batch kernel, fresh process, empty cache (e)",
             "< 10 s",
             bcomp,
@@ -1379,7 +1404,78 @@ def summary(res: dict, quick: bool) -> str:
     return "\n".join(["## Summary", "", table(["requirement", "target", "measured", "met"], rows), "", note]).rstrip()
 
 
-SECTIONS = {"a": work_precision, "b": kernel_speed, "c": ensemble_speed, "d": slider_speed, "e": batch_section}
+BOOK_TIMEOUT = 3600.0  # (f): seconds `make book` may take before the benchmark gives up (CI has 90 min in all)
+BOOK_TARGET = 300.0  # (f): issue 12's target for the whole book from empty caches, in seconds
+
+
+def book_build(cfg: Config) -> tuple[str, dict]:
+    """(f) ``make book`` in a clean clone of the last commit, with empty results and numba caches (as ``.ci/run``).
+
+    The set-up (``make setup vendor``: a fresh ``.venv`` and MathJax) is not timed; the build is, in wall
+    time and in the CPU time of all its processes.  The per-notebook times are the build's own log lines.
+    """
+    if cfg.quick:
+        return "## (f) Book build from a clean clone\n\nNot run in a quick run.", {}
+    with tempfile.TemporaryDirectory(prefix="fpulib_book_") as tmp:
+        clone = Path(tmp) / "clone"
+        subprocess.run(["git", "clone", "--quiet", str(ROOT), str(clone)], check=True, timeout=600)
+        rev = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], cwd=clone, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        build = clone / "_build"
+        env = {
+            **os.environ,
+            "FPULIB_CACHE_DIR": str(build / "fpulib-cache"),
+            "NUMBA_CACHE_DIR": str(build / "numba-cache"),
+        }
+        env.pop("VIRTUAL_ENV", None)
+        log(f"(f) clean clone of git {rev}: make setup vendor (not timed)")
+        subprocess.run(["make", "setup", "vendor"], cwd=clone, env=env, check=True, capture_output=True, timeout=1800)
+        log("(f) make book, empty caches")
+        load_start = os.getloadavg()
+        used = resource.getrusage(resource.RUSAGE_CHILDREN)
+        start = time.perf_counter()
+        res = subprocess.run(["make", "book"], cwd=clone, env=env, capture_output=True, text=True, timeout=BOOK_TIMEOUT)
+        seconds = time.perf_counter() - start
+        done = resource.getrusage(resource.RUSAGE_CHILDREN)
+        load_end = os.getloadavg()
+    out = res.stdout + res.stderr
+    if res.returncode != 0:
+        raise RuntimeError(f"make book failed in the clean clone ({res.returncode}):\n{out[-3000:]}")
+    cpu = (done.ru_utime - used.ru_utime) + (done.ru_stime - used.ru_stime)
+    per = re.findall(r"nbexec: book/(\S+)\.ipynb executed in ([\d.]+) s", out)
+    pre = re.search(r"(\d+) notebooks executed in ([\d.]+) s, (\d+) at a time", out)
+    rows = [[name, f"{float(t):.1f}"] for name, t in sorted(per, key=lambda x: -float(x[1]))]
+    loads = ", ".join(f"{x:.2f}" for x in load_start) + " at the start, " + ", ".join(f"{x:.2f}" for x in load_end)
+    text = "\n".join(
+        [
+            "## (f) Book build from a clean clone",
+            "",
+            f"`git clone` of the last commit (git {rev}; uncommitted changes are not in it), `make setup vendor` "
+            f"(not timed), then `make book` with `FPULIB_CACHE_DIR` and `NUMBA_CACHE_DIR` empty in the clone's "
+            f"`_build/`, as `.ci/run` sets them.  Load average (1, 5, 15 min): {loads} at the end.",
+            "",
+            f"**`make book`: {fmt_min(seconds)}** (target ≤ {BOOK_TARGET / 60:g} min); CPU time of all its processes "
+            f"{cpu:.0f} s ({cpu / seconds:.2f} cores on average)"
+            + (
+                f"; pre-execution {float(pre[2]):.0f} s, {pre[3]} notebooks at a time, then the render." if pre else "."
+            ),
+            "",
+            table(["notebook", "s (two running at once)"], rows) if rows else "No per-notebook lines in the log.",
+        ]
+    )
+    return text, {"book_seconds": seconds, "book_cpu": cpu}
+
+
+SECTIONS = {
+    "a": work_precision,
+    "b": kernel_speed,
+    "c": ensemble_speed,
+    "d": slider_speed,
+    "e": batch_section,
+    "f": book_build,
+}
+DEFAULT_SECTIONS = "abcde"  # (f) takes ~6 min more and is run only when asked
 
 
 def splice(old: str, new: str, sections: str, info: dict) -> str:
@@ -1414,7 +1510,7 @@ def splice(old: str, new: str, sections: str, info: dict) -> str:
 
     def rerun_sections(line: str) -> set[str]:  # "- rerun of sections (a), (e) only: ..." -> {"a", "e"}
         head = line.split(" only:", 1)[0]
-        return {c for c in "abcde" if f"({c})" in head}
+        return {c for c in SECTIONS if f"({c})" in head}
 
     # a rerun line stays unless this rerun covers all of its sections (results.json names the (a) run)
     lines = [
@@ -1446,18 +1542,18 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--sections",
-        default="abcde",
-        help="which sections to run, e.g. 'a' (default: abcde).  A partial run replaces only those sections "
+        default=DEFAULT_SECTIONS,
+        help="which sections to run, e.g. 'a' or 'f' (default: abcde; f, the clean-clone book build, only when asked).  A partial run replaces only those sections "
         "(and their summary rows) in an existing report; results.json is written when (a) runs",
     )
     args = parser.parse_args(argv)
     argv = sys.argv[1:] if argv is None else argv
-    sections = "".join(s for s in "abcde" if s in args.sections)
-    if not sections or set(args.sections) - set("abcde"):
-        parser.error(f"--sections must be letters of 'abcde', got {args.sections!r}")
+    sections = "".join(s for s in SECTIONS if s in args.sections)
+    if not sections or set(args.sections) - set(SECTIONS):
+        parser.error(f"--sections must be letters of '{''.join(SECTIONS)}', got {args.sections!r}")
     cfg = QUICK if args.quick else FULL
     output = args.output if args.output is not None else (None if cfg.quick else HERE / "results.md")
-    partial_run = sections != "abcde"
+    partial_run = sections != DEFAULT_SECTIONS
     if partial_run and output is not None and not output.is_file():
         parser.error(f"--sections {sections} replaces sections of an existing report, and {output} does not exist")
 
