@@ -19,7 +19,7 @@ The grid
     (R, depth and class only use t ≤ 1.25 T_R, and 0.05 T_R ≈ 60 T_1 of margin is far more than
     the T_1 smoothing window, so these metrics are the same as with 1.5 T_R; 13 % cheaper), and only tolerances up to 0.5 % are run there (at 5 % — the other
     chapters' ensemble — no draw recurs already); cells at 1, 2 and 10 % for N = 128 are left empty.
-    These six 50-draw cells (:data:`GRID_DATA_SIZES`) are about 75 CPU-seconds of the book's cold build,
+    These six 50-draw cells (:data:`GRID_DATA_SIZES`) were about 96 CPU-seconds of the book's cold build,
     so they are computed once like the sizes past N = 128 below (``data/design_128.yaml`` and
     ``.nc``, ``make design-data``) and read from there; :func:`design_grid` checks that file's grid
     against this plan, and the book rechecks one of its draws bit for bit (:func:`recheck_committed`).
