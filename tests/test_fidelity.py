@@ -303,7 +303,9 @@ def test_committed_results_json_matches_the_report():
     assert doc["report"] == "results.md" and not doc["quick"] and "a" in doc["sections"]
     report = (ROOT / "benchmarks" / "results.md").read_text()
     assert doc["date"] in report and doc["git"] in report
-    table = [line for line in report.split("## (a)")[1].split("## (b)")[0].splitlines() if line.startswith("| ")][1:]
+    section = report.split("## (a)")[1].split("## (b)")[0]
+    first = section[section.index("\n| ") + 1 :].split("\n\n")[0]  # the work–precision table (the step table follows)
+    table = [line for line in first.splitlines() if line.startswith("| ")][1:]
     assert len(table) == len(doc["rows"]) > 20
     for line, row in zip(table, doc["rows"], strict=True):
         cells = [c.strip() for c in line.strip("|").split("|")]
