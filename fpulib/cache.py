@@ -4,8 +4,8 @@ An entry is keyed on everything that determines the result: the setting, the
 number of draws, the seed, every option of :func:`fpulib.ensemble.ensemble`
 (checked and normalised, defaults filled in, so ``np.int64(4)`` and ``4`` share
 an entry), and a fingerprint of the engine: every ``.py`` file under
-``fpulib/`` except the presentation code (:data:`PRESENTATION`), and the
-NumPy/SciPy/numba versions.  Change any of them and the key changes, so a stale
+``fpulib/`` except the presentation code (:data:`PRESENTATION`), the
+NumPy/SciPy/numba versions and the BLAS kernel set (:func:`blas_kernels`).  Change any of them and the key changes, so a stale
 entry is never read.  Parameters are encoded canonically *with their types*
 (:func:`canonical_params`): ``{1: "x"}`` and ``{"1": "x"}``, or ``(1, 2)`` and
 ``[1, 2]``, are different keys.
@@ -139,12 +139,26 @@ def _fingerprint(root: Path) -> str:
     from importlib.metadata import version
 
     h.update(f"numpy {np.__version__} scipy {version('scipy')} numba {numba.__version__}".encode())
+    h.update(f"blas {blas_kernels()}".encode())
     return h.hexdigest()
+
+
+def blas_kernels() -> str:
+    """OpenBLAS's kernel set as this process was told it (``OPENBLAS_CORETYPE``), ``"auto"`` if unset.
+
+    OpenBLAS picks its kernels per CPU, and they sum in different orders.  SciPy's Runge–Kutta
+    steps go through BLAS (``np.dot``), and a loose-tolerance run is chaotic in its rounding: RK45
+    at rtol 1e-3 on the ideal N = 32 chain ends at R = 0.297 with the Haswell kernels and 0.291
+    with the SkylakeX ones.  The Makefile pins ``Haswell`` (any x86-64 CPU with AVX2), so the book
+    prints the same numbers on every such machine; the key records the pin so that an entry made
+    with other kernels is never read.  (OpenBLAS reads the variable once, when NumPy loads.)
+    """
+    return os.environ.get("OPENBLAS_CORETYPE", "").strip() or "auto"
 
 
 @lru_cache(maxsize=1)
 def source_fingerprint() -> str:
-    """SHA-256 of fpulib's engine sources (:func:`engine_files`) and of the numerical libraries' versions."""
+    """SHA-256 of fpulib's engine sources (:func:`engine_files`), the numerical libraries' versions and BLAS kernels."""
     return _fingerprint(Path(__file__).resolve().parent)
 
 

@@ -141,6 +141,19 @@ def _copy_package(tmp_path):
     return root
 
 
+def test_the_fingerprint_follows_the_blas_kernels(tmp_path, monkeypatch):
+    """Entries made with other BLAS kernels are not read (SciPy's loose runs differ with them: blas_kernels)."""
+    root = _copy_package(tmp_path)
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "Haswell")
+    haswell = cache._fingerprint(root)
+    monkeypatch.setenv("OPENBLAS_CORETYPE", " Haswell ")
+    assert cache._fingerprint(root) == haswell and cache.blas_kernels() == "Haswell"
+    monkeypatch.setenv("OPENBLAS_CORETYPE", "SkylakeX")
+    assert cache._fingerprint(root) != haswell
+    monkeypatch.delenv("OPENBLAS_CORETYPE")
+    assert cache.blas_kernels() == "auto" and cache._fingerprint(root) != haswell
+
+
 def test_the_fingerprint_follows_every_engine_module_and_ignores_presentation(tmp_path):
     root = _copy_package(tmp_path)
     base = cache._fingerprint(root)
