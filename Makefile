@@ -7,8 +7,10 @@ NOTEBOOKS := $(wildcard book/*.ipynb)
 # One set of OpenBLAS kernels on every x86-64 machine: they sum in different orders per CPU, and SciPy's
 # loose-tolerance runs are chaotic in rounding (RK45 at rtol 1e-3: R = 0.297 with Haswell's, 0.291 with
 # SkylakeX's, which AMD EPYC Zen 5 gets by default), so the book's printed numbers would follow the CPU.
-# Set it yourself to override; it is part of the results cache's key (fpulib.cache.blas_kernels).
-export OPENBLAS_CORETYPE ?= Haswell
+# Set on purpose, whatever the shell's OPENBLAS_CORETYPE says; `make FPULIB_OPENBLAS_CORETYPE=...` overrides
+# it.  It is part of the results cache's key (fpulib.cache.blas_kernels).
+FPULIB_OPENBLAS_CORETYPE ?= Haswell
+export OPENBLAS_CORETYPE := $(FPULIB_OPENBLAS_CORETYPE)
 
 .PHONY: setup vendor book test lint unit notebooks browser soak clean clean-numba design-data recovery-data
 

@@ -148,7 +148,7 @@ def blas_kernels() -> str:
 
     OpenBLAS picks its kernels per CPU, and they sum in different orders.  SciPy's Runge–Kutta
     steps go through BLAS (``np.dot``), and a loose-tolerance run is chaotic in its rounding: RK45
-    at rtol 1e-3 on the ideal N = 32 chain ends at R = 0.297 with the Haswell kernels and 0.291
+    at rtol 1e-3 on the ideal N = 64 chain ends at R = 0.297 with the Haswell kernels and 0.291
     with the SkylakeX ones.  The Makefile pins ``Haswell`` (any x86-64 CPU with AVX2), so the book
     prints the same numbers on every such machine; the key records the pin so that an entry made
     with other kernels is never read.  (OpenBLAS reads the variable once, when NumPy loads.)
