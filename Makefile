@@ -4,11 +4,9 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 NOTEBOOKS := $(wildcard book/*.ipynb)
-# One set of OpenBLAS kernels on every x86-64 machine: they sum in different orders per CPU, and SciPy's
-# loose-tolerance runs are chaotic in rounding (RK45 at rtol 1e-3: R = 0.297 with Haswell's, 0.291 with
-# SkylakeX's, which AMD EPYC Zen 5 gets by default), so the book's printed numbers would follow the CPU.
-# Set on purpose, whatever the shell's OPENBLAS_CORETYPE says; `make FPULIB_OPENBLAS_CORETYPE=...` overrides
-# it.  It is part of the results cache's key (fpulib.cache.blas_kernels).
+# One set of OpenBLAS kernels on every x86-64 machine, whatever the shell's OPENBLAS_CORETYPE says: SciPy's
+# loose-tolerance runs follow the kernels' rounding (why and by how much: fpulib.cache.blas_kernels).
+# `make FPULIB_OPENBLAS_CORETYPE=...` overrides it; it is part of the results cache's key.
 FPULIB_OPENBLAS_CORETYPE ?= Haswell
 export OPENBLAS_CORETYPE := $(FPULIB_OPENBLAS_CORETYPE)
 

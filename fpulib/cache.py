@@ -5,8 +5,8 @@ number of draws, the seed, every option of :func:`fpulib.ensemble.ensemble`
 (checked and normalised, defaults filled in, so ``np.int64(4)`` and ``4`` share
 an entry), and a fingerprint of the engine: every ``.py`` file under
 ``fpulib/`` except the presentation code (:data:`PRESENTATION`), the
-NumPy/SciPy/numba versions and the BLAS kernel set (:func:`blas_kernels`).  Change any of them and the key changes, so a stale
-entry is never read.  Parameters are encoded canonically *with their types*
+NumPy/SciPy/numba versions and the BLAS kernel set (:func:`blas_kernels`).
+Change any of them and the key changes, so a stale entry is never read.  Parameters are encoded canonically *with their types*
 (:func:`canonical_params`): ``{1: "x"}`` and ``{"1": "x"}``, or ``(1, 2)`` and
 ``[1, 2]``, are different keys.
 

@@ -338,7 +338,7 @@ def _grid_data(coupling: str, plan, data_dir=None) -> dict:
                 f"{', '.join(map(str, PERCENTS_128))} %, both couplings, {DRAWS_128} draws to {SPAN_128} T_R, "
                 f"seed {BOOK_SEED}); remake them with make design-data"
             )
-        cells.update(committed_cells(coupling, data_dir, sizes=(n,))[0])
+        cells.update(_dataset_cells(ds, coupling)[0])
     return {(st.n, st.percent): cells[st.n, st.percent] for st, _ in plan if (st.n, st.percent) in cells}
 
 
@@ -401,34 +401,40 @@ def load_committed(n: int, data_dir=None):
     return ds
 
 
-def committed_cells(coupling: str, data_dir=None, *, sizes=None) -> tuple[dict, dict]:
-    """``({(n, percent): (R, depth, diverged)}, {n: ideal return})`` of the committed sizes, one coupling.
-
-    ``sizes``: which committed sizes (default: those past N = 128, :func:`committed_sizes`).
+def committed_cells(coupling: str, data_dir=None) -> tuple[dict, dict]:
+    """``({(n, percent): (R, depth, diverged)}, {n: ideal return})`` of the committed sizes past N = 128, one coupling.
 
     Every committed setting must be the chart's: tolerance in both terms, α = 0.25, mode 1, amplitude 1.
     """
-    from .sweep import export_settings
-
     coupling = check_choice("coupling", coupling, COUPLINGS)
     cells, ideal = {}, {}
-    for n in committed_sizes(data_dir) if sizes is None else sizes:
-        ds = load_committed(n, data_dir)
-        dims = [d for d in ds["R"].dims if d != "draw"]
-        for index, st in export_settings(ds):
-            if (st.terms, st.alpha, st.mode, st.amplitude) != ("both", 0.25, 1, 1.0):
-                raise ValueError(
-                    f"committed setting {st} is not one of the design chart's (terms both, α 0.25, mode 1)"
-                )
-            if st.coupling != coupling:
-                continue
-            cell = ds.isel(dict(zip(dims, index, strict=True)))
-            cells[st.n, st.percent] = (
-                cell["R"].values.astype(float),
-                cell["depth"].values.astype(float),
-                cell["class"].values == "diverged",
+    for n in committed_sizes(data_dir):
+        more, more_ideal = _dataset_cells(load_committed(n, data_dir), coupling)
+        cells.update(more)
+        ideal.update(more_ideal)
+    return cells, ideal
+
+
+def _dataset_cells(ds, coupling: str) -> tuple[dict, dict]:
+    """:func:`committed_cells` of one loaded dataset ``ds`` (:func:`load_committed`), one coupling."""
+    from .sweep import export_settings
+
+    cells, ideal = {}, {}
+    dims = [d for d in ds["R"].dims if d != "draw"]
+    for index, st in export_settings(ds):
+        if (st.terms, st.alpha, st.mode, st.amplitude) != ("both", DATA_ALPHA, 1, 1.0):
+            raise ValueError(
+                f"committed setting {st} is not one of the design chart's (terms both, α {DATA_ALPHA:g}, mode 1)"
             )
-            ideal[st.n] = float(cell["ideal_return"])
+        if st.coupling != coupling:
+            continue
+        cell = ds.isel(dict(zip(dims, index, strict=True)))
+        cells[st.n, st.percent] = (
+            cell["R"].values.astype(float),
+            cell["depth"].values.astype(float),
+            cell["class"].values == "diverged",
+        )
+        ideal[st.n] = float(cell["ideal_return"])
     return cells, ideal
 
 

@@ -90,9 +90,9 @@ JOBS = 2
 COLD_SECONDS = {
     "06_claims_ledger": 160,
     "08_solver_fidelity": 100,
-    "09_design_chart": 15,
     "05_asymmetric_coupling": 23,
     "10_recovering_recurrence": 16,
+    "09_design_chart": 15,
     "04_array_size": 15,
     "02_tolerance_levels": 14,
     "03_linear_vs_nonlinear": 13,
