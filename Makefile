@@ -17,7 +17,7 @@ else
 unexport OPENBLAS_CORETYPE
 endif
 
-.PHONY: setup setup-test vendor book test lint unit unit-fast notebooks browser soak soak-live live clean clean-numba design-data recovery-data pdf
+.PHONY: setup setup-test vendor book test lint unit unit-fast notebooks browser soak soak-live live clean clean-numba design-data recovery-data fidelity-data pdf
 
 $(VENV)/.installed: requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -118,6 +118,11 @@ design-data: setup
 recovery-data: setup
 	nice -n 10 $(BIN)/python -m fpulib recovery --out data/recovery.nc --workers 2
 	nice -n 10 $(BIN)/python -m fpulib recovery --scan --out data/recovery_scan.nc --workers 2
+
+# Chapter 08's runs of the ideal chain with every solver (fpulib.studies.fidelity.chapter_runs; data/README.md):
+# one after another, timed, on a quiet machine; then the build's recheck of them.
+fidelity-data: setup
+	$(BIN)/python -m fpulib fidelity --out data/fidelity.nc
 
 clean:
 	rm -rf _build

@@ -1,7 +1,8 @@
 """Command line of fpulib: ``python -m fpulib sweep CONFIG.yaml --out results.zarr``,
 ``python -m fpulib export results.zarr results.nc`` (the per-draw scalars of a finished sweep, as one
-small netCDF file: :func:`fpulib.scale.sweep.export`), and ``python -m fpulib recovery --out data/recovery.nc``
-(chapter 10's dataset, :mod:`fpulib.studies.recovery`).
+small netCDF file: :func:`fpulib.scale.sweep.export`), ``python -m fpulib recovery --out data/recovery.nc``
+(chapter 10's dataset, :mod:`fpulib.studies.recovery`) and ``python -m fpulib fidelity --out data/fidelity.nc``
+(chapter 08's runs, :func:`fpulib.studies.fidelity.runs_dataset`).
 
 The sweep config is described in :mod:`fpulib.scale.config`.
 
@@ -96,6 +97,24 @@ def _class_counts(ds) -> str:
 
     labels, counts = np.unique(ds["class"].values, return_counts=True)
     return ", ".join(f"{lab or 'missing'} {c}" for lab, c in zip(labels, counts, strict=True))
+
+
+def _cmd_fidelity(ns) -> int:
+    from .scale.datasets import check_output, write_netcdf
+    from .studies.fidelity import chapter_runs, recheck_runs, runs_dataset
+
+    path = check_output(ns.out, suffix=".nc", name="--out")  # before any work
+    print(f"{len(chapter_runs())} runs, one after another (a few minutes)", flush=True)
+    try:
+        ds = runs_dataset(progress=lambda msg: print(msg, flush=True))
+    except KeyboardInterrupt:  # the file is written only when every run is done
+        print(f"interrupted: nothing written ({path} is as it was); run the same command again", file=sys.stderr)
+        return 130
+    write_netcdf(ds, path, name="--out")
+    for line in recheck_runs(path=path):
+        print(f"recheck: {line}", flush=True)
+    print(f"wrote {path}")
+    return 0
 
 
 def _cmd_recovery(ns) -> int:
@@ -203,6 +222,16 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--sizes", type=int, nargs="+", help="override CONFIG['sizes']")
     r.add_argument("--bags", type=int, help="override CONFIG['bags']")
     r.set_defaults(func=_cmd_recovery)
+    f = sub.add_parser(
+        "fidelity",
+        parents=[common],
+        help="chapter 08's runs of the ideal chain with every solver, as netCDF (data/fidelity.nc)",
+        description="Run every solver of chapter 08 (fpulib.studies.fidelity.chapter_runs) on the ideal chain, "
+        "one after another and timed, write them as one netCDF file, and recheck the build's sample of "
+        "them bit for bit (fpulib.studies.fidelity.recheck_runs).",
+    )
+    f.add_argument("--out", required=True, help="netCDF file to write (e.g. data/fidelity.nc)")
+    f.set_defaults(func=_cmd_fidelity)
     return top
 
 

@@ -43,13 +43,13 @@ from kernelwait import LATE, SLICE, get_msg, install  # noqa: F401  (re-exported
 #: Notebooks executed at a time before the build (the machine of the README has 2 cores).
 JOBS = 2
 #: Seconds each notebook takes from an empty results cache when it runs first (06) or after 06 (the
-#: others; 08's SciPy runs and 05's Eq. 5 ensembles are mostly their own), measured one at a time on the
-#: 2-core AMD EPYC of 2026-12-20 (benchmarks/HISTORY.md, "Book build time"), by file stem: only their order matters
-#: (longest first; an unknown notebook counts as the longest).
+#: others; 05's Eq. 5 ensembles are mostly its own), measured one at a time on the 2-core AMD EPYC
+#: (benchmarks/HISTORY.md, "Book build time"; 08 since its runs are read from data/fidelity.nc), by
+#: file stem: only their order matters (longest first; an unknown notebook counts as the longest).
 COLD_SECONDS = {
     "06_claims_ledger": 160,
-    "08_solver_fidelity": 100,
     "05_asymmetric_coupling": 23,
+    "08_solver_fidelity": 20,
     "10_recovering_recurrence": 16,
     "09_design_chart": 15,
     "04_array_size": 15,

@@ -107,6 +107,22 @@ VARIABLES = {
     "placement": (None, "how the measured parts are placed along the chain"),
     "start": (None, "initial state: the sine mode 1 or the array's own mode 1"),
     "measure": (None, "mode energies measured in the sine modes or in the array's own modes"),
+    "run": (None, "one run of a solver: the method and its step or tolerances"),
+    "method": (None, "integrator: a splitting scheme of fpulib or a method of SciPy's solve_ivp"),
+    "t": ("1", f"sample time, {_TIME}"),
+    "k": ("1", "mode number k of the mode energy E_k"),
+    "energies": ("1", "mode energies E_k = (dQ_k/dt^2 + omega_k^2 Q_k^2) / 2 of the lowest modes"),
+    "total": ("1", "harmonic energy sum_k E_k over all N modes"),
+    "h_error": ("1", "relative energy error |H(t) - H(0)| / H(0) of the chain's Hamiltonian"),
+    "dt": ("1", f"nominal step of a splitting scheme, {_TIME} (NaN for a SciPy method)"),
+    "rtol": ("1", "relative tolerance of a SciPy method (NaN for a splitting scheme)"),
+    "atol": ("1", "absolute tolerance of a SciPy method (NaN for a splitting scheme)"),
+    "used_dt": ("1", f"step a splitting scheme used (the nominal one fitted to the samples), {_TIME}"),
+    "seconds": ("s", "wall time of the run (best of 3 for runs under 2 s)"),
+    "load": ("1", "1-minute load average of the machine at the end of the run"),
+    "nfev": ("1", "force evaluations of the run"),
+    "status": ("1", "how the run ended: 0 reached its end (fpulib.engine.status.Status)"),
+    "n_valid": ("1", "samples of the run (the rest is NaN)"),
 }
 #: Variables that hold class codes, and variables that hold 0/1 divergence flags.
 CLASS_CODE_VARS = ("class_code", "own_class_code")

@@ -57,33 +57,55 @@ from ..engine.models import FPUTChain, eq1_homogeneous
 from ..engine.modes import fundamental_period, harmonic_energy, mode_energies
 from ..engine.simulate import simulate
 from ..ensembles.recurrence import RecurrenceMetrics, recurrence_metrics, recurrence_time
-from ..ensembles.store import cached_arrays
+from ..ensembles.store import blas_kernels, cached_arrays
+from ..scale.datasets import (
+    DATA_DIR,
+    DatasetError,
+    RecheckError,
+    check_bits,
+    check_dataset,
+    describe,
+    open_netcdf,
+    provenance,
+)
 
 __all__ = [
     "ALPHA",
     "BENCHMARK_ROW_KEYS",
     "BENCHMARK_SCHEMA",
+    "BUILD_RECHECK",
     "ERROR_WINDOW",
+    "FINE_STEP",
     "H_DRIFT_CHAIN",
     "H_DRIFT_LIMIT",
     "MODES",
     "ONCE_ABOVE",
     "REFERENCE",
+    "RUNS_COMMAND",
+    "RUNS_FILE",
+    "RUNS_LIBRARIES",
     "RUN_LENGTH",
+    "SCHEME_STEPS",
     "SCIPY_DEFAULT_ATOL",
     "SCIPY_DEFAULT_RTOL",
+    "SCIPY_TOLERANCES",
     "FidelityRun",
     "N",
     "benchmark_errors",
     "best_of",
     "cached_run",
+    "chapter_runs",
+    "committed_run",
     "ek_error",
     "energy_error",
+    "load_runs",
     "machine",
     "mode_energy_error",
     "read_benchmark_results",
+    "recheck_runs",
     "run_label",
     "run_solver",
+    "runs_dataset",
     "scipy_atol",
     "write_benchmark_results",
 ]
@@ -368,13 +390,19 @@ def cached_run(
     n: int = N,
     alpha: float = ALPHA,
     length: float = RUN_LENGTH,
+    committed: bool = True,
 ) -> FidelityRun:
-    """:func:`run_solver` on the ideal chain (Eq. 1) from the paper's initial state, through the cache.
+    """:func:`run_solver` on the ideal chain (Eq. 1) from the paper's initial state: committed, or through the cache.
 
     The run goes to ``length·T_R`` (``T_R`` from :func:`fpulib.ensembles.recurrence.recurrence_time`),
     sampled every ``T_1/4``.  ``dt`` defaults to 0.5 for the splitting schemes (the book's bm6
-    default).  The cached ``seconds`` is the wall time measured when the entry was filled.
+    default).  With ``committed`` (the default) a run that the committed dataset :data:`RUNS_FILE`
+    holds is read from it (:func:`committed_run`: only where its NumPy, SciPy, numba and BLAS kernels
+    are this process's, so that it is the run this process would compute); any other run goes through
+    the results cache.  ``seconds`` is the wall time measured when the run was made.
     """
+    if not isinstance(committed, bool):
+        raise ParameterTypeError(f"committed must be True or False, got {committed!r}")
     n = check_int("n", n, minimum=4, maximum=512)
     alpha = check_real("alpha", alpha, minimum=0.0, maximum=1.0, min_inclusive=False)
     length = check_real("length", length, minimum=0.0, maximum=4.0, min_inclusive=False)
@@ -382,14 +410,307 @@ def cached_run(
     t_rec = recurrence_time(n, alpha)
     t1 = fundamental_period(n)
     chain = eq1_homogeneous(n, alpha)
-    params = {"method": method, **options, "n": n, "alpha": alpha, "length": length}
-    arrays = cached_arrays(
-        "solver_fidelity",
-        params,
-        lambda: run_solver(chain, length * t_rec, t1 / 4, method, **options),
-        modules=("studies/fidelity.py",),
-    )
+    arrays = committed_run(method, n=n, alpha=alpha, length=length, **options) if committed else None
+    if arrays is None:
+        params = {"method": method, **options, "n": n, "alpha": alpha, "length": length}
+        arrays = cached_arrays(
+            "solver_fidelity",
+            params,
+            lambda: run_solver(chain, length * t_rec, t1 / 4, method, **options),
+            modules=("studies/fidelity.py",),
+        )
     return FidelityRun.from_arrays(arrays, chain, method=method, t_recurrence=t_rec, t1=t1, **options)
+
+
+# --------------------------------------------------------------------------- the committed runs
+
+#: SciPy's methods and the relative tolerances chapter 08 runs them at (``atol``: :func:`scipy_atol`).
+SCIPY_TOLERANCES = {"RK45": (1e-3, 1e-6, 1e-9), "LSODA": (1e-3, 1e-6, 1e-8), "DOP853": (1e-3,)}
+#: The splitting schemes and the steps chapter 08 runs them at (bm6's default step 0.5 among them).
+SCHEME_STEPS = {"bm6": (1.0, 0.5, 0.25), "yoshida4": (0.25, 0.1, 0.05)}
+#: The step of bm6 that checks the reference itself, a quarter of its default step.
+FINE_STEP = 0.125
+#: The committed runs of chapter 08 and claim C13 (:func:`runs_dataset`; ``make fidelity-data``).
+RUNS_FILE = DATA_DIR / "fidelity.nc"
+#: The command that makes :data:`RUNS_FILE` again.
+RUNS_COMMAND = "make fidelity-data  (python -m fpulib fidelity --out data/fidelity.nc)"
+#: The committed runs the book's build recomputes and compares bit for bit with :func:`recheck_runs`, the
+#: splitting schemes (well under a second each) and DOP853 at SciPy's default (a few seconds).  The test
+#: suite rechecks RK45 and LSODA (``tests/test_fidelity_data.py``).
+BUILD_RECHECK = (
+    *({"method": m, "dt": dt} for m, steps in SCHEME_STEPS.items() for dt in steps),
+    {"method": "bm6", "dt": FINE_STEP},
+    {"method": "DOP853", "rtol": SCIPY_DEFAULT_RTOL},
+)
+#: The attributes of the committed runs that must equal this process's for a run to be read, else
+#: it is computed; the libraries whose rounding a run goes through, and the kernel set OpenBLAS
+#: runs (:func:`fpulib.ensembles.store.blas_kernels`).
+RUNS_LIBRARIES = ("numpy_version", "scipy_version", "numba_version", "blas_kernels")
+_RUN_ARRAYS = ("energies", "total", "h_error")
+_RUN_SCALARS = ("used_dt", "seconds", "load", "nfev", "status", "n_valid")
+
+
+def chapter_runs() -> tuple[dict, ...]:
+    """Every run of chapter 08 as :func:`cached_run` keywords, the reference first.
+
+    The reference (:data:`REFERENCE`), the splitting schemes at :data:`SCHEME_STEPS`, bm6 at
+    :data:`FINE_STEP`, and SciPy's methods at :data:`SCIPY_TOLERANCES`.
+    """
+    return (
+        dict(REFERENCE),
+        *({"method": m, "dt": dt} for m, steps in SCHEME_STEPS.items() for dt in steps),
+        {"method": "bm6", "dt": FINE_STEP},
+        *({"method": m, "rtol": r} for m, rtols in SCIPY_TOLERANCES.items() for r in rtols),
+    )
+
+
+def _resolve(run: dict) -> tuple[str, dict]:
+    """``(method, options)`` of one :func:`cached_run` keyword dict, checked and resolved as it resolves them."""
+    if not isinstance(run, dict):
+        raise ParameterTypeError(f"runs: each run must be a dict of cached_run keywords, got {run!r}")
+    extra = set(run) - {"method", "dt", "rtol", "atol"}
+    if "method" not in run or extra:
+        raise ValueError(f"runs: each needs 'method' and only dt, rtol or atol besides, got {run!r}")
+    method = run["method"]
+    dt = run.get("dt", 0.5 if method in SCHEMES else None)
+    return method, _options(method, dt, run.get("rtol"), run.get("atol"))
+
+
+def _libraries() -> dict[str, str]:
+    from importlib.metadata import version
+
+    import numba
+
+    return {
+        "numpy_version": np.__version__,
+        "scipy_version": version("scipy"),
+        "numba_version": numba.__version__,
+        "blas_kernels": blas_kernels(),
+    }
+
+
+def runs_dataset(runs=None, *, n: int = N, alpha: float = ALPHA, length: float = RUN_LENGTH, progress=None):
+    """Make every run of ``runs`` (default :func:`chapter_runs`) afresh, one after another, as one dataset.
+
+    Each run is :func:`run_solver` (timed as it times) of the ideal chain of ``n`` oscillators at
+    ``alpha`` to ``length·T_R``, sampled every ``T_1/4``: not read from the results cache, so the
+    wall times are one session's on one machine.  ``progress`` (a callable) gets one line per run.
+    Dims ``run`` (its label, :func:`run_label`), ``t`` and ``k`` (E_1..E_4); per run the method, its
+    options (NaN where they do not apply), ``energies``, ``total``, ``h_error`` (NaN past ``n_valid``
+    samples), the wall time, load, force evaluations and status.  Attributes: ``n``, ``alpha``,
+    ``length``, ``t_recurrence``, ``t1``, ``machine``, :data:`RUNS_LIBRARIES`, provenance and the CF
+    attributes (:func:`fpulib.scale.datasets.describe`).  Ctrl-C stops it (no dataset).
+    """
+    import xarray as xr
+
+    n = check_int("n", n, minimum=4, maximum=512)
+    alpha = check_real("alpha", alpha, minimum=0.0, maximum=1.0, min_inclusive=False)
+    length = check_real("length", length, minimum=0.0, maximum=4.0, min_inclusive=False)
+    runs = chapter_runs() if runs is None else tuple(runs)
+    if not runs or not all(isinstance(r, dict) for r in runs):
+        raise ParameterTypeError(f"runs must be a non-empty sequence of cached_run keyword dicts, got {runs!r}")
+    resolved = [_resolve(r) for r in runs]  # every run checked before the first one starts
+    chain = eq1_homogeneous(n, alpha)
+    t_rec, t1 = recurrence_time(n, alpha), fundamental_period(n)
+    made = []
+    for method, options in resolved:
+        arrays = run_solver(chain, length * t_rec, t1 / 4, method, **options)
+        if int(arrays["status"]) == 5:  # Status.INTERRUPTED: not a result
+            raise KeyboardInterrupt
+        made.append((method, options, arrays))
+        if progress is not None:
+            progress(f"{run_label(method, options, float(arrays['used_dt']))}: {float(arrays['seconds']):.2f} s")
+    t = max((a["t"] for _m, _o, a in made), key=len)
+    k = len(t)
+
+    def padded(a, shape):
+        out = np.full(shape, np.nan)
+        out[: len(a)] = a
+        return out
+
+    labels = [run_label(m, o, float(a["used_dt"])) for m, o, a in made]
+    ds = xr.Dataset(
+        {
+            "energies": (("run", "t", "k"), np.stack([padded(a["energies"], (k, MODES)) for *_x, a in made])),
+            "total": (("run", "t"), np.stack([padded(a["total"], (k,)) for *_x, a in made])),
+            "h_error": (("run", "t"), np.stack([padded(a["h_error"], (k,)) for *_x, a in made])),
+            "dt": ("run", [o.get("dt", math.nan) for _m, o, _a in made]),
+            "rtol": ("run", [o.get("rtol", math.nan) for _m, o, _a in made]),
+            "atol": ("run", [o.get("atol", math.nan) for _m, o, _a in made]),
+            "used_dt": ("run", [float(a["used_dt"]) for *_x, a in made]),
+            "seconds": ("run", [float(a["seconds"]) for *_x, a in made]),
+            "load": ("run", [float(a["load"]) for *_x, a in made]),
+            "nfev": ("run", np.array([int(a["nfev"]) for *_x, a in made], dtype=np.int32)),
+            "status": ("run", np.array([int(a["status"]) for *_x, a in made], dtype=np.int32)),
+            "n_valid": ("run", np.array([len(a["t"]) for *_x, a in made], dtype=np.int32)),
+        },
+        coords={"run": labels, "method": ("run", [m for m, _o, _a in made]), "t": t, "k": np.arange(1, MODES + 1)},
+    )
+    ds.attrs.update(
+        {
+            "n": n,
+            "alpha": alpha,
+            "length": length,
+            "t_recurrence": t_rec,
+            "t1": t1,
+            "machine": str(made[0][2]["machine"]),
+            **_libraries(),
+            **provenance(),
+        }
+    )
+    return describe(
+        ds,
+        title="Chapter 08's runs of the ideal FPUT-alpha chain (Eq. 1) with every solver",
+        source=f"fpulib.studies.fidelity.runs_dataset; {RUNS_COMMAND}",
+    )
+
+
+_LOADED: dict = {}
+
+
+def load_runs(path=None):
+    """The committed runs (:data:`RUNS_FILE` unless ``path``), checked; :class:`~fpulib.scale.datasets.DatasetError` if damaged.
+
+    Read once per file version (its size and modification time) and kept in memory.  A missing file
+    raises :class:`FileNotFoundError` naming the command that makes it.
+    """
+    path = Path(RUNS_FILE if path is None else path)
+    try:
+        st = path.stat()
+        stamp = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    except OSError:
+        stamp = None
+    if stamp is not None and stamp in _LOADED:
+        return _LOADED[stamp]
+    what = "dataset of chapter 08's runs"
+    ds = open_netcdf(path, what=what, regenerate=RUNS_COMMAND)
+    try:
+        check_dataset(
+            ds,
+            path,
+            what=what,
+            variables=("energies", "total", "h_error", "dt", "rtol", "atol", "method", *_RUN_SCALARS),
+            attributes=("n", "alpha", "length", "machine", *RUNS_LIBRARIES),
+        )
+    except DatasetError as exc:
+        raise DatasetError(f"{exc}: {RUNS_COMMAND}") from None
+    n_valid = np.asarray(ds["n_valid"].values)
+    energies = np.asarray(ds["energies"].values)
+    if n_valid.min(initial=1) < 1 or n_valid.max(initial=0) > ds.sizes["t"]:
+        raise DatasetError(
+            f"the {what} {path}: n_valid must lie in 1..{ds.sizes['t']}: the file is damaged; {RUNS_COMMAND}"
+        )
+    for i, kv in enumerate(n_valid):
+        e = energies[i, :kv]
+        if not (np.isfinite(e).all() and (e >= 0).all()):
+            raise DatasetError(
+                f"the {what} {path}: run {str(ds['run'].values[i])!r} has a negative or non-finite mode energy "
+                f"in its first {kv} samples: the file is damaged; regenerate it with: {RUNS_COMMAND}"
+            )
+    if stamp is not None:
+        _LOADED.clear()
+        _LOADED[stamp] = ds
+    return ds
+
+
+def _same(stored, wanted) -> bool:
+    return (math.isnan(stored) and wanted is None) or (wanted is not None and stored == wanted)
+
+
+def committed_run(
+    method: str,
+    *,
+    dt: float | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    n: int = N,
+    alpha: float = ALPHA,
+    length: float = RUN_LENGTH,
+    path=None,
+) -> dict | None:
+    """The arrays :func:`run_solver` returns, of the committed run with these options, or ``None``.
+
+    ``None`` when the file (:data:`RUNS_FILE` unless ``path``) does not exist, was made for another
+    ``n``, ``alpha`` or ``length``, does not hold the run, or was made with other libraries or BLAS
+    kernels than this process runs (:data:`RUNS_LIBRARIES`): then the run is not the one this process
+    would compute.  Options are matched as given (``atol`` resolved, as :func:`cached_run` does); a
+    damaged file raises :class:`~fpulib.scale.datasets.DatasetError`.
+    """
+    path = Path(RUNS_FILE if path is None else path)
+    if not path.exists():
+        return None
+    ds = load_runs(path)
+    attrs = ds.attrs
+    if (int(attrs["n"]), float(attrs["alpha"]), float(attrs["length"])) != (n, alpha, length):
+        return None
+    if any(str(attrs[key]) != value for key, value in _libraries().items()):
+        return None
+    methods = ds["method"].values.astype(str)
+    for i in range(ds.sizes["run"]):
+        stored = [float(ds[v].values[i]) for v in ("dt", "rtol", "atol")]
+        if methods[i] == method and all(_same(s, w) for s, w in zip(stored, (dt, rtol, atol), strict=True)):
+            k = int(ds["n_valid"].values[i])
+            out = {"t": np.asarray(ds["t"].values[:k])}
+            out.update({v: np.asarray(ds[v].values[i, :k]) for v in _RUN_ARRAYS})
+            out.update({v: ds[v].values[i][()] for v in _RUN_SCALARS if v != "n_valid"})
+            out["machine"] = np.array(str(attrs["machine"]))
+            return out
+    return None
+
+
+def _check_array_bits(where: str, name: str, stored: np.ndarray, recomputed: np.ndarray) -> None:
+    stored, recomputed = np.asarray(stored, dtype=np.float64), np.asarray(recomputed, dtype=np.float64)
+    if stored.shape != recomputed.shape:
+        raise RecheckError(f"{where}: {name} recomputed with shape {recomputed.shape} != committed {stored.shape}")
+    differ = np.flatnonzero(stored.reshape(-1).view(np.uint64) != recomputed.reshape(-1).view(np.uint64))
+    if differ.size:
+        at = np.unravel_index(differ[0], stored.shape)
+        check_bits(
+            f"{where} at index {tuple(map(int, at))} ({differ.size} values differ)", name, stored[at], recomputed[at]
+        )
+
+
+def recheck_runs(runs=None, *, path=None) -> list[str]:
+    """Recompute each of ``runs`` (:func:`cached_run` keywords; default :data:`BUILD_RECHECK`) and compare it with the committed one, bit for bit.
+
+    Every sample of E_1..E_4, the total energy and the energy error, the force evaluations, the
+    status and the step used must be equal; else :class:`~fpulib.scale.datasets.RecheckError` names
+    the run and the first value that differs.  Returns one line per run checked.  Where the committed
+    runs cannot be read in this process (no file, or :func:`committed_run` gives ``None``: another BLAS
+    kernel set or library version) nothing is compared and the one line says why.
+    """
+    runs = BUILD_RECHECK if runs is None else tuple(runs)
+    path = Path(RUNS_FILE if path is None else path)
+    if not path.exists():
+        return [f"not rechecked: there is no {path}; this process computes the runs ({RUNS_COMMAND})"]
+    ds = load_runs(path)
+    attrs = ds.attrs
+    n, alpha, length = int(attrs["n"]), float(attrs["alpha"]), float(attrs["length"])
+    mine = _libraries()
+    other = {k: (str(attrs[k]), v) for k, v in mine.items() if str(attrs[k]) != v}
+    if other:
+        why = ", ".join(f"{k} {a!r} there, {b!r} here" for k, (a, b) in other.items())
+        return [
+            f"not rechecked: the committed runs were made with other libraries ({why}); this process computes its own"
+        ]
+    chain = eq1_homogeneous(n, alpha)
+    t_rec, t1 = recurrence_time(n, alpha), fundamental_period(n)
+    lines = []
+    for r in runs:
+        method, options = _resolve(r)
+        stored = committed_run(method, n=n, alpha=alpha, length=length, path=path, **options)
+        if stored is None:
+            raise RecheckError(f"{path}: holds no run {method} {options}; regenerate it with: {RUNS_COMMAND}")
+        fresh = run_solver(chain, length * t_rec, t1 / 4, method, repeats=1, **options)
+        where = f"{path}, run {method} {options}"
+        for name in ("t", *_RUN_ARRAYS):
+            _check_array_bits(where, name, stored[name], fresh[name])
+        for name in ("nfev", "status", "used_dt"):
+            check_bits(where, name, stored[name].item(), fresh[name].item())
+        lines.append(
+            f"{run_label(method, options, float(fresh['used_dt']))}: {len(fresh['t'])} samples equal bit for bit"
+        )
+    return lines
 
 
 def ek_error(run: FidelityRun, reference: FidelityRun, *, window: float = ERROR_WINDOW) -> float:
