@@ -520,3 +520,22 @@ def test_the_book_style_fails_a_shown_figure_with_overlapping_labels_and_names_i
     monkeypatch.setenv("FPULIB_FIGURE_CHECK", "loud")
     with pytest.raises(ValueError, match="FPULIB_FIGURE_CHECK must be one of"):
         plt.show()
+
+
+@pytest.mark.parametrize("crowded", [False, True], ids=["readable", "overlapping"])
+def test_the_check_measures_the_boxes_a_full_draw_gives(crowded):
+    """The check lays a figure out without rasterising it; every box it compares is the one a full Agg draw gives."""
+    fig, axes = plt.subplots(1, 2, figsize=(3.0 if crowded else 7.0, 2.4), layout="constrained")
+    for ax in axes:
+        ax.set_xscale("log")
+        ax.set_xticks([0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2, 5, 10, 20], labels=None)
+        ax.plot([0.01, 20], [0, 1], label="$E_1$")
+        ax.set_title("Eq. 2, ±5 %")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    found = readable.problems(fig)
+    labels = readable._tick_labels(fig) + readable._other_texts(fig)
+    laid_out = [(n, t, b.bounds) for n, t, b in readable._boxes(fig, labels)]
+    fig.canvas.draw()
+    drawn = [(n, t, b.bounds) for n, t, b in readable._boxes(fig, labels)]
+    assert laid_out == drawn and len(drawn) > 10
+    assert bool(found) == crowded

@@ -331,3 +331,13 @@ def test_placements_at_computes_only_those_and_the_recheck_skips_the_rest():
     assert all("2 placements" in line for line in lines)
     with pytest.raises(ValueError, match="placements_at"):
         RC.recovery_dataset({**config, "placements_at": {8: ("shuffled",)}})
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scan", [False, True], ids=["recovery.nc", "recovery_scan.nc"])
+def test_committed_files_recheck_a_bag_at_n_128(scan):
+    # the book rechecks bags at N = 32 and 64 at every build; one N = 128 bag of each committed file
+    # (~5 CPU-s each) is rechecked here, which CI runs on every change
+    ds = RC.load_dataset(scan=scan)
+    lines = RC.recheck(ds, sample=1, seed=0, n=128)
+    assert len(lines) == 1 and "n=128" in lines[0] and "equal bit for bit" in lines[0], lines

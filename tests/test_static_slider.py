@@ -26,3 +26,21 @@ def test_static_slider_embeds_one_real_frame_per_tolerance_and_draw():
     # draws at tolerance 0 are all the homogeneous chain
     assert payload["0,0"]["caption"].split(":")[1] == payload["0,1"]["caption"].split(":")[1]
     assert np.isfinite(metrics.R) or metrics.label == "diverged"
+
+
+def test_reusing_the_layout_gives_the_same_png_bytes():
+    # frames laid out once and reused (the default) against each frame laid out by constrained layout,
+    # on a grid that includes a diverged frame (laid out on its own) and tolerances far apart
+    import matplotlib.pyplot as plt
+
+    from fpulib.viz.plot import use_book_style
+    from fpulib.viz.static_slider import render_frames
+
+    use_book_style()
+    setting = Setting(n=16, percent=1.0, terms="linear", coupling="asymmetric")
+    grid = (1.0, 20.0, 40.0, 60.0)
+    alone, captions = render_frames(setting, grid, draws=2, reuse_layout=False)
+    reused, again = render_frames(setting, grid, draws=2)
+    assert "diverged" in captions["3,1"] and again == captions
+    assert [k for k in alone if alone[k] != reused[k]] == []
+    assert plt.get_fignums() == []  # every frame's figure closed

@@ -115,12 +115,13 @@ def _clashes(pairs):
 
 
 def tick_labels(fig):
-    """``[(name, Text)]`` of every drawn tick label of ``fig``, after a full draw (Agg)."""
+    """``[(name, Text)]`` of every drawn tick label of ``fig``, after a draw that lays out and places every
+    artist without rasterising it (``Figure.draw_without_rendering``: the same boxes as a full Agg draw)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     if not hasattr(fig.canvas, "get_renderer"):
         FigureCanvasAgg(fig)
-    fig.canvas.draw()
+    fig.draw_without_rendering()
     return _tick_labels(fig)
 
 

@@ -59,22 +59,48 @@ def _check_common(setting, draws, seed) -> tuple[int, int]:
 def _png(fig) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=80)
-    plt.close(fig)
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def render_frames(setting: Setting, tolerances=STATIC_TOLERANCES, draws: int = 3, *, seed: int = 0, ensemble_draws=100):
-    """Simulate and draw every (tolerance, draw) frame; returns ``(frames, captions)`` keyed ``"i,d"``."""
+def render_frames(
+    setting: Setting,
+    tolerances=STATIC_TOLERANCES,
+    draws: int = 3,
+    *,
+    seed: int = 0,
+    ensemble_draws=100,
+    reuse_layout: bool = True,
+):
+    """Simulate and draw every (tolerance, draw) frame; returns ``(frames, captions)`` keyed ``"i,d"``.
+
+    The frames of a slider differ only in their curves and title: the axes, ticks, labels and
+    legend are the same.  So with ``reuse_layout`` the constrained layout (most of a frame's
+    drawing time) is computed for the first frame that did not diverge and its axes positions are
+    reused for the others that did not; a diverged frame (its marker text can move the layout) is
+    laid out on its own.  The PNGs are the same bytes either way (``tests/test_static_slider.py``).
+    """
     draws, seed = _check_common(setting, draws, seed)
     tolerances = _check_tolerances(tolerances)
     ensemble_draws = check_int("ensemble_draws", ensemble_draws, minimum=draws)
+    if not isinstance(reuse_layout, bool):
+        raise ParameterTypeError(f"reuse_layout must be True or False, got {reuse_layout!r}")
     frames, captions = {}, {}
+    layout = None  # axes positions of the first frame that did not diverge
     for i, p in enumerate(tolerances):
         s = dataclasses.replace(setting, percent=float(p))
         for d in range(draws):
             run, m, _ = run_draw(s, d, seed=seed, draws=ensemble_draws)
             key = f"{i},{d}"
-            frames[key] = _png(draw_figure(s, run, m, f"±{p:g} %, draw {d}", size=(7.0, 3.0)))
+            fig = draw_figure(s, run, m, f"±{p:g} %, draw {d}", size=(7.0, 3.0))
+            same = reuse_layout and not run.diverged
+            if same and layout is not None:
+                fig.set_layout_engine("none")
+                for ax, pos in zip(fig.axes, layout, strict=True):
+                    ax.set_position(pos)
+            frames[key] = _png(fig)
+            if same and layout is None:
+                layout = [ax.get_position() for ax in fig.axes]
+            plt.close(fig)
             captions[key] = f"±{p:g} % tolerance, draw {d}: {verdict_text(m)}"
     return frames, captions
 
