@@ -472,7 +472,9 @@ CASES = [
     case("rf-tolerances-str", SS.render_frames, S, "10", exc=TE, match="tolerances must be a sequence"),
     case("rf-draws-0", SS.render_frames, S, draws=0, match="draws must be >= 1"),
     case("rf-ensemble-draws", SS.render_frames, S, draws=3, ensemble_draws=2, match="ensemble_draws must be >= 3"),
-    case("rf-reuse-layout", SS.render_frames, S, reuse_layout="yes", exc=TE, match="reuse_layout must be True or False"),
+    case(
+        "rf-reuse-layout", SS.render_frames, S, reuse_layout="yes", exc=TE, match="reuse_layout must be True or False"
+    ),
     # ------------------------------------------------------------------ not ours: behaviour that holds on main
     case("sim-chain", F.simulate, None, 10.0, 1.0, match="chain must be an FPUTChain"),
     case("sim-t-end-0", F.simulate, CH, 0.0, 1.0, match="t_end must be > 0"),
