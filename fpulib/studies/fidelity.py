@@ -32,6 +32,11 @@ Wall times are measured inside :func:`run_solver` with :func:`best_of` (best of 
 :data:`ONCE_ABOVE` ``= 2 s``, one run otherwise; the numba kernels are compiled before timing).  :func:`cached_run` stores them with
 the run, so a wall time read from the cache is the one measured when the cache was filled.
 
+The runs of chapter 08 (:func:`chapter_runs`) are made once, one after another, and committed as
+:data:`RUNS_FILE` (:func:`runs_dataset`, ``make fidelity-data``): :func:`cached_run` reads a run from it
+where this process's NumPy, SciPy, numba and BLAS kernels are the file's (:func:`committed_run`), and
+the build reruns :data:`BUILD_RECHECK` and compares every sample bit for bit (:func:`recheck_runs`).
+
 The benchmark's work–precision table is also written as JSON (:func:`write_benchmark_results`,
 ``benchmarks/results.json``, schema :data:`BENCHMARK_SCHEMA`); :func:`read_benchmark_results` and
 :func:`benchmark_errors` read it back for the book.
