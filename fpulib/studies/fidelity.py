@@ -61,6 +61,7 @@ from ..engine.integrators.splitting import SCHEMES
 from ..engine.models import FPUTChain, eq1_homogeneous
 from ..engine.modes import fundamental_period, harmonic_energy, mode_energies
 from ..engine.simulate import simulate
+from ..engine.status import Status
 from ..ensembles.recurrence import RecurrenceMetrics, recurrence_metrics, recurrence_time
 from ..ensembles.store import blas_kernels, cached_arrays
 from ..scale.datasets import (
@@ -442,11 +443,11 @@ RUNS_COMMAND = "make fidelity-data  (python -m fpulib fidelity --out data/fideli
 #: The committed runs the book's build recomputes and compares bit for bit with :func:`recheck_runs`, the
 #: splitting schemes (well under a second each) and DOP853 at SciPy's default (a few seconds).  The test
 #: suite rechecks RK45 and LSODA (``tests/test_fidelity_data.py``).
-BUILD_RECHECK = (
+_SCHEME_RUNS = (
     *({"method": m, "dt": dt} for m, steps in SCHEME_STEPS.items() for dt in steps),
     {"method": "bm6", "dt": FINE_STEP},
-    {"method": "DOP853", "rtol": SCIPY_DEFAULT_RTOL},
 )
+BUILD_RECHECK = (*_SCHEME_RUNS, {"method": "DOP853", "rtol": SCIPY_DEFAULT_RTOL})
 #: The attributes of the committed runs that must equal this process's for a run to be read, else
 #: it is computed; the libraries whose rounding a run goes through, and the kernel set OpenBLAS
 #: runs (:func:`fpulib.ensembles.store.blas_kernels`).
@@ -463,8 +464,7 @@ def chapter_runs() -> tuple[dict, ...]:
     """
     return (
         dict(REFERENCE),
-        *({"method": m, "dt": dt} for m, steps in SCHEME_STEPS.items() for dt in steps),
-        {"method": "bm6", "dt": FINE_STEP},
+        *(dict(r) for r in _SCHEME_RUNS),
         *({"method": m, "rtol": r} for m, rtols in SCIPY_TOLERANCES.items() for r in rtols),
     )
 
@@ -494,6 +494,11 @@ def _libraries() -> dict[str, str]:
     }
 
 
+def _other_libraries(attrs) -> dict[str, tuple[str, str]]:
+    """``{attribute: (the file's, this process's)}`` of the :data:`RUNS_LIBRARIES` that differ."""
+    return {k: (str(attrs[k]), v) for k, v in _libraries().items() if str(attrs[k]) != v}
+
+
 def runs_dataset(runs=None, *, n: int = N, alpha: float = ALPHA, length: float = RUN_LENGTH, progress=None):
     """Make every run of ``runs`` (default :func:`chapter_runs`) afresh, one after another, as one dataset.
 
@@ -512,7 +517,7 @@ def runs_dataset(runs=None, *, n: int = N, alpha: float = ALPHA, length: float =
     alpha = check_real("alpha", alpha, minimum=0.0, maximum=1.0, min_inclusive=False)
     length = check_real("length", length, minimum=0.0, maximum=4.0, min_inclusive=False)
     runs = chapter_runs() if runs is None else tuple(runs)
-    if not runs or not all(isinstance(r, dict) for r in runs):
+    if not runs:
         raise ParameterTypeError(f"runs must be a non-empty sequence of cached_run keyword dicts, got {runs!r}")
     resolved = [_resolve(r) for r in runs]  # every run checked before the first one starts
     chain = eq1_homogeneous(n, alpha)
@@ -520,7 +525,7 @@ def runs_dataset(runs=None, *, n: int = N, alpha: float = ALPHA, length: float =
     made = []
     for method, options in resolved:
         arrays = run_solver(chain, length * t_rec, t1 / 4, method, **options)
-        if int(arrays["status"]) == 5:  # Status.INTERRUPTED: not a result
+        if int(arrays["status"]) == Status.INTERRUPTED:  # not a result
             raise KeyboardInterrupt
         made.append((method, options, arrays))
         if progress is not None:
@@ -648,7 +653,7 @@ def committed_run(
     attrs = ds.attrs
     if (int(attrs["n"]), float(attrs["alpha"]), float(attrs["length"])) != (n, alpha, length):
         return None
-    if any(str(attrs[key]) != value for key, value in _libraries().items()):
+    if _other_libraries(attrs):
         return None
     methods = ds["method"].values.astype(str)
     for i in range(ds.sizes["run"]):
@@ -691,8 +696,7 @@ def recheck_runs(runs=None, *, path=None) -> list[str]:
     ds = load_runs(path)
     attrs = ds.attrs
     n, alpha, length = int(attrs["n"]), float(attrs["alpha"]), float(attrs["length"])
-    mine = _libraries()
-    other = {k: (str(attrs[k]), v) for k, v in mine.items() if str(attrs[k]) != v}
+    other = _other_libraries(attrs)
     if other:
         why = ", ".join(f"{k} {a!r} there, {b!r} here" for k, (a, b) in other.items())
         return [
