@@ -440,13 +440,14 @@ FINE_STEP = 0.125
 RUNS_FILE = DATA_DIR / "fidelity.nc"
 #: The command that makes :data:`RUNS_FILE` again.
 RUNS_COMMAND = "make fidelity-data  (python -m fpulib fidelity --out data/fidelity.nc)"
-#: The committed runs the book's build recomputes and compares bit for bit with :func:`recheck_runs`, the
-#: splitting schemes (well under a second each) and DOP853 at SciPy's default (a few seconds).  The test
-#: suite rechecks RK45 and LSODA (``tests/test_fidelity_data.py``).
+# the splitting-scheme runs of chapter 08 (chapter_runs) and of the build's recheck
 _SCHEME_RUNS = (
     *({"method": m, "dt": dt} for m, steps in SCHEME_STEPS.items() for dt in steps),
     {"method": "bm6", "dt": FINE_STEP},
 )
+#: The committed runs the book's build recomputes and compares bit for bit with :func:`recheck_runs`, the
+#: splitting schemes (well under a second each) and DOP853 at SciPy's default (a few seconds).  The test
+#: suite rechecks RK45 and LSODA (``tests/test_fidelity_data.py``).
 BUILD_RECHECK = (*_SCHEME_RUNS, {"method": "DOP853", "rtol": SCIPY_DEFAULT_RTOL})
 #: The attributes of the committed runs that must equal this process's for a run to be read, else
 #: it is computed; the libraries whose rounding a run goes through, and the kernel set OpenBLAS
