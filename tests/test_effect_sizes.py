@@ -150,3 +150,25 @@ def test_second_seed_is_shown_beside_the_first(base):
     assert ledger.evaluate("C1").replication == ""  # not a replicated claim
     assert ledger.evaluate("C2", replicate=False).replication == ""
     assert set(C.REPLICATED_CLAIMS) == {c.id for c in C.CLAIMS if c.replicate}
+
+
+def test_a_verdict_that_depends_on_the_choice_of_R_shows_both(base):
+    """R is the peak share of the *current* harmonic energy; R₀ that of E(0).  With E(0) doubled in the stored
+    reference (the same runs, another denominator), R₀ is about half of R: C2 ("more than 85 % recur") agrees by
+    R and disagrees by R₀, and the ledger shows the R₀ statistic beside R's.  The R₀ verdict is the rule applied
+    to the draws re-measured by :meth:`EnsembleResult.remeasure` directly, and an ensemble whose two measures
+    agree shows nothing extra."""
+    assert np.all(base.labels == "recurrence")  # the precondition: N = 8 at ±5 % recurs by R
+    doubled = replace(base, reference=2 * base.reference)
+    ledger = C.Ledger(loader=lambda s: doubled).subset(["C2"])
+    ev = ledger.evaluate("C2", replicate=False, by_initial=True)
+    R0, t_peak, depth, labels = doubled.remeasure(relative_to="initial")
+    assert np.all(R0 < 0.6) and np.all(R0 > 0.4)
+    direct = ledger.claim("C2").evaluate({"1": replace(doubled, R=R0, t_peak=t_peak, depth=depth, labels=labels)})
+    assert (ev.verdict, direct.verdict) == ("agrees", "disagrees")
+    assert ev.by_initial.startswith("by $R_0$") and ev.by_initial.endswith("(disagrees)")
+    assert direct.values.get("short", direct.text) in ev.by_initial and ev.by_initial in ev.detail
+    same = C.Ledger(loader=lambda s: base).subset(["C2"]).evaluate("C2", replicate=False, by_initial=True)
+    assert same.verdict == "agrees" and same.by_initial == ""
+    assert ledger.evaluate("C2", replicate=False).by_initial == ""
+    assert ledger.evaluate_all(dependence=True)[0].by_initial == ev.by_initial

@@ -116,7 +116,8 @@ class Evaluation:
     """A claim's statistic (``values``, ``text``), its verdict, and what it rests on (``basis``: draws, seed,
     interval kind).  ``replication``: the statistic on the second seed's ensembles (:attr:`Claim.replicate`), or
     ``""``; ``dependence``: how the verdict moves on the sensitivity grid (:meth:`fpulib.claims.Ledger.dependence`),
-    or ``""``."""
+    or ``""``; ``by_initial``: the statistic and verdict with R measured as R₀, the share of E(0), where that
+    verdict differs (:meth:`fpulib.claims.Ledger.evaluate`), or ``""``."""
 
     claim: Claim
     values: dict
@@ -125,12 +126,14 @@ class Evaluation:
     basis: str = ""
     replication: str = ""
     dependence: str = ""
+    by_initial: str = ""
 
     @property
     def detail(self) -> str:
         """How the ledger's table shows the statistic — the text and what it rests on, then the second seed's
-        statistic and the threshold dependence, where there are any."""
+        statistic, the statistic by R₀ and the threshold dependence, where there are any."""
         parts = [self.text + (f" ({self.basis})" if self.basis else "")]
         parts += [f"**{self.replication}**"] if self.replication else []
+        parts += [f"*{self.by_initial}*"] if self.by_initial else []
         parts += [f"*{self.dependence}*"] if self.dependence else []
         return " — ".join(parts)

@@ -133,6 +133,35 @@ class Ledger:
             self._windowed[key] = ens
         return self._windowed[key]
 
+    def _by_initial(self, setting: Setting, thresholds: Thresholds) -> EnsembleResult:
+        """The ensemble of ``setting`` at ``thresholds`` with R measured as R₀, the share of E(0) (not of the
+        current harmonic energy): :meth:`~fpulib.ensembles.ensemble.EnsembleResult.remeasure` ``(relative_to=
+        "initial")``."""
+        key = (setting, thresholds, "R0")
+        if key not in self._measured:
+            raw = self._at_window(setting, thresholds.window)
+            options = {"window": thresholds.window, "recurrence": thresholds.recurrence, "weak": thresholds.weak}
+
+            def compute():
+                R, t_peak, depth, labels = raw.remeasure(relative_to="initial", **options)
+                return {"R": R, "t_peak": t_peak, "depth": depth, "labels": labels.astype("U16")}
+
+            if self._cache:
+                params = {"setting": setting.as_dict(), "draws": raw.draws, "seed": raw.seed, **options}
+                arr = cached_arrays(
+                    "claims_initial",
+                    params,
+                    compute,
+                    modules=("claims/thresholds.py", "ensembles/paper.py"),
+                    blas=False,
+                )
+            else:
+                arr = compute()
+            self._measured[key] = replace(
+                raw, R=arr["R"], t_peak=arr["t_peak"], depth=arr["depth"], labels=arr["labels"].astype(str)
+            )
+        return self._measured[key]
+
     def claim(self, claim_id: str) -> Claim:
         for c in self.claims:
             if c.id == claim_id:
@@ -169,12 +198,21 @@ class Ledger:
         return out
 
     def evaluate(
-        self, claim: Claim | str, thresholds: Thresholds | None = None, *, replicate: bool = True, **fields
+        self,
+        claim: Claim | str,
+        thresholds: Thresholds | None = None,
+        *,
+        replicate: bool = True,
+        by_initial: bool = False,
+        **fields,
     ) -> Evaluation:
         """One claim's statistic and verdict; ``fields`` (recurrence, weak, window) build the :class:`Thresholds`.
 
         ``replicate``: for a claim marked :attr:`Claim.replicate`, also evaluate it on the second seed's ensembles
-        (when the ledger has a ``replicate_loader``) and give its statistic and verdict as ``replication``."""
+        (when the ledger has a ``replicate_loader``) and give its statistic and verdict as ``replication``.
+        ``by_initial``: for a claim that rests on settings, also evaluate it with every ensemble measured by R₀ (the
+        share of E(0)); where that verdict differs, give its statistic and verdict as
+        ``by_initial``, so that a verdict that depends on the choice of R shows both."""
         if fields:
             if thresholds is not None:
                 raise ValueError("give either thresholds or its fields, not both")
@@ -185,17 +223,25 @@ class Ledger:
             rep = claim.evaluate(self.ensembles(claim, thresholds, replica=True) | self.evidence(claim))
             short = rep.values.get("short", rep.text)
             ev = replace(ev, replication=f"seed {SECOND_SEED}: {short} ({rep.verdict})")
+        if by_initial and claim.settings:
+            th = Thresholds() if thresholds is None else thresholds
+            ens = {k: self._by_initial(s, th) for k, s in claim.settings}
+            other = claim.evaluate(ens | self.evidence(claim))
+            if other.verdict != ev.verdict:
+                short = other.values.get("short", other.text)
+                ev = replace(ev, by_initial=f"by $R_0$ (share of E(0)): {short} ({other.verdict})")
         return ev
 
     def evaluate_all(
         self, thresholds: Thresholds | None = None, *, replicate: bool = True, dependence: bool = False, **fields
     ) -> list[Evaluation]:
-        """Every claim's :meth:`evaluate`; ``dependence``: with its :meth:`dependence` on the sensitivity grid."""
+        """Every claim's :meth:`evaluate`; ``dependence``: with its :meth:`dependence` on the sensitivity grid and its
+        statistic by R₀ where that verdict differs (``by_initial``)."""
         if fields:
             if thresholds is not None:
                 raise ValueError("give either thresholds or its fields, not both")
             thresholds = Thresholds(**fields)
-        out = [self.evaluate(c, thresholds, replicate=replicate) for c in self.claims]
+        out = [self.evaluate(c, thresholds, replicate=replicate, by_initial=dependence) for c in self.claims]
         if dependence:
             out = [replace(e, dependence=self.dependence(e.claim)) for e in out]
         return out

@@ -47,9 +47,10 @@ def claims_table(evaluations, *, quotes: bool = True) -> str:
 
 
 def verdict_table(ledger: Ledger, chapter: str | None = None, *, quotes: bool = True) -> str:
-    """Markdown verdict table (:func:`claims_table`) of one chapter's claims, or of all (``chapter=None``)."""
+    """Markdown verdict table (:func:`claims_table`) of one chapter's claims, or of all (``chapter=None``), each with
+    its statistic by R₀ where that verdict differs (:meth:`fpulib.claims.Ledger.evaluate`)."""
     claims = ledger.claims if chapter is None else ledger.chapter(chapter)
-    return claims_table([ledger.evaluate(c) for c in claims], quotes=quotes)
+    return claims_table([ledger.evaluate(c, by_initial=True) for c in claims], quotes=quotes)
 
 
 def plot_claim_R(ax, ensembles, labels, thresholds: Thresholds | None = None, *, title: str | None = None):
