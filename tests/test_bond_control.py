@@ -133,3 +133,38 @@ def test_the_control_does_no_loop_work_and_has_its_own_barrier_energy():
     assert abs(loop_work(chain).relative) < 1e-12
     # V_j(r) = t_j (r²/2 + α r³/3) peaks at r = -1/α with t_j/(6 α²)
     assert barrier_energy(chain) == pytest.approx(np.min(chain.bonds) / (6 * 0.25**2), rel=1e-14)
+
+
+def test_the_ledger_shows_the_control_beside_the_papers_variants_and_counts_only_theirs():
+    """C10 and C11 are about the paper's variants; the control is shown beside them as a reference.  Its loop work
+    is the real computation of the ledger's evidence (zero to rounding: it has a potential), while the verdicts
+    move only with the paper's variants."""
+    from dataclasses import replace
+
+    from fpulib.claims import energy as CE
+    from fpulib.claims.catalogue import loop_work_evidence
+
+    work = loop_work_evidence()
+    assert set(work) == {*CE.VARIANTS, CE.CONTROL} and abs(work[CE.CONTROL]) <= CE.LOOP_WORK_ZERO
+    v = CE.stat_conservative({"loop work": work})
+    assert "bond-disordered control: Hamiltonian" in v["text"]
+    assert CE.CONTROL not in v["hamiltonian"] + v["not_hamiltonian"]
+    assert CE.verdict_conservative(v) == CE.verdict_conservative(
+        CE.stat_conservative({"loop work": {k: w for k, w in work.items() if k != CE.CONTROL}})
+    )
+    # a non-Hamiltonian control (an injected fault) is reported as such and still leaves the verdict alone
+    faulty = CE.stat_conservative({"loop work": work | {CE.CONTROL: 1e-3}})
+    assert "control: not Hamiltonian" in faulty["text"] and CE.verdict_conservative(faulty) == "disagrees"
+
+    from fpulib.ensembles.ensemble import Setting, ensemble
+
+    ens = ensemble(Setting(n=8, percent=1.0), draws=4, seed=0, progress=False, workers=1)
+    inputs = {f"{v[0]} {v[1]} {x:g}": ens for v in CE.NONCONSERVATIVE for x in CE.DIVERGENCE_LEVELS}
+    bare = CE.stat_bounded(inputs)
+    assert bare["control_diverged"] is None and "control" not in bare["text"]
+    one = replace(ens, labels=np.array(["diverged", *ens.labels[1:]]))
+    control = {f"{CE.CONTROL[0]} {CE.CONTROL[1]} {x:g}": one for x in CE.CONTROL_LEVELS}
+    shown = CE.stat_bounded(inputs | control)
+    assert shown["control_diverged"] == len(CE.CONTROL_LEVELS)
+    assert f"{len(CE.CONTROL_LEVELS)} of {4 * len(CE.CONTROL_LEVELS)} draws" in shown["text"]
+    assert CE.verdict_bounded(shown) == CE.verdict_bounded(bare)

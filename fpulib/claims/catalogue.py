@@ -42,6 +42,8 @@ from .effects import (
     verdict_tau_ratio,
 )
 from .energy import (
+    CONTROL,
+    CONTROL_LEVELS,
     DIVERGENCE_LEVELS,
     NONCONSERVATIVE,
     VARIANTS,
@@ -126,12 +128,13 @@ def ideal_evidence() -> dict[str, float]:
 
 
 def loop_work_evidence() -> dict[tuple[str, str], float]:
-    """Relative loop work (:func:`fpulib.studies.energy.loop_work`) of draw 0 at ±10 % of every variant."""
+    """Relative loop work (:func:`fpulib.studies.energy.loop_work`) of draw 0 at ±10 % of every variant and of the
+    control (:data:`fpulib.claims.energy.CONTROL`)."""
     from ..studies.energy import loop_work
 
     return {
         v: float(loop_work(Setting(percent=10.0, terms=v[0], coupling=v[1]).draw(BOOK_SEED, BOOK_DRAWS, 0)).relative)
-        for v in VARIANTS
+        for v in (*VARIANTS, CONTROL)
     }
 
 
@@ -444,6 +447,10 @@ CLAIMS: tuple[Claim, ...] = (
             (f"{v[0]} {v[1]} {x:g}", _s(percent=x, terms=v[0], coupling=v[1]))
             for v in NONCONSERVATIVE
             for x in DIVERGENCE_LEVELS
+        )
+        + tuple(
+            (f"{CONTROL[0]} {CONTROL[1]} {x:g}", _s(percent=x, terms=CONTROL[0], coupling=CONTROL[1]))
+            for x in CONTROL_LEVELS
         ),
         stat_bounded,
         verdict_bounded,

@@ -9,9 +9,13 @@ correlation come from :mod:`fpulib.studies.energy`.  The shared conventions are 
 
 from __future__ import annotations
 
+import numpy as np
+
 from .rules import SIGNIFICANCE, all_some_none
 
 __all__ = [
+    "CONTROL",
+    "CONTROL_LEVELS",
     "DIVERGENCE_LEVELS",
     "LOOP_WORK_ZERO",
     "NONCONSERVATIVE",
@@ -33,6 +37,12 @@ VARIANTS = {
     ("nonlinear", "symmetric"): "Eq. 2 nonlinear only",
     ("both", "asymmetric"): "Eq. 5 both terms",
 }
+#: The book's physical control, ``(terms, coupling)``: the bond-disordered Hamiltonian chain (tolerance in both springs
+#: of each bond, chapter 07).  Not one of the paper's variants: C10 and C11 show it beside them as a reference, and
+#: their verdicts are about the paper's variants alone.
+CONTROL = ("both", "bond")
+#: The tolerances (%) at which C11 shows the control's diverged fraction (chapter 07 runs it at these).
+CONTROL_LEVELS = (1.0, 5.0, 10.0)
 #: The variants without a conserved energy, and the tolerances chapter 07 scans them at.
 NONCONSERVATIVE = (("linear", "symmetric"), ("nonlinear", "symmetric"), ("both", "asymmetric"))
 #: The tolerances (%) chapter 07 scans the variants without a conserved energy at.
@@ -43,8 +53,9 @@ LOOP_WORK_ZERO = 1e-9
 
 
 def stat_conservative(inputs):
-    """Which variants have forces with a potential: the relative loop work of each."""
-    work = {v: abs(w) for v, w in inputs["loop work"].items()}
+    """Which of the paper's variants have forces with a potential: the relative loop work of each; the control's
+    (:data:`fpulib.claims.energy.CONTROL`) beside them where the evidence has it."""
+    work = {v: abs(w) for v, w in inputs["loop work"].items() if v in VARIANTS}
     ham = [v for v, w in work.items() if w <= LOOP_WORK_ZERO]
     non = [v for v in work if v not in ham]
     text = f"Hamiltonian: {', '.join(VARIANTS[v] for v in ham) or 'none'}"
@@ -53,7 +64,11 @@ def stat_conservative(inputs):
     text += f"; not: {', '.join(VARIANTS[v] for v in non) or 'none'}"
     if non:
         text += f" (loop work ≥ {min(work[v] for v in non):.0e})"
-    return {"hamiltonian": ham, "not_hamiltonian": non, "text": text}
+    control = inputs["loop work"].get(CONTROL)
+    if control is not None:
+        kind = "Hamiltonian" if abs(control) <= LOOP_WORK_ZERO else "not Hamiltonian"
+        text += f"; the book's bond-disordered control: {kind} (loop work {abs(control):.0e})"
+    return {"hamiltonian": ham, "not_hamiltonian": non, "control": control, "text": text}
 
 
 def verdict_conservative(v) -> str:
@@ -63,7 +78,8 @@ def verdict_conservative(v) -> str:
 
 
 def stat_bounded(inputs):
-    """Diverged fraction (95 % CI) of each non-conservative variant at ±1…10 %."""
+    """Diverged fraction (95 % CI) of each non-conservative variant at ±1…10 %; beside them, where its ensembles are
+    among the inputs, the number of draws of the control (:data:`fpulib.claims.energy.CONTROL`) that diverged at :data:`fpulib.claims.energy.CONTROL_LEVELS`."""
     from ..studies.energy import divergence_fraction
 
     div = {
@@ -75,7 +91,14 @@ def stat_bounded(inputs):
         f"{VARIANTS[v]} {div[v, top][0]:.0%} [{div[v, top][1]:.0%}, {div[v, top][2]:.0%}]" for v in NONCONSERVATIVE
     )
     text += f"; none up to ±{max(clean):g} %" if clean else "; some at every tolerance"
-    return {"diverged": div, "clean_levels": clean, "text": text}
+    keys = [f"{CONTROL[0]} {CONTROL[1]} {x:g}" for x in CONTROL_LEVELS]
+    control = None
+    if all(k in inputs for k in keys):
+        control = sum(int(np.sum(inputs[k].labels == "diverged")) for k in keys)
+        total = sum(inputs[k].draws for k in keys)
+        levels = "/".join(f"{x:g}" for x in CONTROL_LEVELS)
+        text += f"; the book's bond-disordered control (Hamiltonian): {control} of {total} draws at ±{levels} %"
+    return {"diverged": div, "clean_levels": clean, "control_diverged": control, "text": text}
 
 
 def verdict_bounded(v) -> str:
