@@ -27,3 +27,38 @@ def test_readme_stays_what_a_newcomer_needs():
     """Under 1,500 words: history lives in git and benchmarks/HISTORY.md, the API in the book's appendix."""
     words = len((ROOT / "README.md").read_text().split())
     assert words < 1500, f"README.md has {words} words"
+
+
+def test_readme_performance_table_is_the_benchmark_reports_own():
+    """The README's table is generated (tools/readme_perf.py) from the Summary tables of benchmarks/results*.json:
+    it must equal what they give now, and a changed measurement in a report must show up as a difference."""
+    import importlib.util
+    import json
+    import shutil
+    import tempfile
+
+    spec = importlib.util.spec_from_file_location("readme_perf", ROOT / "tools" / "readme_perf.py")
+    perf = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(perf)
+    text = (ROOT / "README.md").read_text()
+    assert perf.render(text) == text, "run python tools/readme_perf.py"
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in perf.REPORTS:
+            shutil.copy(ROOT / "benchmarks" / name, tmp)
+        path = Path(tmp) / perf.REPORTS[0]
+        data = json.loads(path.read_text())
+        summary = next(t for t in data["report_tables"] if t["caption"] == "Summary")
+        summary["rows"][0][summary["headers"].index("measured")] = "1×"
+        summary["rows"][0][summary["headers"].index("met")] = "**no**"
+        path.write_text(json.dumps(data))
+        changed = perf.render(text, Path(tmp))
+    assert changed != text and "| **1×** |" in changed
+
+
+def test_readme_carries_no_git_hashes_or_load_averages():
+    """History lives in git, the issue notes and benchmarks/HISTORY.md, not in the README."""
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    assert not re.search(r"\bgit [0-9a-f]{7,}\b", text), "a git hash in README.md"
+    assert "load average" not in text.lower(), "a load average in README.md"
