@@ -127,7 +127,7 @@ def test_dependence_names_the_verdict_at_each_threshold(base):
     ledger = C.Ledger(loader=lambda s: synth(base, 60, R)).subset(["C2"])
     got = {r: ledger.evaluate("C2", C.grid_thresholds(r)).verdict for r in C.SENSITIVITY_RECURRENCES}
     fractions = {r: np.mean(R >= r) for r in C.SENSITIVITY_RECURRENCES}
-    assert got == {r: C.verdict_representative({"recurrence": (f, 0, f + 0.1)}) for r, f in fractions.items()}
+    assert got == {r: C.rules.verdict_representative({"recurrence": (f, 0, f + 0.1)}) for r, f in fractions.items()}
     text = ledger.dependence("C2")
     assert got == {0.5: "agrees", 0.6: "disagrees", 0.7: "disagrees", 0.8: "disagrees", 0.9: "disagrees"}
     assert text == "threshold-dependent: agrees at R ≥ 0.5, disagrees at R ≥ 0.6–0.9"

@@ -142,32 +142,36 @@ def test_evidence_is_loaded_once_and_passed_by_name(base):
 
 
 def test_rule_timescale():
-    assert C.verdict_timescale({"shift_rel": 0.01}) == "agrees"
-    assert C.verdict_timescale({"shift_rel": 0.0}) == "partly"
-    assert C.verdict_timescale({"shift_rel": C.SLIGHT_SHIFT + 1e-9}) == "disagrees"
-    assert C.verdict_timescale({"shift_rel": float("nan")}) == "disagrees"
+    assert C.rules.verdict_timescale({"shift_rel": 0.01}) == "agrees"
+    assert C.rules.verdict_timescale({"shift_rel": 0.0}) == "partly"
+    assert C.rules.verdict_timescale({"shift_rel": C.SLIGHT_SHIFT + 1e-9}) == "disagrees"
+    assert C.rules.verdict_timescale({"shift_rel": float("nan")}) == "disagrees"
 
 
 def test_rule_differs():
     """C2b: the non-recurring fraction (1 − recurrence) against CONSIDERABLE, by its CI and by its estimate."""
     assert C.CONSIDERABLE == 0.1
-    assert C.verdict_differs({"recurrence": (0.61, 0.51, 0.71)}) == "agrees"  # 39 % [29, 49] do not recur
-    assert C.verdict_differs({"recurrence": (0.85, 0.76, 0.91)}) == "partly"  # 15 %, CI down to 9 %
-    assert C.verdict_differs({"recurrence": (0.95, 0.89, 0.98)}) == "disagrees"
+    assert C.effects.verdict_differs({"recurrence": (0.61, 0.51, 0.71)}) == "agrees"  # 39 % [29, 49] do not recur
+    assert C.effects.verdict_differs({"recurrence": (0.85, 0.76, 0.91)}) == "partly"  # 15 %, CI down to 9 %
+    assert C.effects.verdict_differs({"recurrence": (0.95, 0.89, 0.98)}) == "disagrees"
 
 
 def test_rule_decline():
     broken = (0.96, 0.9, 0.99)
-    assert C.verdict_decline({"median_R": [0.9, 0.8, 0.5, 0.3], "broken_10": broken}) == "agrees"
-    assert C.verdict_decline({"median_R": [0.9, 0.8, 0.5, 0.5], "broken_10": broken}) == "partly"
-    assert C.verdict_decline({"median_R": [0.9, 0.95, 0.5, 0.5], "broken_10": (0.3, 0.2, 0.4)}) == "disagrees"
+    assert C.rules.verdict_decline({"median_R": [0.9, 0.8, 0.5, 0.3], "broken_10": broken}) == "agrees"
+    assert C.rules.verdict_decline({"median_R": [0.9, 0.8, 0.5, 0.5], "broken_10": broken}) == "partly"
+    assert C.rules.verdict_decline({"median_R": [0.9, 0.95, 0.5, 0.5], "broken_10": (0.3, 0.2, 0.4)}) == "disagrees"
 
 
 def test_rule_higher_modes():
-    assert C.verdict_higher_modes({"low_peak": {"1": 0.9, "5": 0.7}, "high_mean": {"1": 0.3, "5": 0.2}}) == "agrees"
-    assert C.verdict_higher_modes({"low_peak": {"1": 0.9, "5": 0.7}, "high_mean": {"1": 0.3, "5": 0.4}}) == "partly"
+    assert (
+        C.rules.verdict_higher_modes({"low_peak": {"1": 0.9, "5": 0.7}, "high_mean": {"1": 0.3, "5": 0.2}}) == "agrees"
+    )
+    assert (
+        C.rules.verdict_higher_modes({"low_peak": {"1": 0.9, "5": 0.7}, "high_mean": {"1": 0.3, "5": 0.4}}) == "partly"
+    )
     v = {"low_peak": {"1": 0.7, "5": 0.7}, "high_mean": {"1": 0.3, "5": 0.4}}
-    assert C.verdict_higher_modes(v) == "disagrees"
+    assert C.rules.verdict_higher_modes(v) == "disagrees"
 
 
 def three(both, lin, non):
@@ -193,48 +197,61 @@ def diff_rows(keys, lows, highs):
 def test_rule_nonlinear_not_worse():
     m = C.EQUIVALENCE_MARGIN
     ok, bad = (-m + 0.01, 0.5), (-m - 0.01, 0.0)
-    assert C.verdict_nonlinear_not_worse(diff_rows(C.FIG3_LEVELS, *zip(ok, ok, ok, strict=True))) == "agrees"
-    assert C.verdict_nonlinear_not_worse(diff_rows(C.FIG3_LEVELS, *zip(ok, bad, ok, strict=True))) == "partly"
-    assert C.verdict_nonlinear_not_worse(diff_rows(C.FIG3_LEVELS, *zip(bad, bad, bad, strict=True))) == "disagrees"
+    assert C.effects.verdict_nonlinear_not_worse(diff_rows(C.FIG3_LEVELS, *zip(ok, ok, ok, strict=True))) == "agrees"
+    assert C.effects.verdict_nonlinear_not_worse(diff_rows(C.FIG3_LEVELS, *zip(ok, bad, ok, strict=True))) == "partly"
+    assert (
+        C.effects.verdict_nonlinear_not_worse(diff_rows(C.FIG3_LEVELS, *zip(bad, bad, bad, strict=True))) == "disagrees"
+    )
 
 
 def test_rule_more_lower_modes():
     assert (
-        C.verdict_more_lower_modes({"low_peak": three([0.6, 0.7, 0.4], [0.5, 0.5, 0.1], [0.5, 0.6, 0.3])}) == "agrees"
+        C.rules.verdict_more_lower_modes({"low_peak": three([0.6, 0.7, 0.4], [0.5, 0.5, 0.1], [0.5, 0.6, 0.3])})
+        == "agrees"
     )
     assert (
-        C.verdict_more_lower_modes({"low_peak": three([0.4, 0.7, 0.4], [0.5, 0.5, 0.1], [0.5, 0.6, 0.3])}) == "partly"
+        C.rules.verdict_more_lower_modes({"low_peak": three([0.4, 0.7, 0.4], [0.5, 0.5, 0.1], [0.5, 0.6, 0.3])})
+        == "partly"
     )
-    assert C.verdict_more_lower_modes({"low_peak": three([0.5] * 3, [0.5] * 3, [0.6] * 3)}) == "disagrees"
+    assert C.rules.verdict_more_lower_modes({"low_peak": three([0.5] * 3, [0.5] * 3, [0.6] * 3)}) == "disagrees"
 
 
 def test_rule_lower_modes():
-    assert C.verdict_lower_modes({"low_peak": three([0.9, 0.7, 0.4], [0.9, 0.5, 0.1], [0.91, 0.7, 0.1])}) == "agrees"
+    assert (
+        C.rules.verdict_lower_modes({"low_peak": three([0.9, 0.7, 0.4], [0.9, 0.5, 0.1], [0.91, 0.7, 0.1])}) == "agrees"
+    )
     # positive margin only at a smaller tolerance, or larger there than at the largest
-    assert C.verdict_lower_modes({"low_peak": three([0.9, 0.7, 0.1], [0.5, 0.5, 0.1], [0.5, 0.5, 0.2])}) == "partly"
-    assert C.verdict_lower_modes({"low_peak": three([0.9, 0.7, 0.3], [0.5, 0.5, 0.2], [0.5, 0.5, 0.2])}) == "partly"
-    assert C.verdict_lower_modes({"low_peak": three([0.5] * 3, [0.5] * 3, [0.6] * 3)}) == "disagrees"
+    assert (
+        C.rules.verdict_lower_modes({"low_peak": three([0.9, 0.7, 0.1], [0.5, 0.5, 0.1], [0.5, 0.5, 0.2])}) == "partly"
+    )
+    assert (
+        C.rules.verdict_lower_modes({"low_peak": three([0.9, 0.7, 0.3], [0.5, 0.5, 0.2], [0.5, 0.5, 0.2])}) == "partly"
+    )
+    assert C.rules.verdict_lower_modes({"low_peak": three([0.5] * 3, [0.5] * 3, [0.6] * 3)}) == "disagrees"
 
 
 def test_rule_size_trend():
-    assert C.verdict_size_trend({"rho": -0.9, "p": 1e-9, "median_R": [0.9, 0.8, 0.7]}) == "agrees"
-    assert C.verdict_size_trend({"rho": -0.9, "p": 1e-9, "median_R": [0.9, 0.9, 0.7]}) == "partly"
-    assert C.verdict_size_trend({"rho": -0.1, "p": 0.3, "median_R": [0.9, 0.9, 0.7]}) == "disagrees"
+    assert C.rules.verdict_size_trend({"rho": -0.9, "p": 1e-9, "median_R": [0.9, 0.8, 0.7]}) == "agrees"
+    assert C.rules.verdict_size_trend({"rho": -0.9, "p": 1e-9, "median_R": [0.9, 0.9, 0.7]}) == "partly"
+    assert C.rules.verdict_size_trend({"rho": -0.1, "p": 0.3, "median_R": [0.9, 0.9, 0.7]}) == "disagrees"
 
 
 def test_rule_size_edges():
     inf = float("inf")
-    assert C.verdict_size_edges({"breakdown": {8: inf, 16: inf, 32: 5.0, 64: 2.0}}) == "agrees"
-    assert C.verdict_size_edges({"breakdown": {8: inf, 16: 2.0, 32: 5.0, 64: 2.0}}) == "partly"
-    assert C.verdict_size_edges({"breakdown": {8: 2.0, 16: 2.0, 32: 2.0, 64: 2.0}}) == "disagrees"
+    assert C.rules.verdict_size_edges({"breakdown": {8: inf, 16: inf, 32: 5.0, 64: 2.0}}) == "agrees"
+    assert C.rules.verdict_size_edges({"breakdown": {8: inf, 16: 2.0, 32: 5.0, 64: 2.0}}) == "partly"
+    assert C.rules.verdict_size_edges({"breakdown": {8: 2.0, 16: 2.0, 32: 2.0, 64: 2.0}}) == "disagrees"
 
 
 def test_rule_asym_comparable():
     m, keys = C.EQUIVALENCE_MARGIN, [f"{x:g}" for x in C.TOLERANCE_LEVELS]
     inside, across, outside = (-m + 0.01, m - 0.01), (-0.05, m + 0.01), (m + 0.01, 0.4)
-    assert C.verdict_asym_comparable(diff_rows(keys, *zip(*[inside] * 5, strict=True))) == "agrees"
-    assert C.verdict_asym_comparable(diff_rows(keys, *zip(*[inside] * 3, across, outside, strict=True))) == "partly"
-    assert C.verdict_asym_comparable(diff_rows(keys, *zip(*[across] * 5, strict=True))) == "disagrees"
+    assert C.effects.verdict_asym_comparable(diff_rows(keys, *zip(*[inside] * 5, strict=True))) == "agrees"
+    assert (
+        C.effects.verdict_asym_comparable(diff_rows(keys, *zip(*[inside] * 3, across, outside, strict=True)))
+        == "partly"
+    )
+    assert C.effects.verdict_asym_comparable(diff_rows(keys, *zip(*[across] * 5, strict=True))) == "disagrees"
     assert [C.equivalence(interval(0, lo, hi)) for lo, hi in (inside, across, outside)] == [
         "equivalent",
         "undecided",
@@ -243,14 +260,14 @@ def test_rule_asym_comparable():
 
 
 def test_rule_tau_ratio():
-    assert C.verdict_tau_ratio({"ratio": interval(0.9, 0.85, 0.99)}) == "agrees"
-    assert C.verdict_tau_ratio({"ratio": interval(0.95, 0.85, 1.02)}) == "partly"
-    assert C.verdict_tau_ratio({"ratio": interval(1.0, 0.9, 1.1)}) == "disagrees"
+    assert C.effects.verdict_tau_ratio({"ratio": interval(0.9, 0.85, 0.99)}) == "agrees"
+    assert C.effects.verdict_tau_ratio({"ratio": interval(0.95, 0.85, 1.02)}) == "partly"
+    assert C.effects.verdict_tau_ratio({"ratio": interval(1.0, 0.9, 1.1)}) == "disagrees"
     rows = lambda *rs: {"rows": {n: (r, None, None) for n, r in zip((8, 16, 32, 64), rs, strict=True)}}  # noqa: E731
     below, across, above = interval(0.9, 0.8, 0.95), interval(0.95, 0.8, 1.05), interval(1.1, 1.0, 1.2)
-    assert C.verdict_asym_size_tau(rows(below, below, below, below)) == "agrees"
-    assert C.verdict_asym_size_tau(rows(below, across, above, above)) == "partly"
-    assert C.verdict_asym_size_tau(rows(above, above, above, above)) == "disagrees"
+    assert C.design.verdict_asym_size_tau(rows(below, below, below, below)) == "agrees"
+    assert C.design.verdict_asym_size_tau(rows(below, across, above, above)) == "partly"
+    assert C.design.verdict_asym_size_tau(rows(above, above, above, above)) == "disagrees"
 
 
 def test_statistics_on_a_real_ensemble(base):
@@ -354,55 +371,55 @@ def test_one_function_computes_median_R():
 
 def test_rules_of_chapters_07_and_08():
     ham = {"not_hamiltonian": []}
-    assert C.verdict_conservative(ham) == "agrees"
-    assert C.verdict_conservative({"not_hamiltonian": [("linear", "symmetric")]}) == "disagrees"
+    assert C.energy.verdict_conservative(ham) == "agrees"
+    assert C.energy.verdict_conservative({"not_hamiltonian": [("linear", "symmetric")]}) == "disagrees"
 
     def div(k_at):  # k_at(level) diverged draws in every non-conservative variant
         return {"diverged": {(v, x): (0, 0, 0, k_at(x), 100) for v in C.NONCONSERVATIVE for x in C.DIVERGENCE_LEVELS}}
 
-    assert C.verdict_bounded(div(lambda x: 0)) == "agrees"
-    assert C.verdict_bounded(div(lambda x: int(x >= 7))) == "partly"
-    assert C.verdict_bounded(div(lambda x: 1)) == "disagrees"
+    assert C.energy.verdict_bounded(div(lambda x: 0)) == "agrees"
+    assert C.energy.verdict_bounded(div(lambda x: int(x >= 7))) == "partly"
+    assert C.energy.verdict_bounded(div(lambda x: 1)) == "disagrees"
     rho = lambda *r: {"rho": {v: (x, 1e-6, 100) for v, x in zip(C.NONCONSERVATIVE, r, strict=True)}}  # noqa: E731
-    assert C.verdict_growth_effect(rho(0.7, 0.9, 0.7)) == "agrees"
-    assert C.verdict_growth_effect(rho(0.7, -0.9, 0.7)) == "partly"
-    assert C.verdict_growth_effect(rho(-0.7, -0.9, -0.7)) == "disagrees"
+    assert C.energy.verdict_growth_effect(rho(0.7, 0.9, 0.7)) == "agrees"
+    assert C.energy.verdict_growth_effect(rho(0.7, -0.9, 0.7)) == "partly"
+    assert C.energy.verdict_growth_effect(rho(-0.7, -0.9, -0.7)) == "disagrees"
     runs = lambda a, b: {"R": {"RK45": a, "LSODA": b, "reference": 0.96}}  # noqa: E731
-    assert C.verdict_software(runs(0.95, 0.96)) == "agrees"
-    assert C.verdict_software(runs(0.29, 0.96)) == "partly"
-    assert C.verdict_software(runs(0.29, 0.5)) == "disagrees"
+    assert C.fidelity.verdict_software(runs(0.95, 0.96)) == "agrees"
+    assert C.fidelity.verdict_software(runs(0.29, 0.96)) == "partly"
+    assert C.fidelity.verdict_software(runs(0.29, 0.5)) == "disagrees"
 
 
 def test_statistic_of_chapter_07_on_injected_evidence():
     work = {v: (1e-16 if v in (("both", "symmetric"), ("nonlinear", "asymmetric")) else 0.02) for v in C.VARIANTS}
-    v = C.stat_conservative({"loop work": work})
+    v = C.energy.stat_conservative({"loop work": work})
     assert v["hamiltonian"] == [("both", "symmetric"), ("nonlinear", "asymmetric")]
-    assert C.verdict_conservative(v) == "disagrees" and "loop work ≥ 2e-02" in v["text"]
+    assert C.energy.verdict_conservative(v) == "disagrees" and "loop work ≥ 2e-02" in v["text"]
 
 
 def test_rules_of_chapter_09():
     r = C.REASONABLE_TOLERANCE
-    assert C.verdict_small_arrays({"tau": {8: (11.0, 9.6, 12.0)}}) == "agrees"
-    assert C.verdict_small_arrays({"tau": {8: (r, 0.9 * r, 2 * r)}}) == "partly"
-    assert C.verdict_small_arrays({"tau": {8: (0.5 * r, 0.4 * r, 0.6 * r)}}) == "disagrees"
-    assert C.verdict_large_arrays({"tau": (0.05, 0.04, 0.06), "recurrence": {0.1: C.LITTLE}}) == "agrees"
-    assert C.verdict_large_arrays({"tau": (0.16, 0.14, 0.19), "recurrence": {0.1: 0.9}}) == "partly"
-    assert C.verdict_large_arrays({"tau": (2 * r, r, 3 * r), "recurrence": {0.1: 0.9}}) == "disagrees"
+    assert C.design.verdict_small_arrays({"tau": {8: (11.0, 9.6, 12.0)}}) == "agrees"
+    assert C.design.verdict_small_arrays({"tau": {8: (r, 0.9 * r, 2 * r)}}) == "partly"
+    assert C.design.verdict_small_arrays({"tau": {8: (0.5 * r, 0.4 * r, 0.6 * r)}}) == "disagrees"
+    assert C.design.verdict_large_arrays({"tau": (0.05, 0.04, 0.06), "recurrence": {0.1: C.LITTLE}}) == "agrees"
+    assert C.design.verdict_large_arrays({"tau": (0.16, 0.14, 0.19), "recurrence": {0.1: 0.9}}) == "partly"
+    assert C.design.verdict_large_arrays({"tau": (2 * r, r, 3 * r), "recurrence": {0.1: 0.9}}) == "disagrees"
     q = lambda *lows: {"q": {c: (1.5, low, 2.0) for c, low in zip(("symmetric", "asymmetric"), lows, strict=True)}}  # noqa: E731
-    assert C.verdict_scaling(q(1.4, 1.4)) == "agrees"
-    assert C.verdict_scaling(q(1.4, -0.1)) == "partly"
-    assert C.verdict_scaling(q(-0.1, -0.1)) == "disagrees"
+    assert C.design.verdict_scaling(q(1.4, 1.4)) == "agrees"
+    assert C.design.verdict_scaling(q(1.4, -0.1)) == "partly"
+    assert C.design.verdict_scaling(q(-0.1, -0.1)) == "disagrees"
     rows = lambda a, share: {8: ((a, 0, 0), (1.0, 0, 0), share), 16: ((a, 0, 0), (1.0, 0, 0), share)}  # noqa: E731
-    assert C.verdict_asym_tau({"rows": rows(0.9, 0.99)}) == "agrees"
-    assert C.verdict_asym_tau({"rows": rows(0.9, 0.7)}) == "partly"
-    assert C.verdict_asym_tau({"rows": rows(1.1, 0.2)}) == "disagrees"
+    assert C.design.verdict_asym_tau({"rows": rows(0.9, 0.99)}) == "agrees"
+    assert C.design.verdict_asym_tau({"rows": rows(0.9, 0.7)}) == "partly"
+    assert C.design.verdict_asym_tau({"rows": rows(1.1, 0.2)}) == "disagrees"
     # C18: a start is affected only minimally if at most CONSIDERABLE of its draws lose the recurrence
     starts = lambda r2, r3: {"recurrence": {1: (0.45, 0.35, 0.55), 2: r2, 3: r3}}  # noqa: E731
     minimal, much, unclear = (0.97, 0.92, 0.99), (0.5, 0.4, 0.6), (0.88, 0.8, 0.93)
-    assert C.verdict_other_starts(starts(minimal, minimal)) == "disagrees"
-    assert C.verdict_other_starts(starts(much, much)) == "agrees"
-    assert C.verdict_other_starts(starts(much, unclear)) == "partly"
-    assert C.verdict_other_starts(starts(much, minimal)) == "partly"
+    assert C.design.verdict_other_starts(starts(minimal, minimal)) == "disagrees"
+    assert C.design.verdict_other_starts(starts(much, much)) == "agrees"
+    assert C.design.verdict_other_starts(starts(much, unclear)) == "partly"
+    assert C.design.verdict_other_starts(starts(much, minimal)) == "partly"
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)

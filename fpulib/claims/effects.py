@@ -7,7 +7,7 @@
   margin) or, for "no more than", by its lower end (non-inferiority): C5, C5b, C8;
 * :func:`~fpulib.claims.tau_ratio` — the paired bootstrap interval of τ_90(Eq. 5) / τ_90(Eq. 2), τ_90 from a logistic fit in
   ln τ (:func:`~fpulib.claims.tau_fit`): C8a here, C8b in :mod:`fpulib.claims.design`;
-* :func:`~fpulib.claims.verdict_differs` — the fraction of draws that do not recur against
+* ``verdict_differs`` — the fraction of draws that do not recur against
   :data:`~fpulib.claims.thresholds.CONSIDERABLE`: C2b.
 
 The resampling is :func:`fpulib.ensembles.stats.paired_bootstrap`; the margins, confidences and resamples are
