@@ -23,7 +23,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from run_benchmarks import AVX2_TARGET  # noqa: E402
+from suite.common import AVX2_TARGET  # noqa: E402
 
 #: NumPy's dispatch groups of AVX-512 (x86-64-v4 and later).
 AVX512_GROUPS = ("X86_V4", "AVX512_ICL", "AVX512_SPR", "AVX512F", "AVX512_SKX", "AVX512_CLX", "AVX512_CNL")

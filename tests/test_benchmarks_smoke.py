@@ -1,7 +1,12 @@
-"""The benchmark scripts still run against the engine (their --quick smoke mode), on the CPU's own
-instruction set and with AVX-512 masked off, so a renamed engine name or an ISA assumption fails here
-and not in the next full benchmark run."""
+"""The benchmark scripts still run against the engine (their --quick smoke mode), so a renamed engine name or
+an ISA assumption fails here and not in the next full benchmark run.
 
+``run_benchmarks.py --quick`` runs once per session (the module's ``quick_run`` fixture), every check
+reading its report and JSON.  On x86-64 that run is on the AVX2 side: this CPU's own where it has no
+AVX-512, else with AVX-512 masked off (:data:`suite.common.AVX2_TARGET`: numba for Haswell's features, gcc
+with ``-mno-avx512f``), the instruction set the rest of the suite does not run the benchmark on."""
+
+import json
 import os
 import re
 import shutil
@@ -13,25 +18,38 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from run_benchmarks import AVX2_TARGET, C_PEAK_SOURCE, attach_report, parse_peaks  # noqa: E402
+from suite.common import AVX2_TARGET, C_PEAK_SOURCE, attach_report, parse_peaks  # noqa: E402
 
 GCC = shutil.which("gcc")
 X86 = os.uname().machine in ("x86_64", "AMD64")
+CPU_FLAGS = Path("/proc/cpuinfo").read_text() if Path("/proc/cpuinfo").is_file() else ""
+#: The quick run masks AVX-512 off where the CPU has it, so that it runs on the AVX2 side on every x86-64.
+MASKED = X86 and "avx512f" in CPU_FLAGS
 
 
-def _run_quick(script, env_extra, tmp_path):
+def _run_quick(script, env_extra, tmp_path, *args):
     env = {**os.environ, "PYTHONPATH": str(ROOT), **env_extra}
     if env_extra.get("NUMBA_CPU_NAME"):  # numba caches per target; keep this one's apart from the shared cache
         env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba")
     return subprocess.run(
-        [sys.executable, str(ROOT / "benchmarks" / script), "--quick"],
+        [sys.executable, str(ROOT / "benchmarks" / script), "--quick", *args],
         cwd=ROOT,
         env=env,
         capture_output=True,
         text=True,
-        timeout=540,
+        timeout=840,
         check=False,
     )
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    """The one ``run_benchmarks.py --quick`` of the session, written to a report and its JSON:
+    ``(completed process, report path)``."""
+    tmp = tmp_path_factory.mktemp("quick")
+    out = _run_quick("run_benchmarks.py", AVX2_TARGET if MASKED else {}, tmp, "--output", str(tmp / "quick.md"))
+    assert out.returncode == 0, out.stderr[-3000:]
+    return out, tmp / "quick.md"
 
 
 def _summary(report: str) -> dict[str, str]:
@@ -62,15 +80,77 @@ def _check_report(report: str) -> None:
     lanes = [line for line in report.splitlines() if line.startswith(kernels)]
     assert len(lanes) >= 4 and all(line.rstrip().endswith("| yes |") for line in lanes), lanes
     assert "R and every E_k series identical before and after: yes" in report
+    assert "Results identical for workers=1 and 2: yes" in report
     assert ", **0 FMA**" in report  # no contraction: the rounding of the scalar kernel
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(600)
-def test_benchmark_quick_mode_measures_what_can_be_wrong(tmp_path):
-    out = _run_quick("run_benchmarks.py", {}, tmp_path)
-    assert out.returncode == 0, out.stderr[-3000:]
+@pytest.mark.timeout(900)
+def test_benchmark_quick_mode_measures_what_can_be_wrong(quick_run):
+    out, path = quick_run
     _check_report(out.stdout)
+    assert path.read_text(encoding="utf-8") == out.stdout.removesuffix("\n")  # the file is the printed report
+
+
+def _engine_e1() -> str:
+    """E_1 at the last sample of the engine's own run of section (b)'s quick work, as the report prints it:
+    1,000 samples of 16 bm6 steps of 0.5 on the homogeneous N = 64 chain."""
+    import fpulib as F
+    from fpulib.engine.simulate import simulate_mode_energies
+
+    run = simulate_mode_energies(F.eq1_homogeneous(64, 0.25), 1000 * 16 * 0.5, 16 * 0.5, 4, method="bm6", dt=0.5)
+    return f"{run.energies[-1, 0]:.15e}"
+
+
+def _check_digest(report: str, e1: str) -> None:
+    """Section (b)'s numba row ends where the engine's own run does (``e1``), to the 16 digits printed."""
+    row = next(line for line in report.splitlines() if line.startswith("| fpulib numba kernel"))
+    assert row.split(" | ")[6] == e1, row
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_the_quick_runs_kernel_ends_where_the_engine_does(quick_run):
+    _check_digest(quick_run[0].stdout, _engine_e1())
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+@pytest.mark.skipif(not X86 or "avx2" not in CPU_FLAGS, reason="the AVX2 side of an x86-64 CPU")
+def test_benchmark_quick_mode_runs_on_the_avx2_side(quick_run):
+    """Where the CPU has AVX-512 the run is masked (numba for Haswell, gcc -mno-avx512f); either way it
+    names AVX2 for numba and for the peak, and no zmm register."""
+    _check_avx2_side(quick_run[0].stdout)
+
+
+def _check_avx2_side(out: str) -> None:
+    assert re.search(r"numba compiles for \S+ \(avx2\)", out), out[:2000]
+    assert ("numba compiles for haswell (avx2)" in out) == MASKED
+    assert "widest registers here: ymm, 4 doubles" in out
+    assert "with zmm" not in out
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_the_quick_runs_json_is_what_the_book_renders(quick_run):
+    """The JSON beside the report: read back by fpulib's reader (schema, row keys and types), every table of
+    the report in it cell for cell, and the appendix's tables rendered from it."""
+    from fpulib.studies.fidelity import read_benchmark_results
+    from fpulib.viz.book import markdown_table, report_tables, work_precision_table
+
+    out, path = quick_run
+    doc = read_benchmark_results(path.with_suffix(".json"))
+    raw = json.loads(path.with_suffix(".json").read_text())
+    assert doc["quick"] is True and doc["report"] == "quick.md" and doc["sections"] == "abcde"
+    assert {"wp_ratio", "default_error", "default_seconds", "numba_over_c", "agree", "batch_ns"} <= set(doc["summary"])
+    assert raw["report_tables"] == report_tables(out.stdout) and len(raw["report_tables"]) >= 8
+    assert [t["caption"][:3] for t in raw["report_tables"]][:1] == ["(a)"]
+    assert raw["report_runs"][0].startswith("date: ")
+    methods = {r["method"] for r in doc["rows"]}
+    assert {"bm6", "bm4", "aba864", "yoshida4", "leapfrog", "RK45", "LSODA", "DOP853"} <= methods
+    assert work_precision_table(raw).count("\n") == len(raw["rows"]) + 1
+    for t in raw["report_tables"]:
+        assert markdown_table(t).count("\n") == len(t["rows"]) + 1
 
 
 @pytest.mark.slow
@@ -78,7 +158,14 @@ def test_benchmark_quick_mode_measures_what_can_be_wrong(tmp_path):
 def test_placement_benchmark_quick_mode_runs(tmp_path):
     out = _run_quick("placement_benchmark.py", {}, tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
-    assert "|" in out.stdout or "|" in out.stderr  # it printed its table
+    rows = [[c.strip() for c in line.strip("|").split("|")] for line in out.stdout.splitlines() if line[:2] == "| "]
+    times = [r for r in rows if r[0] in ("16", "32") and len(r) == 8]
+    assert [r[0] for r in times] == ["16", "32"]  # one row of times per N of the quick run
+    assert all(_number(c) > 0 for r in times for c in r[1:]), times
+    ranks = [r for r in rows if r[0].startswith("Eq. 2 both")]
+    assert len(ranks) == 4 and all(-1 <= float(r[3]) <= 1 and 0 <= float(r[4]) <= 1 for r in ranks), ranks
+    monte = [r for r in rows if r[0] in ("16", "32") and len(r) == 3]
+    assert len(monte) == 2 and all(abs(_number(h) - 900 * _number(b) / 3600) <= 0.01 for _, b, h in monte), monte
 
 
 def test_the_report_check_refuses_a_wrong_report():
@@ -94,25 +181,33 @@ def test_the_report_check_refuses_a_wrong_report():
             _check_report(bad)
 
 
-@pytest.mark.slow
-@pytest.mark.timeout(900)
-@pytest.mark.skipif(not X86, reason="AVX-512 can be masked off only on x86-64")
-def test_benchmark_quick_mode_runs_with_avx512_masked_off(tmp_path):
-    """The whole quick run as on an AVX2-only CPU: numba for Haswell's features, gcc with -mno-avx512f."""
-    out = _run_quick("run_benchmarks.py", AVX2_TARGET, tmp_path)
-    assert out.returncode == 0, out.stderr[-3000:]
-    assert "numba compiles for haswell (avx2)" in out.stdout
-    assert "widest registers here: ymm, 4 doubles" in out.stdout
-    assert "with zmm" not in out.stdout
-    _check_report(out.stdout)
-
-
 def _compile_peak(tmp_path, *flags):
     exe = tmp_path / "peak"
     cmd = [GCC, "-O2", "-ffp-contract=off", *flags, "-o", str(exe), str(C_PEAK_SOURCE)]
     subprocess.run(cmd, check=True, capture_output=True, timeout=120)
     asm = subprocess.run([*cmd[:-3], "-S", "-o", "-", str(C_PEAK_SOURCE)], check=True, capture_output=True, text=True)
     return exe, asm.stdout
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_the_report_check_refuses_an_altered_quick_report(quick_run):
+    """The same on this session's own report: each alteration alone is refused, by the check it alters."""
+    good, e1 = quick_run[0].stdout, _engine_e1()
+    _check_report(good)
+    _check_digest(good, e1)
+    lane = re.sub(r"(\| numba batch kernel, 8 lanes[^\n]*)\| yes \|", r"\g<1>| **no** (1.0) |", good)
+    ratio = re.sub(r"(\| batch kernel ÷ its plain C twin \(e\) \| [^|]+\| )[^|]+", r"\g<1>9.50× ", good)
+    for bad in (lane, ratio, good.replace(", **0 FMA**", ", **12 FMA**"), good.replace(": yes.", ": **no**.")):
+        assert bad != good
+        with pytest.raises(AssertionError):
+            _check_report(bad)
+    last = e1[-5]  # a digit of the mantissa
+    with pytest.raises(AssertionError):
+        _check_digest(good.replace(e1, e1[:-5] + str((int(last) + 1) % 10) + e1[-4:]), e1)
+    if X86 and "avx2" in CPU_FLAGS:
+        with pytest.raises(AssertionError):
+            _check_avx2_side(good.replace("widest registers here: ymm", "widest registers here: zmm"))
 
 
 @pytest.mark.slow

@@ -61,7 +61,7 @@ def test_report_tables_reads_every_table_of_a_report_with_its_heading():
 
 
 def test_the_benchmark_report_and_json_render_every_table_and_row():
-    """results.json holds every table of its report (run_benchmarks.attach_report), cell for cell."""
+    """results.json holds every table of its report (``benchmarks/suite/common.py``: attach_report), cell for cell."""
     import json
 
     from fpulib.viz.book import markdown_table, report_tables, work_precision_table

@@ -1,9 +1,9 @@
 """Tests of fpulib.studies.fidelity: the solver-fidelity runs, their energy error and their E_k error, the
-definitions it shares with ``benchmarks/run_benchmarks.py`` and the benchmark's ``results.json``."""
+definitions it shares with ``benchmarks/run_benchmarks.py`` (its package ``benchmarks/suite/``) and the benchmark's ``results.json``."""
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import json
 import math
 import re
@@ -178,17 +178,17 @@ def test_run_settings_are_fields(chain, short):
 # --------------------------------------------------------------------------- one definition, shared
 
 
+SUITE = ROOT / "benchmarks" / "suite"
+
+
 @pytest.fixture(scope="module")
 def bench():
-    """``benchmarks/run_benchmarks.py`` imported as a module (nothing runs at import)."""
-    spec = importlib.util.spec_from_file_location("run_benchmarks", ROOT / "benchmarks" / "run_benchmarks.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["run_benchmarks"] = module  # dataclasses look their module up
+    """The benchmark's modules (``benchmarks/suite/``; nothing runs at import), by name."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
     try:
-        spec.loader.exec_module(module)
+        return {p.stem: importlib.import_module(f"suite.{p.stem}") for p in sorted(SUITE.glob("*.py"))}
     finally:
-        del sys.modules["run_benchmarks"]
-    return module
+        sys.path.remove(str(ROOT / "benchmarks"))
 
 
 def test_benchmark_and_chapter_share_the_definitions(bench):
@@ -206,11 +206,13 @@ def test_benchmark_and_chapter_share_the_definitions(bench):
         "machine",
         "write_benchmark_results",
     ):
-        assert getattr(bench, name) is getattr(FI, name), name
-    assert bench.FULL.window == FI.ERROR_WINDOW
-    source = (ROOT / "benchmarks" / "run_benchmarks.py").read_text()
-    for own in ("def timed", "def scipy_atol", "REFERENCE = ", "MODES = ", "SCIPY_DEFAULT_RTOL, ", "ONCE_ABOVE = "):
-        assert own not in source, own
+        users = [m for m in bench.values() if hasattr(m, name)]
+        assert users and all(getattr(m, name) is getattr(FI, name) for m in users), name
+    assert bench["config"].FULL.window == FI.ERROR_WINDOW
+    for path in [ROOT / "benchmarks" / "run_benchmarks.py", *SUITE.glob("*.py")]:
+        source = path.read_text()
+        for own in ("def timed", "def scipy_atol", "REFERENCE = ", "MODES = ", "SCIPY_DEFAULT_RTOL, ", "ONCE_ABOVE = "):
+            assert own not in source, (path.name, own)
     chapter = "".join(
         "".join(c["source"])
         for c in json.loads((ROOT / "book" / "08_solver_fidelity.ipynb").read_text())["cells"]
@@ -246,7 +248,7 @@ def test_best_of_and_the_error_metric():
 
 
 def _rows(bench):
-    Row = bench.Row
+    Row = bench["work_precision"].Row
     nan = math.nan
     return [
         Row("bm6", "0.5 (0.4925)", 0.057, 3, 1491804, 3.4e-9, 2.1e-12, 0.961, 0.999, "scheme", "", 0.5, 0.4925),
@@ -335,9 +337,9 @@ def test_a_partial_rerun_keeps_the_other_sections_rerun_lines(bench):
         "git": "eee",
         "git_dirty": False,
     }
-    out = bench.splice(old, new, "e", info)
+    out = bench["report"].splice(old, new, "e", info)
     assert a_line in out and "old a" in out and "new e" in out and "old e" not in out
     assert "git old" not in out and out.count("- rerun of section (e) only: DE2") == 1
     assert out.index(a_line) < out.index("- rerun of section (e)")
-    both = bench.splice(out, "# x\n\n## (a) A\nnew a\n\n## (e) E\nnewer e\n\n## Summary\n", "ae", info)
+    both = bench["report"].splice(out, "# x\n\n## (a) A\nnew a\n\n## (e) E\nnewer e\n\n## Summary\n", "ae", info)
     assert a_line not in both and "- rerun of sections (a), (e) only: DE2" in both

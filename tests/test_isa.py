@@ -27,7 +27,7 @@ pytestmark = pytest.mark.skipif(not X86, reason="the x86-64 vector targets (AVX2
 
 
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from run_benchmarks import AVX2_TARGET, HASWELL_FEATURES  # noqa: E402
+from suite.common import AVX2_TARGET, HASWELL_FEATURES  # noqa: E402
 
 #: Skylake-AVX512's features: Haswell's and AVX-512's (numba takes the host's unless they are listed).
 AVX512_FEATURES = HASWELL_FEATURES.replace(",-avx512f", ",+avx512f,+avx512dq,+avx512cd,+avx512bw,+avx512vl")
@@ -83,14 +83,14 @@ COMPILE_ONLY = """
 import json, re, sys
 import numba
 sys.path.insert(0, "benchmarks")
-import run_benchmarks as B
-from fpulib.engine.integrators.splitting import integrate_batch_kernel
+from suite.kernel import kernel_call, kernel_input
+from fpulib.engine.integrators.splitting import LANES, integrate_batch_kernel
 
 captured = {}
 def capture(*args):
     captured["args"] = args
     return 0, 0, 0
-B._batch_call(capture, B.kernel_input(2))  # the engine's arguments, the kernel not called
+kernel_call(kernel_input(2), LANES, kernel=capture)  # the benchmark's arguments, the kernel not called
 sig = tuple(numba.typeof(a) for a in captured["args"])
 sig += (numba.types.Omitted(None),) * (integrate_batch_kernel.py_func.__code__.co_argcount - len(sig))  # springs=None
 fresh = numba.njit(nogil=True, boundscheck=False)(integrate_batch_kernel.py_func)

@@ -252,7 +252,7 @@ def private_imports(paths) -> list[str]:
 
 
 def test_no_module_uses_another_modules_private_names():
-    paths = [*PACKAGE.rglob("*.py"), *(ROOT / "benchmarks").glob("*.py"), *(ROOT / "tools").glob("*.py")]
+    paths = [*PACKAGE.rglob("*.py"), *(ROOT / "benchmarks").rglob("*.py"), *(ROOT / "tools").glob("*.py")]
     assert private_imports(paths) == []
 
 
