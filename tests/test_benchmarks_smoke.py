@@ -27,7 +27,7 @@ CPU_FLAGS = Path("/proc/cpuinfo").read_text() if Path("/proc/cpuinfo").is_file()
 MASKED = X86 and "avx512f" in CPU_FLAGS
 
 
-def _run_quick(script, env_extra, tmp_path, *args):
+def _run_quick(script, env_extra, tmp_path, *args, timeout=540):
     env = {**os.environ, "PYTHONPATH": str(ROOT), **env_extra}
     if env_extra.get("NUMBA_CPU_NAME"):  # numba caches per target; keep this one's apart from the shared cache
         env["NUMBA_CACHE_DIR"] = str(tmp_path / "numba")
@@ -37,7 +37,7 @@ def _run_quick(script, env_extra, tmp_path, *args):
         env=env,
         capture_output=True,
         text=True,
-        timeout=840,
+        timeout=timeout,
         check=False,
     )
 
@@ -47,7 +47,8 @@ def quick_run(tmp_path_factory):
     """The one ``run_benchmarks.py --quick`` of the session, written to a report and its JSON:
     ``(completed process, report path)``."""
     tmp = tmp_path_factory.mktemp("quick")
-    out = _run_quick("run_benchmarks.py", AVX2_TARGET if MASKED else {}, tmp, "--output", str(tmp / "quick.md"))
+    env = AVX2_TARGET if MASKED else {}
+    out = _run_quick("run_benchmarks.py", env, tmp, "--output", str(tmp / "quick.md"), timeout=840)
     assert out.returncode == 0, out.stderr[-3000:]
     return out, tmp / "quick.md"
 
