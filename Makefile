@@ -17,7 +17,7 @@ else
 unexport OPENBLAS_CORETYPE
 endif
 
-.PHONY: setup setup-test vendor wasm book test lint unit unit-fast notebooks browser soak soak-live live clean clean-numba design-data recovery-data fidelity-data pdf
+.PHONY: setup setup-test vendor wasm live-assets book test lint unit unit-fast notebooks browser soak soak-live live clean clean-numba design-data recovery-data fidelity-data pdf
 
 $(VENV)/.installed: requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -51,10 +51,17 @@ $(WASM_DIR)/fput_kernel.wasm: kernel/fput_kernel.c kernel/fput_kernel.h
 
 wasm: $(WASM_DIR)/fput_kernel.wasm
 
+# The live panels' static files (issue 30): deviates, geometry and scheme from fpulib (tools/live_assets.py),
+# the panel's JavaScript (kernel/web/) and the wasm kernel, into _build/live/fpulive/ (served as _static/fpulive/).
+LIVE_DIR := _build/live/fpulive
+live-assets: setup
+	$(BIN)/python tools/live_assets.py $(LIVE_DIR)
+	$(MAKE) --no-print-directory wasm WASM_DIR=$(LIVE_DIR)
+
 # Build the HTML book (executes every chapter; expensive ensembles come from the results cache).
 # tools/nbexec.py is jupyter-book with a bounded wait on the kernel's sockets (benchmarks/HISTORY.md, "Soak"), that first
 # executes the notebooks jupyter-cache does not hold two at a time (benchmarks/HISTORY.md; --jobs 1: one by one).
-book: setup vendor
+book: setup vendor live-assets
 	time $(BIN)/python tools/nbexec.py build . --warningiserror --nitpick --keep-going
 
 # lint-imports: import-linter's contracts of pyproject.toml (only fpulib.viz draws; imports point down the layers).
