@@ -52,7 +52,7 @@ $(WASM_DIR)/fput_kernel.wasm: kernel/fput_kernel.c kernel/fput_kernel.h
 wasm: $(WASM_DIR)/fput_kernel.wasm
 
 # The live panels' static files (issue 30): deviates, geometry and scheme from fpulib (tools/live_assets.py),
-# the panel's JavaScript (kernel/web/) and the wasm kernel, into _build/live/fpulive/ (served as _static/fpulive/).
+# the worker's JavaScript (kernel/web/) and the wasm kernel, into _build/live/fpulive/ (served at fpulive/).
 LIVE_DIR := _build/live/fpulive
 live-assets: setup
 	$(BIN)/python tools/live_assets.py $(LIVE_DIR)

@@ -67,7 +67,9 @@ sphinx:
     numfig: true
     numfig_secnum_depth: 1
     # Everything the pages load is served from the book itself (see tools/vendor_assets.py).
-    html_extra_path: ["_vendor"]
+    # _build/live: the live panels' worker, kernel and data (`make live-assets`), served at fpulive/; the
+    # panel script itself is _static/fpulive_panel.js (on every page; it does nothing without a panel).
+    html_extra_path: ["_vendor", "_build/live"]
     mathjax_path: "../mathjax/tex-chtml.js"
     # No CDN widget manager: live ipywidgets need a kernel (Binder/Colab/local); the static
     # sliders of fpulib.viz.static_slider work without one.

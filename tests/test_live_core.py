@@ -159,3 +159,33 @@ def test_the_table_of_pairs_equals_the_engine(assets, tmp_path):
     assert not bad, "\n".join(bad)
     assert {g["status"] for g in got} >= {0, 1} and "diverged" in {g["label"] for g in got}
     assert len({g["label"] for g in got}) >= 3
+
+
+def test_the_live_panel_div_carries_the_setting_and_the_books_colours():
+    from fpulib.viz.live_panel import live_panel
+    from fpulib.viz.plot import CLASS_COLOURS, MODE_COLOURS
+
+    out = live_panel(Setting(n=48, alpha=-0.1, percent=1.5, terms="linear", coupling="asymmetric"), draw=57)
+    for attr in ('data-n="48"', 'data-alpha="-0.1"', 'data-percent="1.5"', 'data-terms="linear"', 'data-draw="57"'):
+        assert attr in out
+    assert 'data-coupling="asymmetric"' in out and "file://" in out
+    assert json.dumps(list(MODE_COLOURS[:4])).replace('"', "&quot;") in out
+    assert json.dumps(CLASS_COLOURS).replace('"', "&quot;") in out
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "match"),
+    [
+        ({"setting": Setting(n=200)}, ValueError, r"setting.n must be in \[8, 128\]"),
+        ({"setting": Setting(percent=25.0)}, ValueError, r"setting.percent must be in \[0, 20\]"),
+        ({"setting": Setting(alpha=2.0)}, ValueError, r"setting.alpha must be in \[-1, 1\]"),
+        ({"setting": Setting(amplitude=2.0)}, ValueError, "mode 1, amplitude 1"),
+        ({"draw": 100}, ValueError, "draw"),
+        ({"setting": {"n": 64}}, TypeError, "setting must be"),
+    ],
+)
+def test_the_live_panel_refuses_what_the_page_cannot_run(kwargs, error, match):
+    from fpulib.viz.live_panel import live_panel
+
+    with pytest.raises(error, match=match):
+        live_panel(**kwargs)

@@ -1,6 +1,7 @@
 """Write the static files of the book's live panels (issue 30) into ``_build/live/fpulive/``.
 
-The pages serve them from ``_static/fpulive/`` (``_config.yml``: ``html_static_path``).  Every number the
+The book serves them at ``fpulive/`` (``_config.yml``: ``html_extra_path``), beside ``_static/``, where the
+panel script ``_static/fpulive_panel.js`` finds them.  Every number the
 browser cannot compute with the engine's bits is taken from fpulib here, at build time:
 
 * ``deviates/<d>.json`` — the standard-normal deviates of draw ``d`` (0..``BOOK_DRAWS`` - 1) of the book's
@@ -13,7 +14,7 @@ browser cannot compute with the engine's bits is taken from fpulib here, at buil
   and ``ω_k²``) and ``T_1``: the values that need a ``sin``.
 * ``scheme.json`` — the default splitting scheme's coefficients and step, the class thresholds and the
   window of :mod:`fpulib.ensembles.recurrence`.
-* the panel's JavaScript (``kernel/web/``); ``make live-assets`` adds the kernel's WebAssembly build.
+* the worker's JavaScript (``kernel/web/``); ``make live-assets`` adds the kernel's WebAssembly build.
 
 JSON's numbers round-trip doubles exactly (Python writes the shortest repr, JavaScript parses it back).
 """
