@@ -13,7 +13,7 @@
     bond: { label: "control (bond-disordered)", coupling: "bond" },
   };
   const LIMITS = { percent: [0, 20], draw: [0, 99], n: [8, 128], alpha: [-1, 1] };
-  const ALPHA_MIN = 0.01; // |alpha| below it: the linear chain has no recurrence (T_R undefined)
+  const ALPHA_MIN = 0.05; // |alpha| below it: T_R grows without bound (no recurrence at alpha = 0)
   const SPAN = 1.5, WINDOW = 0.25;
 
   function el(tag, attrs, ...children) {
@@ -167,7 +167,10 @@
         div.dataset.state = "done";
       } catch (err) {
         if (err.cancelled) return;
-        error.textContent = `The live computation failed: ${err.message}`;
+        const hint = location.protocol === "file:"
+          ? " (this page was opened as a file: browsers refuse a Web Worker and its fetches under file://; serve the book's folder over http, e.g. python -m http.server in _build/html)"
+          : "";
+        error.textContent = `The live computation failed: ${err.message}${hint}`;
         readout.textContent = "";
         div.dataset.state = "error";
       }

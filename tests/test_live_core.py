@@ -179,6 +179,7 @@ def test_the_live_panel_div_carries_the_setting_and_the_books_colours():
         ({"setting": Setting(n=200)}, ValueError, r"setting.n must be in \[8, 128\]"),
         ({"setting": Setting(percent=25.0)}, ValueError, r"setting.percent must be in \[0, 20\]"),
         ({"setting": Setting(alpha=2.0)}, ValueError, r"setting.alpha must be in \[-1, 1\]"),
+        ({"setting": Setting(alpha=-0.01)}, ValueError, r"\|setting.alpha\| must be >= 0.05"),
         ({"setting": Setting(amplitude=2.0)}, ValueError, "mode 1, amplitude 1"),
         ({"draw": 100}, ValueError, "draw"),
         ({"setting": {"n": 64}}, TypeError, "setting must be"),

@@ -18,10 +18,12 @@ from .._validate import ParameterTypeError, check_int
 from ..ensembles.ensemble import Setting
 from .plot import CLASS_COLOURS, MODE_COLOURS
 
-__all__ = ["LIVE_LIMITS", "live_panel"]
+__all__ = ["LIVE_ALPHA_MIN", "LIVE_LIMITS", "live_panel"]
 
 #: Ranges of the panel's controls (the page clamps a typed value into them, with a note).
 LIVE_LIMITS = {"percent": (0.0, 20.0), "draw": (0, 99), "n": (8, 128), "alpha": (-1.0, 1.0)}
+#: Smallest |α| of the panel: T_R grows as α falls (the chain at α = 0 has no recurrence), and so does its search.
+LIVE_ALPHA_MIN = 0.05
 
 _NOTE = (
     "Live panel: tolerance (0-20 %), draw (0-99), model and terms, N (8-128) and α, computed in your browser "
@@ -48,6 +50,8 @@ def live_panel(setting: Setting | None = None, draw: int = 0) -> str:
         value = getattr(setting, name)
         if not lo <= value <= hi:
             raise ValueError(f"setting.{name} must be in [{lo:g}, {hi:g}] for the live panel, got {value:g}")
+    if abs(setting.alpha) < LIVE_ALPHA_MIN:
+        raise ValueError(f"|setting.alpha| must be >= {LIVE_ALPHA_MIN:g} for the live panel, got {setting.alpha:g}")
     if (setting.mode, setting.amplitude) != (1, 1.0):
         raise ValueError(
             f"the live panel starts from the paper's state (mode 1, amplitude 1), got mode {setting.mode}, "

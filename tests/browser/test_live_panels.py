@@ -1,0 +1,189 @@
+"""The live panel of the built book (chapter 01) in Chromium: the engine's numbers, every control, offline, light.
+
+* The table of (setting, draw) pairs of ``tests/test_live_core.py`` computed in the page's Web Worker
+  (``FpuLivePanels.compute``, the panel's own worker and kernel) equals the engine: T_R, E_k(t) at every
+  sample s >= 1, the harmonic total, status, samples, force evaluations and ``t_stop`` bit for bit, sample 0
+  within 8 N eps, R and the depth within ``SMOOTHING_BOUND``, the class the same.
+* Every control moved changes the figure (the canvas's pixels) and the numbers (the readout).
+* Out-of-range input is clamped with a note; a failing worker shows its message; a diverged run is
+  labelled and drawn up to its stop.
+* With every request that is not to the local server aborted the page still computes, and none is tried.
+* The page, with the panel's worker, kernel and data, weighs at most 1.9 MB.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from urllib.parse import urlparse
+
+import pytest
+from browser_support import HTML, require_built
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from test_live_core import LIVE_PAIRS, case, compare, engine_runs
+
+from fpulib.ensembles.recurrence import recurrence_time
+
+pytestmark = pytest.mark.browser
+
+CHAPTER = "book/01_ideal_chain"
+PAGE_LIMIT = 1.9e6  # bytes: the heaviest chapter page before the live panels
+DONE = ".fpu-live[data-state=done]"
+
+
+def _open(page, book_url):
+    require_built(HTML / "fpulive" / "fput_kernel.wasm", "the live panels' files (make live-assets)")
+    page.goto(f"{book_url}/{CHAPTER}.html")
+    page.wait_for_selector(DONE, timeout=120_000)
+
+
+def _runs(page) -> int:
+    return int(page.get_attribute(".fpu-live", "data-runs"))
+
+
+def _snapshot(page) -> tuple[str, str]:
+    return page.eval_on_selector(".fpu-live-canvas", "c => c.toDataURL()"), page.inner_text(".fpu-live-readout")
+
+
+def _settle(page, runs_before: int):
+    page.wait_for_function(
+        f"() => {{ const d = document.querySelector('.fpu-live');"
+        f" return Number(d.dataset.runs) > {runs_before} && d.dataset.state !== 'running'; }}",
+        timeout=120_000,
+    )
+
+
+COMPUTE = """async (cases) => {
+  const out = [];
+  for (const c of cases) {
+    const r = await FpuLivePanels.compute(c);
+    out.push({tR: r.tR, status: r.status, nfev: r.nfev, written: r.samples, tStop: r.tStop,
+              e: Array.from(r.e), total: Array.from(r.total), R: Number.isNaN(r.R) ? null : r.R,
+              tPeak: Number.isNaN(r.tPeak) ? null : r.tPeak, depth: r.depth, label: r.label});
+  }
+  return out;
+}"""
+
+
+def test_the_table_of_pairs_in_chromium_equals_the_engine(page, book_url):
+    _open(page, book_url)
+    got = page.evaluate(COMPUTE, [case(s, d) for _, s, d in LIVE_PAIRS])
+    bad = []
+    for (label, s, _), (run, m), g in zip(LIVE_PAIRS, engine_runs(), got, strict=True):
+        if g["tR"] != recurrence_time(s.n, s.alpha):
+            bad.append(f"{label}: T_R {g['tR']!r} != {recurrence_time(s.n, s.alpha)!r}")
+        bad += compare(label, s, run, m, g)
+    assert not bad, "\n".join(bad)
+    assert len(got) >= 20 and "diverged" in {g["label"] for g in got}
+
+
+CONTROLS = [  # (control, how to move it)
+    ("percent", ("fill", "input[name=percent-value]", "7.3")),
+    ("percent slider", ("range", "input[name=percent]", "12.5")),
+    ("draw", ("fill", "input[name=draw-value]", "57")),
+    ("model", ("select", "select[name=model]", "eq5")),
+    ("terms", ("select", "select[name=terms]", "nonlinear")),
+    ("n", ("fill", "input[name=n-value]", "24")),
+    ("alpha", ("fill", "input[name=alpha-value]", "0.4")),
+]
+
+
+def _move(page, how):
+    kind, selector, value = how
+    if kind == "fill":
+        page.fill(selector, value)
+        page.press(selector, "Enter")
+    elif kind == "select":
+        page.select_option(selector, value)
+    else:
+        page.eval_on_selector(
+            selector, "(e, v) => { e.value = v; e.dispatchEvent(new Event('input', {bubbles: true})); }", value
+        )
+
+
+def test_every_control_changes_the_figure_and_the_numbers(page, book_url):
+    _open(page, book_url)
+    for name, how in CONTROLS:
+        before, runs = _snapshot(page), _runs(page)
+        _move(page, how)
+        _settle(page, runs)
+        after = _snapshot(page)
+        assert page.get_attribute(".fpu-live", "data-state") == "done", name
+        assert after[0] != before[0], f"{name}: the figure did not change"
+        assert after[1] != before[1], f"{name}: the numbers did not change"
+
+
+def test_out_of_range_values_are_clamped_with_a_note(page, book_url):
+    _open(page, book_url)
+    for selector, value, shown, note in (
+        ("input[name=percent-value]", "35", "20", "clamped to 20"),
+        ("input[name=n-value]", "500", "128", "clamped to 128"),
+        ("input[name=alpha-value]", "0", "0.05", "below 0.05"),
+        ("input[name=draw-value]", "-3", "0", "clamped to 0"),
+        ("input[name=n-value]", "3", "8", "clamped to 8"),
+    ):
+        page.fill(selector, value)
+        page.press(selector, "Enter")
+        assert page.input_value(selector) == shown
+        assert note in page.inner_text(".fpu-live-note")
+    page.wait_for_selector(DONE, timeout=120_000)
+
+
+def test_a_diverged_run_is_labelled_and_a_failing_worker_shows_its_message(page, book_url):
+    _open(page, book_url)
+    runs = _runs(page)
+    page.select_option("select[name=model]", "eq5")
+    page.select_option("select[name=terms]", "linear")
+    for selector, value in (
+        ("input[name=percent-value]", "20"),
+        ("input[name=draw-value]", "2"),
+        ("input[name=n-value]", "64"),
+    ):
+        page.fill(selector, value)
+        page.press(selector, "Enter")
+    page.wait_for_function(
+        "() => { const d = document.querySelector('.fpu-live');"
+        " return d.dataset.state === 'done' && d.fpuLast.setting.draw === 2 && d.fpuLast.setting.percent === 20"
+        " && d.fpuLast.setting.terms === 'linear' && d.fpuLast.setting.n === 64; }",
+        timeout=120_000,
+    )
+    assert _runs(page) > runs
+    last = page.evaluate(
+        "() => { const r = document.querySelector('.fpu-live').fpuLast.result;"
+        " return {label: r.label, tStop: r.tStop, tR: r.tR, finite: Array.from(r.e).every(Number.isFinite)}; }"
+    )
+    assert last["label"] == "diverged" and last["tStop"] < 1.25 * last["tR"] and last["finite"]
+    assert "diverged" in page.inner_text(".fpu-live-readout")
+    page.eval_on_selector(".fpu-live", "d => { d.dataset.crash = 'injected fault'; }")
+    page.fill("input[name=draw-value]", "3")
+    page.press("input[name=draw-value]", "Enter")
+    page.wait_for_selector(".fpu-live[data-state=error]", timeout=60_000)
+    assert "injected fault" in page.inner_text(".fpu-live-error")
+
+
+def test_the_page_computes_with_every_other_host_blocked_and_weighs_at_most_the_limit(page, book_url):
+    blocked, sizes = [], {}
+
+    def route(r):
+        if urlparse(r.request.url).hostname in ("127.0.0.1", "localhost"):
+            r.continue_()
+        else:
+            blocked.append(r.request.url)
+            r.abort()
+
+    page.context.route("**/*", route)
+
+    def finished(request):
+        try:
+            sizes[request.url] = request.sizes()["responseBodySize"]
+        except Exception:  # a request without sizes (data:, aborted)
+            pass
+
+    page.context.on("requestfinished", finished)
+    _open(page, book_url)
+    page.wait_for_load_state("networkidle")
+    assert not blocked, blocked
+    assert any(u.endswith("fput_kernel.wasm") for u in sizes), sorted(sizes)  # the worker's fetches are counted
+    total = sum(sizes.values())
+    assert total <= PAGE_LIMIT, f"{CHAPTER} weighs {total / 1e6:.2f} MB"
