@@ -1,0 +1,135 @@
+"""The live panel in headless Chromium against the numba engine, on the same settings, side by side in one run.
+
+    .venv/bin/python benchmarks/browser_benchmark.py             # N = 64 draw, a move at N = 32, 3 rounds
+    .venv/bin/python benchmarks/browser_benchmark.py --rounds 5
+
+Serves the panel's files (``make live-assets``: ``_build/live/fpulive/``, ``_static/fpulive_panel.js``) and a
+page holding one :func:`fpulib.viz.live_panel.live_panel` from a temporary folder on 127.0.0.1, opens it in
+Debian's Chromium through Playwright, and times, in turns with the engine (``--rounds``, best of each):
+
+* **one N = 64 draw** (Eq. 2, ±1 %, draw 0, 1.5 T_R) computed by ``FpuLivePanels.compute`` with T_R known (a
+  fresh worker: fetch, wasm instantiation and the run), against :func:`fpulib.ensembles.ensemble.simulate_draw`
+  (T_R from the results cache, the engine's whole call);
+* the same with the **T_R search** (a fresh worker, nothing cached), against fpulib's ``_search`` (uncached);
+* **a slider move at N = 32** in the panel: from the input event to the redrawn figure (the page's own
+  scheduling included), against ``simulate_draw`` of the moved setting.
+
+Prints one markdown table with the times, the ratios, the CPU and the load average before and after.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import http.server
+import os
+import shutil
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+from fpulib.ensembles.ensemble import Setting, simulate_draw
+from fpulib.ensembles.recurrence import _search, recurrence_time
+from fpulib.studies.fidelity import machine
+from fpulib.viz.live_panel import live_panel
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tools"))
+from live import CHROMIUM, CHROMIUM_ARGS  # noqa: E402
+
+ASSETS = ROOT / "_build" / "live" / "fpulive"
+
+
+class _Quiet(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, *args):
+        pass
+
+
+def _site(tmp: Path, start: Setting) -> Path:
+    if not (ASSETS / "fput_kernel.wasm").exists():
+        raise SystemExit(f"{ASSETS} has no fput_kernel.wasm: run `make live-assets` first")
+    shutil.copytree(ASSETS, tmp / "fpulive")
+    (tmp / "_static").mkdir()
+    shutil.copy2(ROOT / "_static" / "fpulive_panel.js", tmp / "_static")
+    (tmp / "book").mkdir()
+    (tmp / "book" / "bench.html").write_text(
+        '<!doctype html><html><head><meta charset="utf-8"><script src="../_static/fpulive_panel.js"></script>'
+        f"</head><body>{live_panel(start)}</body></html>"
+    )
+    return tmp
+
+
+COMPUTE = """async (s) => { const t0 = performance.now(); const r = await FpuLivePanels.compute(s);
+  return {seconds: (performance.now() - t0) / 1000, R: r.R, label: r.label, tR: r.tR}; }"""
+
+MOVE = """async (v) => {
+  const d = document.querySelector('.fpu-live'), runs = Number(d.dataset.runs), box = d.querySelector('input[name=draw]');
+  const t0 = performance.now();
+  box.value = v; box.dispatchEvent(new Event('input', {bubbles: true}));
+  while (!(Number(d.dataset.runs) > runs && d.dataset.state === 'done')) await new Promise(r => setTimeout(r, 2));
+  return (performance.now() - t0) / 1000; }"""
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--rounds", type=int, default=3)
+    args = ap.parse_args(argv)
+    from playwright.sync_api import sync_playwright
+
+    load_start = os.getloadavg()
+    big, small = Setting(n=64, percent=1.0), Setting(n=32, percent=1.0)
+    t_r64 = recurrence_time(64)
+    simulate_draw(big, 0)  # numba: compiled or loaded from its cache before any timing
+    times = {k: [] for k in ("draw64_web", "draw64_numba", "tr64_web", "tr64_numba", "move32_web", "move32_numba")}
+    with tempfile.TemporaryDirectory(prefix="fpulive_bench_") as tmp:
+        site = _site(Path(tmp), small)
+        server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(_Quiet, directory=str(site)))
+        threading.Thread(target=server.serve_forever, daemon=True).start()
+        url = f"http://127.0.0.1:{server.server_address[1]}/book/bench.html"
+        with sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+            page = browser.new_page()
+            page.goto(url)
+            page.wait_for_selector(".fpu-live[data-state=done]", timeout=300_000)
+            version = browser.version
+            s64 = {"n": 64, "alpha": 0.25, "percent": 1.0, "terms": "both", "coupling": "symmetric", "draw": 0}
+            for i in range(args.rounds):  # in turns, so that a change of load hits both alike
+                r = page.evaluate(COMPUTE, {**s64, "tR": t_r64})
+                times["draw64_web"].append(r["seconds"])
+                start = time.perf_counter()
+                _, m = simulate_draw(big, 0)
+                times["draw64_numba"].append(time.perf_counter() - start)
+                assert r["label"] == m.label and abs(r["R"] - m.R) <= 1e-14, (r, m)
+                r = page.evaluate(COMPUTE, s64)
+                times["tr64_web"].append(r["seconds"])
+                start = time.perf_counter()
+                _search(64, 0.25, 1, 1.0)
+                times["tr64_numba"].append(time.perf_counter() - start)
+                assert r["tR"] == t_r64
+                d = 1 + i % 50
+                times["move32_web"].append(page.evaluate(MOVE, str(d)))
+                start = time.perf_counter()
+                simulate_draw(small, d)
+                times["move32_numba"].append(time.perf_counter() - start)
+            browser.close()
+        server.shutdown()
+    load_end = os.getloadavg()
+    best = {k: min(v) for k, v in times.items()}
+    print(f"Chromium {version} (headless, Playwright) vs numba, best of {args.rounds} rounds in turns | {machine()} | "
+          f"load {load_start[0]:.2f} → {load_end[0]:.2f}\n")  # fmt: skip
+    print("| run | browser (wasm in a Web Worker) | numba engine | browser ÷ numba |")
+    print("|---|---|---|---|")
+    for key, what in (
+        ("draw64", "one N = 64 draw, ±1 %, 1.5 T_R (T_R known; a fresh worker)"),
+        ("tr64", "T_R search at N = 64 (a fresh worker, nothing cached)"),
+        ("move32", "a draw-slider move at N = 32, input to redrawn figure"),
+    ):
+        web, nb = best[f"{key}_web"], best[f"{key}_numba"]
+        print(f"| {what} | {web:.3f} s | {nb:.3f} s | {web / nb:.2f}× |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
