@@ -25,11 +25,36 @@
     return e;
   }
 
-  // A worker that runs one setting at a time; restart() drops a stale run (terminate: the kernel call is synchronous).
+  // The panel's files, each fetched once per page (a failed fetch is tried again on the next run).
+  const files = new Map();
+  function fetched(path, how) {
+    if (!files.has(path)) {
+      const p = fetch(BASE + path).then((r) => {
+        if (!r.ok) throw new Error(`${path}: HTTP ${r.status}`);
+        return how(r);
+      });
+      p.catch(() => files.delete(path));
+      files.set(path, p);
+    }
+    return files.get(path);
+  }
+  const json = (path) => fetched(path, (r) => r.json());
+  const kernelModule = () => fetched("fput_kernel.wasm", (r) => r.arrayBuffer().then((b) => WebAssembly.compile(b)));
+  // The worker's code as a Blob (core + worker): a restarted worker needs no network.
+  const workerURL = () => fetched("fpulive_worker.js", async (r) => {
+    const core = await fetch(BASE + "fpulive_core.js").then((c) => {
+      if (!c.ok) throw new Error(`fpulive_core.js: HTTP ${c.status}`);
+      return c.text();
+    });
+    return URL.createObjectURL(new Blob([core, "\n", await r.text()], { type: "text/javascript" }));
+  });
+
+  // A worker that runs one setting at a time; a new run while one is in flight terminates it (the kernel call
+  // is synchronous, so a stale run is cancelled by dropping its worker) and starts a fresh one.
   class Runner {
     constructor() { this.worker = null; this.pending = null; this.seq = 0; }
-    start() {
-      this.worker = new Worker(BASE + "fpulive_worker.js");
+    start(url) {
+      this.worker = new Worker(url);
       this.worker.onmessage = (ev) => {
         const p = this.pending;
         if (!p || ev.data.id !== p.id) return; // a stale answer
@@ -40,22 +65,40 @@
         ev.preventDefault();
         const p = this.pending;
         this.pending = null;
-        if (p) p.reject(new Error(ev.message || "the worker failed to start"));
+        if (p) p.reject(new Error(ev.message || "the worker failed"));
       };
     }
-    run(setting) {
-      if (this.pending) { // a run in flight is stale now: stop it
+    cancel() {
+      if (!this.pending) return;
+      if (this.worker && this.pending.posted) { // the worker is computing the stale run: drop it
         this.worker.terminate();
         this.worker = null;
-        this.pending.reject(Object.assign(new Error("cancelled"), { cancelled: true }));
-        this.pending = null;
       }
-      if (!this.worker) this.start();
+      this.pending.reject(Object.assign(new Error("cancelled"), { cancelled: true }));
+      this.pending = null;
+    }
+    async run(setting) {
+      this.cancel();
       const id = ++this.seq;
-      return new Promise((resolve, reject) => {
-        this.pending = { id, resolve, reject };
-        this.worker.postMessage({ id, setting });
-      });
+      this.pending = { id, resolve: null, reject: null };
+      const answer = new Promise((resolve, reject) => Object.assign(this.pending, { resolve, reject }));
+      try {
+        const [url, module, scheme, geom, draw] = await Promise.all([
+          workerURL(), kernelModule(), json("scheme.json"), json(`geometry/${setting.n}.json`),
+          json(`deviates/${setting.draw}.json`),
+        ]);
+        if (!this.pending || this.pending.id !== id) return answer; // superseded while fetching
+        if (!this.worker) this.start(url);
+        this.worker.postMessage({ id, module, scheme, geom, z: draw.z, setting });
+        this.pending.posted = true;
+      } catch (err) {
+        if (this.pending && this.pending.id === id) {
+          const p = this.pending;
+          this.pending = null;
+          p.reject(err);
+        }
+      }
+      return answer;
     }
   }
 

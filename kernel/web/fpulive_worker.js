@@ -1,33 +1,15 @@
-// fpulive_worker.js -- the live panels' Web Worker: fetches the shipped files next to it, runs the wasm kernel.
+// fpulive_worker.js -- the live panels' Web Worker: runs the wasm kernel on what the page sends it.
 //
-// Messages in: {id, setting: {n, alpha, percent, terms, coupling, draw, tR?, full?}} (full: every sample and
-// the harmonic total, for the tests; else at most ~1500 samples).  Out: {id, ok: true, result} or
-// {id, ok: false, message}.  One run at a time; the page cancels a stale run by terminating this worker.
+// The page (_static/fpulive_panel.js) fetches every file once and starts this worker from a Blob of
+// fpulive_core.js + this file, so that a worker restarted to cancel a stale run needs no network.
+// Message in: {id, module (a compiled WebAssembly.Module of fput_kernel.wasm), scheme, geom, z, setting:
+// {n, alpha, percent, terms, coupling, draw, tR?, full?, crash?}} (full: every sample and the harmonic total,
+// for the tests; else at most ~1500 samples).  Out: {id, ok: true, result} or {id, ok: false, message}.
 "use strict";
-importScripts("fpulive_core.js");
+if (typeof FpuLive === "undefined") importScripts("fpulive_core.js"); // started from its own URL (Node-free tests)
 
-const files = new Map();
-let kernel = null, scheme = null;
+let kernel = null;
 const trCache = new Map();
-
-function fetchJSON(path) {
-  if (!files.has(path)) {
-    files.set(path, fetch(path).then((r) => {
-      if (!r.ok) throw new Error(`${path}: HTTP ${r.status}`);
-      return r.json();
-    }));
-  }
-  return files.get(path);
-}
-
-async function init() {
-  if (kernel) return;
-  const r = await fetch("fput_kernel.wasm");
-  if (!r.ok) throw new Error(`fput_kernel.wasm: HTTP ${r.status}`);
-  const { instance } = await WebAssembly.instantiate(await r.arrayBuffer());
-  scheme = await fetchJSON("scheme.json");
-  kernel = instance.exports;
-}
 
 // Every 'stride'-th sample (and the last), so that a message stays small: the plot shows at most ~1500 points.
 function thin(run, m, limit) {
@@ -41,17 +23,15 @@ function thin(run, m, limit) {
 }
 
 self.onmessage = async (ev) => {
-  const { id, setting: s } = ev.data;
+  const { id, module, scheme, geom, z, setting: s } = ev.data;
   try {
     if (s.crash) throw new Error(String(s.crash)); // the panel's fault test
     const t0 = performance.now();
-    await init();
-    const geom = await fetchJSON(`geometry/${s.n}.json`);
-    const z = (await fetchJSON(`deviates/${s.draw}.json`)).z;
+    if (!kernel) kernel = (await WebAssembly.instantiate(module, {})).exports;
     const key = `${s.n}|${s.alpha}`;
-    if (typeof s.tR === "number") trCache.set(key, { tR: s.tR }); // known to the page (a restarted worker)
-    if (!trCache.has(key)) trCache.set(key, FpuLive.recurrenceTime(kernel, scheme, geom, s.alpha));
-    const tR = trCache.get(key).tR;
+    if (typeof s.tR === "number") trCache.set(key, s.tR); // known to the page (a restarted worker)
+    if (!trCache.has(key)) trCache.set(key, FpuLive.recurrenceTime(kernel, scheme, geom, s.alpha).tR);
+    const tR = trCache.get(key);
     const { run, metrics } = FpuLive.simulateDraw(kernel, scheme, geom, z, s, tR);
     const m = run.m;
     const shown = s.full ? { t: run.t, e: run.e } : thin(run, m, 1500);

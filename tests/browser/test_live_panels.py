@@ -187,3 +187,46 @@ def test_the_page_computes_with_every_other_host_blocked_and_weighs_at_most_the_
     assert any(u.endswith("fput_kernel.wasm") for u in sizes), sorted(sizes)  # the worker's fetches are counted
     total = sum(sizes.values())
     assert total <= PAGE_LIMIT, f"{CHAPTER} weighs {total / 1e6:.2f} MB"
+
+
+SOAK = """async ({moves, seed}) => {
+  let x = seed;
+  const rnd = () => ((x = (x * 1103515245 + 12345) % 2147483648) / 2147483648);
+  const d = document.querySelector('.fpu-live');
+  const q = (s) => d.querySelector(s);
+  const set = (el, v, ev) => { el.value = v; el.dispatchEvent(new Event(ev, {bubbles: true})); };
+  const alphas = ['0.1', '0.25', '0.4', '-0.25'], models = ['eq1', 'eq2', 'eq5', 'bond'];
+  const terms = ['both', 'linear', 'nonlinear'];
+  const idle = () => new Promise((res, rej) => {
+    const t0 = performance.now();
+    const tick = () => d.dataset.state === 'running' || d.dataset.state === 'idle'
+      ? (performance.now() - t0 > 120000 ? rej(new Error('stuck: no figure within 120 s')) : setTimeout(tick, 20))
+      : res(d.dataset.state);
+    tick();
+  });
+  const heap = () => (performance.memory ? performance.memory.usedJSHeapSize : 0);
+  const heap0 = heap(), states = [];
+  for (let i = 0; i < moves; i++) {
+    const c = Math.floor(rnd() * 6);
+    if (c === 0) set(q('input[name=percent]'), (rnd() * 20).toFixed(2), 'input');
+    else if (c === 1) set(q('input[name=draw]'), String(Math.floor(rnd() * 100)), 'input');
+    else if (c === 2) set(q('select[name=model]'), models[Math.floor(rnd() * 4)], 'change');
+    else if (c === 3) set(q('select[name=terms]'), terms[Math.floor(rnd() * 3)], 'change');
+    else if (c === 4) set(q('input[name=n]'), String(8 + Math.floor(rnd() * 41)), 'input');
+    else set(q('input[name=alpha-value]'), alphas[Math.floor(rnd() * 4)], 'change');
+    await new Promise((r) => setTimeout(r, rnd() * 120));
+    if (i % 20 === 19) states.push(await idle());
+  }
+  states.push(await idle());
+  return {states, runs: Number(d.dataset.runs), heap0, heap1: heap(), error: q('.fpu-live-error').textContent};
+}"""
+
+
+def test_soak_200_random_moves_leave_no_stuck_worker(page, book_url):
+    """200 random moves over every control, some inside a run (which they cancel): every figure finishes."""
+    _open(page, book_url)
+    out = page.evaluate(SOAK, {"moves": 200, "seed": 12345})
+    assert out["states"] == ["done"] * len(out["states"]), out
+    assert not out["error"], out["error"]
+    assert out["runs"] >= 11
+    assert out["heap1"] <= 2 * out["heap0"] + 32e6, out  # the page's memory stays bounded
