@@ -281,7 +281,8 @@
 .fpu-live-control input[type=number]{width:5.5em}
 .fpu-live-canvas{width:100%;max-width:720px;height:auto;display:block;margin:.5em 0}
 .fpu-live-readout{font-size:.9em}.fpu-live-note{font-size:.85em;color:#8a5a00}
-.fpu-live-error{color:#b00020;font-weight:bold}`;
+.fpu-live-error{color:#b00020;font-weight:bold}
+@media print{.fpu-live{display:none}}`; // the PDF keeps the static slider, whose caption names the live panel
 
   function all() {
     if (document.querySelector(".fpu-live") && !document.getElementById("fpu-live-style")) {

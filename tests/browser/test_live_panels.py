@@ -1,4 +1,4 @@
-"""The live panel of the built book (chapter 01) in Chromium: the engine's numbers, every control, offline, light.
+"""The live panels of the built book (chapters 01-05) in Chromium: the engine's numbers, every control, offline, light.
 
 * The table of (setting, draw) pairs of ``tests/test_live_core.py`` computed in the page's Web Worker
   (``FpuLivePanels.compute``, the panel's own worker and kernel) equals the engine: T_R, E_k(t) at every
@@ -8,7 +8,9 @@
 * Out-of-range input is clamped with a note; a failing worker shows its message; a diverged run is
   labelled and drawn up to its stop.
 * With every request that is not to the local server aborted the page still computes, and none is tried.
-* The page, with the panel's worker, kernel and data, weighs at most 1.9 MB.
+* Each chapter page with a panel weighs at most 1.9 MB: its HTML, its figures and the panel's worker, kernel
+  and data (the theme, MathJax and the search index every page shares are not counted).
+* A soak of 200 random moves over every control: every figure finishes, no stuck worker, bounded memory.
 """
 
 from __future__ import annotations
@@ -28,13 +30,21 @@ from fpulib.ensembles.recurrence import recurrence_time
 pytestmark = pytest.mark.browser
 
 CHAPTER = "book/01_ideal_chain"
+#: The chapters with a live panel (beside their static slider).
+PANEL_CHAPTERS = [
+    CHAPTER,
+    "book/02_tolerance_levels",
+    "book/03_linear_vs_nonlinear",
+    "book/04_array_size",
+    "book/05_asymmetric_coupling",
+]
 PAGE_LIMIT = 1.9e6  # bytes: the heaviest chapter page before the live panels
 DONE = ".fpu-live[data-state=done]"
 
 
-def _open(page, book_url):
+def _open(page, book_url, chapter=CHAPTER):
     require_built(HTML / "fpulive" / "fput_kernel.wasm", "the live panels' files (make live-assets)")
-    page.goto(f"{book_url}/{CHAPTER}.html")
+    page.goto(f"{book_url}/{chapter}.html")
     page.wait_for_selector(DONE, timeout=120_000)
 
 
@@ -162,7 +172,12 @@ def test_a_diverged_run_is_labelled_and_a_failing_worker_shows_its_message(page,
     assert "injected fault" in page.inner_text(".fpu-live-error")
 
 
-def test_the_page_computes_with_every_other_host_blocked_and_weighs_at_most_the_limit(page, book_url):
+def _own(path: str, chapter: str) -> bool:
+    return path == f"/{chapter}.html" or path.startswith(("/_images/", "/fpulive/", "/_static/fpulive_panel.js"))
+
+
+@pytest.mark.parametrize("chapter", PANEL_CHAPTERS)
+def test_the_page_computes_with_every_other_host_blocked_and_weighs_at_most_the_limit(page, book_url, chapter):
     blocked, sizes = [], {}
 
     def route(r):
@@ -181,12 +196,16 @@ def test_the_page_computes_with_every_other_host_blocked_and_weighs_at_most_the_
             pass
 
     page.context.on("requestfinished", finished)
-    _open(page, book_url)
+    _open(page, book_url, chapter)
     page.wait_for_load_state("networkidle")
     assert not blocked, blocked
-    assert any(u.endswith("fput_kernel.wasm") for u in sizes), sorted(sizes)  # the worker's fetches are counted
-    total = sum(sizes.values())
-    assert total <= PAGE_LIMIT, f"{CHAPTER} weighs {total / 1e6:.2f} MB"
+    assert any(u.endswith("fput_kernel.wasm") for u in sizes), sorted(sizes)  # the panel's fetches are counted
+    # the page's own weight, as the issue counts it: its HTML, its figures and what the live panel loads (the
+    # theme, MathJax and the search index, shared by every page and cached, are not counted)
+    own = {u: n for u, n in sizes.items() if _own(urlparse(u).path, chapter)}
+    total = sum(own.values())
+    assert total <= PAGE_LIMIT, f"{chapter} weighs {total / 1e6:.2f} MB: {sorted(own.items(), key=lambda x: -x[1])[:5]}"
+    assert sum(n for u, n in own.items() if "/fpulive" in u) < 100e3  # the panel's files: worker, kernel, data
 
 
 SOAK = """async ({moves, seed}) => {
