@@ -10,7 +10,8 @@ Debian's Chromium through Playwright, and times, in turns with the engine (``--r
 * **one N = 64 draw** (Eq. 2, ±1 %, draw 0, 1.5 T_R) computed by ``FpuLivePanels.compute`` with T_R known (a
   fresh worker: fetch, wasm instantiation and the run), against :func:`fpulib.ensembles.ensemble.simulate_draw`
   (T_R from the results cache, the engine's whole call);
-* the same with the **T_R search** (a fresh worker, nothing cached), against fpulib's ``_search`` (uncached);
+* the same with the **T_R search** (a fresh worker, nothing cached), against the engine's work of the same
+  search (:func:`engine_search`: the ideal chain over the same windows, projected and smoothed);
 * **a slider move at N = 32** in the panel: from the input event to the redrawn figure (the page's own
   scheduling included), against ``simulate_draw`` of the moved setting.
 
@@ -30,8 +31,11 @@ import threading
 import time
 from pathlib import Path
 
+from fpulib.engine.models import eq1_homogeneous, mode_initial_state
+from fpulib.engine.modes import fundamental_period, mode_energies, mode_share
+from fpulib.engine.simulate import simulate
 from fpulib.ensembles.ensemble import Setting, simulate_draw
-from fpulib.ensembles.recurrence import _search, recurrence_time
+from fpulib.ensembles.recurrence import recurrence_time, smoothed_fraction
 from fpulib.studies.fidelity import machine
 from fpulib.viz.live_panel import live_panel
 
@@ -72,6 +76,21 @@ MOVE = """async (v) => {
   return (performance.now() - t0) / 1000; }"""
 
 
+def engine_search(n: int, t_r: float) -> None:
+    """The engine's work of the T_R search (fpulib.ensembles.recurrence): the ideal chain over the windows
+    400 T_1, 800 T_1, ... up to the first that holds the return (ends after 1.1 T_R), sampled every T_1/16."""
+    t1 = fundamental_period(n)
+    x0, v0 = mode_initial_state(n, 1, 1.0)
+    chain = eq1_homogeneous(n, 0.25, x0=x0, v0=v0)
+    t_end = 400.0 * t1
+    while True:
+        res = simulate(chain, t_end, t1 / 16)
+        smoothed_fraction(res.t, mode_share(mode_energies(res.x, res.v), 1), t1)
+        if t_end >= 1.1 * t_r:
+            return
+        t_end *= 2.0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rounds", type=int, default=3)
@@ -105,7 +124,7 @@ def main(argv=None) -> int:
                 r = page.evaluate(COMPUTE, s64)
                 times["tr64_web"].append(r["seconds"])
                 start = time.perf_counter()
-                _search(64, 0.25, 1, 1.0)
+                engine_search(64, t_r64)
                 times["tr64_numba"].append(time.perf_counter() - start)
                 assert r["tR"] == t_r64
                 d = 1 + i % 50

@@ -22,7 +22,7 @@ __all__ = ["LIVE_ALPHA_MIN", "LIVE_LIMITS", "live_panel"]
 
 #: Ranges of the panel's controls (the page clamps a typed value into them, with a note).
 LIVE_LIMITS = {"percent": (0.0, 20.0), "draw": (0, 99), "n": (8, 128), "alpha": (-1.0, 1.0)}
-#: Smallest |α| of the panel: T_R grows as α falls (the chain at α = 0 has no recurrence), and so does its search.
+#: Smallest ``|α|`` of the panel: T_R grows as α falls (the chain at α = 0 has no recurrence), and so does its search.
 LIVE_ALPHA_MIN = 0.05
 
 _NOTE = (
