@@ -250,3 +250,12 @@ def test_soak_200_random_moves_leave_no_stuck_worker(page, book_url):
     assert not out["error"], out["error"]
     assert out["runs"] >= 11
     assert out["heap1"] <= 2 * out["heap0"] + 32e6, out  # the page's memory stays bounded
+
+
+def test_under_file_urls_the_panel_says_why_it_cannot_run(page):
+    """Opened as a file, browsers refuse the panel's fetches and worker: the panel says so (and names a server)."""
+    require_built(HTML / f"{CHAPTER}.html", "the built book")
+    page.goto((HTML / f"{CHAPTER}.html").as_uri())
+    page.wait_for_selector(".fpu-live[data-state=error]", timeout=60_000)
+    text = page.inner_text(".fpu-live-error")
+    assert "file://" in text and "http.server" in text, text
