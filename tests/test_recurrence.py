@@ -118,3 +118,25 @@ def test_recurrence_time_is_read_back_from_the_results_cache(tmp_path, monkeypat
     with pytest.raises(AssertionError, match="integrated again"):
         recurrence_time(16, 0.3)
     R._recurrence_time.cache_clear()
+
+
+@pytest.mark.parametrize(
+    ("n", "alpha", "amplitude"), [(16, 0.25, 1.0), (32, 0.25, 1.0), (64, 0.25, 1.0), (32, 1.0, 1.0), (32, -0.25, 0.2)]
+)
+def test_the_estimated_recurrence_time_is_within_its_margin(n, alpha, amplitude):
+    """The estimate that orders the cheap refusals first is within ESTIMATE_MARGIN of the simulated T_R."""
+    from fpulib.ensembles.recurrence import ESTIMATE_MARGIN, estimated_recurrence_time
+
+    est = estimated_recurrence_time(n, alpha, amplitude=amplitude)
+    true = recurrence_time(n, alpha, amplitude=amplitude)
+    assert 1 / ESTIMATE_MARGIN < est / true < ESTIMATE_MARGIN
+    assert estimated_recurrence_time(n, alpha, mode=2, amplitude=amplitude) is None
+
+
+def test_a_chain_whose_estimate_is_past_the_search_is_refused_at_once():
+    import time
+
+    t = time.monotonic()
+    with pytest.raises(ValueError, match=r"1e\+05 T_1.*n=4096.*estimated at 2\.2\de\+05 T_1"):
+        recurrence_time(4096)
+    assert time.monotonic() - t < 1.0

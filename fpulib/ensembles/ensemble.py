@@ -45,7 +45,16 @@ from ..engine.simulate import (
     simulate_mode_energies_batch,
 )
 from ..engine.tolerances import MAX_PERCENT
-from .recurrence import CLASSES, WINDOW, class_fractions, classify, recurrence_metrics, recurrence_time
+from .recurrence import (
+    CLASSES,
+    ESTIMATE_MARGIN,
+    WINDOW,
+    class_fractions,
+    classify,
+    estimated_recurrence_time,
+    recurrence_metrics,
+    recurrence_time,
+)
 
 __all__ = [
     "MAX_DRAWS",
@@ -286,7 +295,7 @@ def check_ensemble_arguments(
 
 def plan_ensemble(args: dict) -> RunPlan:
     """Resolve the defaults (``t_end = 1.5 T_R``, ``sample_every = T_1/8``) and refuse a run that cannot fit."""
-    setting, draws, keep_modes, window = args["setting"], args["draws"], args["keep_modes"], args["window"]
+    setting, window = args["setting"], args["window"]
     sample_every = fundamental_period(setting.n) / 8 if args["sample_every"] is None else args["sample_every"]
     if args["dt"] is not None:
         check_real("dt", args["dt"], minimum=0.0, maximum=min(sample_every, 2.0), min_inclusive=False)
@@ -294,6 +303,15 @@ def plan_ensemble(args: dict) -> RunPlan:
         raise ValueError(
             f"sample_every must be >= the default step dt = {DEFAULT_DT} of {args['method']!r}, got {sample_every:.6g}: "
             "raise sample_every or pass a smaller dt"
+        )
+    # the memory check first, on t_end or on T_R's estimate (a lower bound by ESTIMATE_MARGIN), so that a run
+    # refused for its size is refused before T_R's simulation, which for a large N takes hours
+    estimate = estimated_recurrence_time(setting.n, setting.alpha, mode=setting.mode, amplitude=setting.amplitude)
+    if args["t_end"] is not None:
+        _check_memory(args, sample_every, args["t_end"], "")
+    elif estimate is not None:
+        _check_memory(
+            args, sample_every, DEFAULT_SPAN * estimate / ESTIMATE_MARGIN, " (on T_R's estimate, not computed)"
         )
     t_rec = setting.recurrence_time()
     t_end = DEFAULT_SPAN * t_rec if args["t_end"] is None else args["t_end"]
@@ -303,21 +321,27 @@ def plan_ensemble(args: dict) -> RunPlan:
         )
     if sample_every > t_end:
         raise ValueError(f"sample_every must be <= t_end = {t_end:.6g}, got {sample_every}")
+    _check_memory(args, sample_every, t_end, "")
+    return RunPlan(
+        **{**args, "sample_every": sample_every, "t_end": t_end},
+        t_recurrence=t_rec,
+        times=sample_times(t_end, sample_every),
+    )
+
+
+def _check_memory(args: dict, sample_every: float, t_end: float, how: str) -> None:
+    """Refuse a run whose arrays over ``t_end`` would exceed :data:`MAX_ENSEMBLE_BYTES` (``how`` says what t_end is)."""
+    setting, draws, keep_modes = args["setting"], args["draws"], args["keep_modes"]
     samples = t_end / sample_every + 1  # estimate, before sample_times allocates them
     # each worker holds one batch of LANES runs twice (the kernel's lanes-innermost output and the per-draw copies)
     series = draws * (keep_modes + 1) + args["workers"] * 2 * min(LANES, draws) * (max(keep_modes, setting.mode) + 1)
     size = 8.0 * samples * series
     if size > MAX_ENSEMBLE_BYTES:
         raise ValueError(
-            f"this ensemble would need ~{size / 1e9:.3g} GB ({draws} draws x {samples:.3g} samples x "
+            f"this ensemble would need ~{size / 1e9:.3g} GB{how} ({draws} draws x {samples:.3g} samples x "
             f"{keep_modes + 1} series of float64), above the limit MAX_ENSEMBLE_BYTES = {MAX_ENSEMBLE_BYTES / 1e9:.3g} GB: "
             f"raise sample_every (now {sample_every:.6g}) or lower draws, keep_modes or t_end"
         )
-    return RunPlan(
-        **{**args, "sample_every": sample_every, "t_end": t_end},
-        t_recurrence=t_rec,
-        times=sample_times(t_end, sample_every),
-    )
 
 
 class _Stopped(Exception):

@@ -64,6 +64,7 @@ from .store import cached_arrays
 
 __all__ = [
     "CLASSES",
+    "ESTIMATE_MARGIN",
     "EXCHANGE_THRESHOLD",
     "RECURRENCE_THRESHOLD",
     "WEAK_THRESHOLD",
@@ -71,6 +72,7 @@ __all__ = [
     "RecurrenceMetrics",
     "class_fractions",
     "classify",
+    "estimated_recurrence_time",
     "recurrence_metrics",
     "recurrence_time",
     "smoothed_fraction",
@@ -86,6 +88,14 @@ EXCHANGE_THRESHOLD = 0.5
 WINDOW = 0.25
 #: Class labels in display order.
 CLASSES = ("recurrence", "weak", "broken", "no exchange", "diverged")
+#: How far :func:`estimated_recurrence_time` may be off before a refusal leans on it: a run is refused on
+#: the estimate alone only where ``estimate / ESTIMATE_MARGIN`` is already past the limit (the test
+#: ``tests/test_recurrence.py`` checks the estimate against :func:`recurrence_time` within this factor).
+ESTIMATE_MARGIN = 1.25
+#: T_R of the paper's chain (N = 64, alpha 0.25, mode 1, amplitude 1), the anchor of :func:`estimated_recurrence_time`.
+_T_R_64 = 55580.41
+#: The search's limit (in T_1) of :func:`recurrence_time`.
+_SEARCH_T1 = 1e5
 
 
 def smoothed_fraction(t: np.ndarray, fraction: np.ndarray, period: float) -> np.ndarray:
@@ -176,7 +186,7 @@ def _search(n: int, alpha: float, mode: int, amplitude: float) -> tuple[float, f
     x0, v0 = mode_initial_state(n, mode, amplitude)
     chain = eq1_homogeneous(n, alpha, x0=x0, v0=v0)
     t_end = 400.0 * t1
-    while t_end <= 1e5 * t1:
+    while t_end <= _SEARCH_T1 * t1:
         res = simulate(chain, t_end, t1 / 16)
         if not res.success:
             raise ValueError(f"the homogeneous chain (n={n}, alpha={alpha}) diverged: {res.message}")
@@ -205,7 +215,34 @@ def recurrence_time(n: int, alpha: float = 0.25, *, mode: int = 1, amplitude: fl
     amplitude = check_real("amplitude", amplitude)
     if amplitude == 0.0:
         raise ValueError("amplitude must be non-zero (a chain at rest stays at rest)")
+    _check_searchable(n, alpha, mode, amplitude)
     return _recurrence_time(n, alpha, mode, amplitude)[0]
+
+
+def estimated_recurrence_time(n: int, alpha: float = 0.25, *, mode: int = 1, amplitude: float = 1.0) -> float | None:
+    """T_R of the homogeneous chain estimated without a simulation, or ``None`` where there is no estimate.
+
+    ``T_R(64) (n/64)**2.5 sqrt(0.25 / |alpha amplitude|)`` for mode 1 (the growth of T_R with N and
+    the amplitude of the nonlinearity in the Zabusky-Kruskal picture); ``None`` for another mode.  It
+    orders the cheap refusals before the simulation: :func:`recurrence_time` refuses at once a chain
+    whose estimate is past its search limit by :data:`ESTIMATE_MARGIN`, and
+    :func:`fpulib.ensembles.ensemble.plan_ensemble` a run whose memory is past the limit on the estimate.
+    """
+    if int(mode) != 1 or float(alpha) == 0.0 or float(amplitude) == 0.0:
+        return None
+    return _T_R_64 * (int(n) / 64) ** 2.5 * (0.25 / abs(float(alpha) * float(amplitude))) ** 0.5
+
+
+def _check_searchable(n: int, alpha: float, mode: int, amplitude: float) -> None:
+    """Refuse at once a chain whose estimated T_R lies past the search's limit (it would search for days)."""
+    estimate = estimated_recurrence_time(n, alpha, mode=mode, amplitude=amplitude)
+    t1 = fundamental_period(n)
+    if estimate is not None and estimate / ESTIMATE_MARGIN > _SEARCH_T1 * t1:
+        raise ValueError(
+            f"no recurrence of mode {mode} within {_SEARCH_T1:.0e} T_1 (the search's limit) for n={n}, alpha={alpha}, "
+            f"amplitude={amplitude}: T_R is estimated at {estimate / t1:.3g} T_1 "
+            "(fpulib.ensembles.recurrence.estimated_recurrence_time); choose a smaller n or a larger |alpha * amplitude|"
+        )
 
 
 def homogeneous_return(n: int, alpha: float = 0.25, *, mode: int = 1, amplitude: float = 1.0) -> float:
