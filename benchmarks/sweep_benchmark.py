@@ -9,12 +9,12 @@ Run from the repository root::
 
 It measures, side by side in one run (markdown on stdout, and every number in
 ``benchmarks/sweep_results.json``, which chapter 09 reads through
-:func:`fpulib.scale.sweep.read_benchmark`; a run of some sections keeps the others' entries):
+:func:`fpulib.scale.exports.read_benchmark`; a run of some sections keeps the others' entries):
 
 1. one draw of N = 32 … 256 (and 512 with ``--n512``) through the public per-draw runner
    :func:`fpulib.ensembles.ensemble.simulate_draw`, span :data:`fpulib.studies.design.SPAN_128` (the chart's 1.3 T_R),
    bm6: seconds per draw (best of 3 below N = 256, one call from there on), the cost model's
-   constant ``c = t / (N**3.5 span)`` (:data:`fpulib.scale.sweep.COST_C`), and the time of the first T_R of
+   constant ``c = t / (N**3.5 span)`` (:data:`fpulib.scale.grid.COST_C`), and the time of the first T_R of
    that N in this process (the sweep's driver computes it once per N before it submits a task);
 2. the N = 64 grid (symmetric and asymmetric, ``draws`` each, span 1.5) through
    ``ensemble(workers=1|2)`` and through ``sweep`` on a LocalCluster of 1 and 2 workers (started before
@@ -44,6 +44,7 @@ from pathlib import Path
 
 from distributed import Client, LocalCluster
 
+import fpulib.scale.grid as SG
 import fpulib.scale.sweep as S
 from fpulib.ensembles.ensemble import Setting, ensemble, simulate_draw
 from fpulib.ensembles.recurrence import recurrence_time
@@ -92,7 +93,7 @@ def chart_grid_512() -> tuple[dict, str]:
     args = sweep_arguments(load_config(config))
     grid = args["grid"].as_dict()
     grid["n"] = [512]
-    return {**args, "grid": S.SweepGrid(grid)}, f"{config.relative_to(ROOT)} with n = 512 (no design_512.yaml yet)"
+    return {**args, "grid": SG.SweepGrid(grid)}, f"{config.relative_to(ROOT)} with n = 512 (no design_512.yaml yet)"
 
 
 def _git() -> str:
@@ -138,12 +139,12 @@ def main(argv=None) -> None:
             t, t_tr = draw_time(n, repeats, SPAN_128)
             rows.append({"n": n, "span": SPAN_128, "seconds": t, "repeats": repeats, "t_recurrence_seconds": t_tr})
             print(f"| {n} | {t:.4g} | {t / (n**3.5 * SPAN_128):.3g} | {t_tr:.3g} |", flush=True)
-        print(f"\nfpulib.sweep.COST_C = {S.COST_C:.3g}\n")
+        print(f"\nfpulib.sweep.COST_C = {SG.COST_C:.3g}\n")
         report["draw"] = {**run, "rows": rows}
 
     if "2" in ns.sections or "3" in ns.sections:
         grid = {"n": 64, "coupling": ["symmetric", "asymmetric"]}
-        settings = [s for _, s in S.SweepGrid(grid).settings()]
+        settings = [s for _, s in SG.SweepGrid(grid).settings()]
         rows = []
         if "2" in ns.sections:
             for w in (1, 2):
@@ -157,7 +158,7 @@ def main(argv=None) -> None:
                 if "2" in ns.sections:
                     S.sweep(grid, 2, 0, batch=1, client=c, progress=False)  # and T_R of N = 64 in the driver
                     wall, _ = _timed(lambda c=c: S.sweep(grid, draws, 0, client=c, progress=False))
-                    batch = S.default_batch(64, 1.5, draws)
+                    batch = SG.default_batch(64, 1.5, draws)
                     rows.append(
                         {"run": f"sweep, LocalCluster {w} worker(s), batch {batch}", "wall": wall, "start": start}
                     )
@@ -175,7 +176,7 @@ def main(argv=None) -> None:
                 print(f"| {r['run']} | {r['wall']:.3g} | {r['wall'] / (len(settings) * draws):.4g} | {start} |")
             report["ensemble_vs_sweep"] = {**run, "draws": draws, "settings": len(settings), "rows": rows}
         if "3" in ns.sections:
-            batch64 = S.default_batch(64, 1.5, 1000)
+            batch64 = SG.default_batch(64, 1.5, 1000)
             t64 = next((r["seconds"] for r in report.get("draw", {}).get("rows", []) if r["n"] == 64), None)
             print("\n## 3. task overhead (N = 8, one draw per task; includes that draw, ~0.2 ms)\n")
             print(
@@ -200,7 +201,7 @@ def main(argv=None) -> None:
         how = "measured at N = 512" if n_ref == 512 else f"N = {n_ref}'s measured time x (512/{n_ref})^3.5"
         over = max(report["overhead"]["per_task"].values())
         settings = [s for _, s in args["grid"].settings()]
-        batch = args.get("batch") or S.default_batch(512, span, args["draws"])
+        batch = args.get("batch") or SG.default_batch(512, span, args["draws"])
         costs = [
             per_draw * min(batch, args["draws"] - j * batch) + over
             for _ in settings

@@ -1,6 +1,6 @@
 """Command line of fpulib: ``python -m fpulib sweep CONFIG.yaml --out results.zarr``,
 ``python -m fpulib export results.zarr results.nc`` (the per-draw scalars of a finished sweep, as one
-small netCDF file: :func:`fpulib.scale.sweep.export`), ``python -m fpulib recovery --out data/recovery.nc``
+small netCDF file: :func:`fpulib.scale.exports.export`), ``python -m fpulib recovery --out data/recovery.nc``
 (chapter 10's dataset, :mod:`fpulib.studies.recovery`) and ``python -m fpulib fidelity --out data/fidelity.nc``
 (chapter 08's runs, :func:`fpulib.studies.fidelity.runs_dataset`).
 
@@ -8,7 +8,7 @@ The sweep config is described in :mod:`fpulib.scale.config`.
 
 ``--dry-run`` runs every check of the real run (:func:`fpulib.scale.sweep.check_sweep`: the config, T_R of
 each N, the store, a ``--scheduler`` and its workers) and prints the task count and the estimated
-core-hours of the cost model :func:`fpulib.scale.sweep.draw_seconds`, without starting a cluster or
+core-hours of the cost model :func:`fpulib.scale.grid.draw_seconds`, without starting a cluster or
 writing anything.
 
 A user error (a bad config or option, a path that cannot be read or written, a refused scheduler,
@@ -62,7 +62,7 @@ def _cmd_sweep(ns) -> int:
     )
     print(
         f"{est['settings']} settings x {args['draws']} draws = {est['draws']} draws in {est['tasks']} tasks "
-        f"({est['pending']} to run); estimated {est['core_hours']:.3g} core-hours (cost model fpulib.scale.sweep.draw_seconds)",
+        f"({est['pending']} to run); estimated {est['core_hours']:.3g} core-hours (cost model fpulib.scale.grid.draw_seconds)",
         flush=True,
     )
     if ns.dry_run:
@@ -82,7 +82,7 @@ def _cmd_sweep(ns) -> int:
 
 
 def _cmd_export(ns) -> int:
-    from .scale.sweep import export
+    from .scale.exports import export
 
     ds = export(ns.store, ns.out, allow_incomplete=ns.allow_incomplete, ideal=not ns.no_ideal)
     import os
@@ -155,7 +155,7 @@ def _cmd_recovery(ns) -> int:
         from .studies.recovery import estimate_core_hours
 
         print(
-            f"estimated {estimate_core_hours(config):.2g} core-hours (cost model fpulib.scale.sweep.draw_seconds)",
+            f"estimated {estimate_core_hours(config):.2g} core-hours (cost model fpulib.scale.grid.draw_seconds)",
             flush=True,
         )
         ds = recovery_dataset(config, workers=ns.workers, progress=lambda msg: print(msg, flush=True))
@@ -197,7 +197,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--connect-timeout",
         type=float,
-        help="seconds to wait for the scheduler's answer and for a worker (default fpulib.scale.sweep.CONNECT_SECONDS = 10)",
+        help="seconds to wait for the scheduler's answer and for a worker (default fpulib.scale.cluster.CONNECT_SECONDS = 10)",
     )
     p.add_argument("--dashboard", action="store_true", help="start the embedded cluster's dashboard (link on stderr)")
     p.add_argument(
@@ -210,7 +210,7 @@ def parser() -> argparse.ArgumentParser:
         parents=[common],
         help="write the per-draw scalars of a finished sweep store to one small netCDF file",
         description="Keep R, t_peak, depth, class, t_stop, diverged per draw, T_R and the ideal chain's return "
-        "per setting, the coordinates and the sweep's attributes (fpulib.scale.sweep.export); refuses an "
+        "per setting, the coordinates and the sweep's attributes (fpulib.scale.exports.export); refuses an "
         "incomplete store unless --allow-incomplete.",
     )
     e.add_argument("store", help="zarr store written by `python -m fpulib sweep --out`")

@@ -16,6 +16,9 @@ import xarray as xr
 pytest.importorskip("distributed")
 from distributed import Client, LocalCluster
 
+import fpulib.scale.cluster as SC
+import fpulib.scale.exports as SX
+import fpulib.scale.grid as SG
 import fpulib.scale.sweep as S
 import fpulib.studies.design as D
 from fpulib.cli import main
@@ -51,17 +54,17 @@ def made(tmp_path_factory, client):
 @pytest.mark.slow
 def test_export_keeps_every_per_draw_scalar_bit_for_bit(made):
     _, store, out = made
-    ds, full = S.open_export(out), S.open_sweep(store)
-    assert set(ds.data_vars) == {*S.EXPORT_DRAW_VARS, "t_recurrence", "ideal_return", "class"}  # class: decoded
+    ds, full = SX.open_export(out), SX.open_sweep(store)
+    assert set(ds.data_vars) == {*SX.EXPORT_DRAW_VARS, "t_recurrence", "ideal_return", "class"}  # class: decoded
     on_disk = xr.load_dataset(out, engine="scipy")  # the file holds codes only (one label encoding)
-    assert set(on_disk.data_vars) == {*S.EXPORT_DRAW_VARS, "t_recurrence", "ideal_return"}
+    assert set(on_disk.data_vars) == {*SX.EXPORT_DRAW_VARS, "t_recurrence", "ideal_return"}
     assert on_disk["class_code"].dtype == np.int8 and on_disk.attrs["Conventions"].startswith("CF-")
     assert ds["R"].dims == ("percent", "coupling", "draw") and ds.sizes["draw"] == DRAWS
     for name in ("R", "t_peak", "depth", "t_stop", "t_recurrence"):
         assert ds[name].values.tobytes() == full[name].values.tobytes(), name
     assert (ds["class"].values == full["class"].values).all()
     assert (ds["diverged"].values == full["diverged"].values).all()
-    for _, s in S.SweepGrid(json.loads(ds.attrs["fpulib_sweep"])["args"]["grid"]).settings():
+    for _, s in SG.SweepGrid(json.loads(ds.attrs["fpulib_sweep"])["args"]["grid"]).settings():
         cell = ds.sel(percent=s.percent, coupling=s.coupling)
         ref = ensemble(s, DRAWS, SEED, t_end=SPAN * s.recurrence_time(), workers=1, progress=False)
         assert cell["R"].values.tobytes() == ref.R.tobytes()
@@ -77,10 +80,10 @@ def test_export_keeps_every_per_draw_scalar_bit_for_bit(made):
 @pytest.mark.slow
 def test_recheck_passes_and_a_corrupted_value_raises_naming_cell_and_draw(made, tmp_path):
     _, _, out = made
-    ds = S.open_export(out)
-    checked = S.recheck(ds, sample=3, seed=0)
+    ds = SX.open_export(out)
+    checked = SX.recheck(ds, sample=3, seed=0)
     assert len(checked) == 3 and len(set(checked)) == 3
-    everything = S.recheck(ds, sample=16, seed=1)
+    everything = SX.recheck(ds, sample=16, seed=1)
     assert {(s.percent, s.coupling, d) for s, d in everything} == {
         (p, c, d) for p in (1.0, 20.0) for c in ("symmetric", "asymmetric") for d in range(DRAWS)
     }
@@ -95,24 +98,24 @@ def test_recheck_passes_and_a_corrupted_value_raises_naming_cell_and_draw(made, 
         bad[var] = (bad[var].dims, arr)
         path = tmp_path / f"bad_{var}.nc"
         bad.to_netcdf(path, engine="scipy")
-        with pytest.raises(S.RecheckError, match=rf"percent=20\.0.*coupling='symmetric'.*draw 2: {var} recomputed"):
-            S.recheck(S.open_export(path), sample=16, seed=0)
+        with pytest.raises(SX.RecheckError, match=rf"percent=20\.0.*coupling='symmetric'.*draw 2: {var} recomputed"):
+            SX.recheck(SX.open_export(path), sample=16, seed=0)
 
 
 @pytest.mark.slow
 def test_recheck_picks_only_the_sizes_asked_and_refuses_bad_input(made):
-    ds = S.open_export(made[2])
-    assert S.recheck(ds, sample=0, sizes=[8]) == []
+    ds = SX.open_export(made[2])
+    assert SX.recheck(ds, sample=0, sizes=[8]) == []
     with pytest.raises(ValueError, match=r"sample must be <= 0"):
-        S.recheck(ds, sample=1, sizes=[256])
+        SX.recheck(ds, sample=1, sizes=[256])
     with pytest.raises(ValueError, match="sample must be >= 0"):
-        S.recheck(ds, sample=-1)
+        SX.recheck(ds, sample=-1)
 
 
 @pytest.mark.slow
 def test_incomplete_store_refused_unless_asked_and_missing_draws_are_not_recurrences(client, tmp_path, monkeypatch):
     """A sweep stopped after 1 of 4 tasks: unwritten draws read as class '' (not zarr's fill 0 = 'recurrence')."""
-    real, calls = S._write_region, {"n": 0}
+    real, calls = S.write_region, {"n": 0}
 
     def failing(*a, **kw):
         if calls["n"] == 1:
@@ -120,17 +123,17 @@ def test_incomplete_store_refused_unless_asked_and_missing_draws_are_not_recurre
         calls["n"] += 1
         return real(*a, **kw)
 
-    monkeypatch.setattr(S, "_write_region", failing)
+    monkeypatch.setattr(S, "write_region", failing)
     store = tmp_path / "p.zarr"
     with pytest.raises(RuntimeError, match="injected"):
         S.sweep({"n": 8, "percent": [1.0, 2.0]}, 4, 0, batch=2, client=client, store=store, progress=False)
-    part = S.open_sweep(store)
-    present = S._present(part)
+    part = SX.open_sweep(store)
+    present = SX.present_draws(part)
     assert present.sum() == 2
     assert (part["class"].values[~present] == "").all() and (part["class"].values[present] != "").all()
     with pytest.raises(ValueError, match="incomplete: 3 of 4 tasks not done"):
-        S.export(store, tmp_path / "p.nc")
-    ds = S.export(store, tmp_path / "p.nc", allow_incomplete=True, ideal=False)
+        SX.export(store, tmp_path / "p.nc")
+    ds = SX.export(store, tmp_path / "p.nc", allow_incomplete=True, ideal=False)
     assert ds.attrs["complete"] == 0 and np.isnan(ds["ideal_return"].values).all()
     assert (ds["class"].values == part["class"].values).all()
 
@@ -160,7 +163,7 @@ def test_committed_cells_load_and_check_their_config(made, monkeypatch, tmp_path
     monkeypatch.setattr(D, "RECHECK_SIZES", (8,))
     assert D.committed_sizes(folder) == (8,)
     cells, ideal = D.committed_cells("asymmetric", folder)
-    ds = S.open_export(out)
+    ds = SX.open_export(out)
     assert set(cells) == {(8, 1.0), (8, 20.0)} and ideal == {8: homogeneous_return(8)}
     r, depth, diverged = cells[8, 20.0]
     assert r.tobytes() == ds["R"].sel(percent=20.0, coupling="asymmetric").values.tobytes()
@@ -240,7 +243,7 @@ def test_a_committed_n256_draw_recomputes_bit_for_bit():
     """The book rechecks only N = 128 at build time (fpulib.studies.design.RECHECK_SIZES); the committed N = 256 file is
     rechecked here on every test run: one draw and T_R(256) through simulate_draw, every value bit for bit."""
     assert 256 not in D.RECHECK_SIZES
-    checked = S.recheck(D.load_committed(256), sample=1, seed=0, sizes=(256,))
+    checked = SX.recheck(D.load_committed(256), sample=1, seed=0, sizes=(256,))
     assert len(checked) == 1 and checked[0][0].n == 256
 
 
@@ -267,7 +270,7 @@ def test_the_store_and_its_export_record_the_workers_numerics_and_a_resume_on_ot
     slot = tuple(int(i[0]) for i in np.nonzero(done))
     root["done"][slot] = False
     other = dataclasses.replace(numerics.fingerprint(), numpy_simd="X86_V3 X86_V4 AVX512_ICL")
-    monkeypatch.setattr(S, "_worker_numerics", lambda: other.attrs()[numerics.ATTRIBUTE])
+    monkeypatch.setattr(SC, "_worker_numerics", lambda: other.attrs()[numerics.ATTRIBUTE])
     grid = {"n": 8, "percent": [1.0, 20.0], "terms": "both", "coupling": ["symmetric", "asymmetric"]}
     try:
         with pytest.raises(ValueError, match="computed by workers with the numerics"):

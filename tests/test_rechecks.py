@@ -18,8 +18,9 @@ import pytest
 import xarray as xr
 from crossing import build_rechecks, other_side, run_child
 
+import fpulib.scale.cluster as SC
+import fpulib.scale.exports as SX
 from fpulib.ensembles import numerics
-from fpulib.scale import sweep
 from fpulib.scale.datasets import Comparison, RecheckError
 from fpulib.studies import design, fidelity, recovery
 
@@ -162,13 +163,13 @@ def test_a_1e9_change_in_a_sweep_export_fails_both_kinds(made):
     ds = design.load_committed(128)
     fingerprint = numerics.fingerprint() if made == "exact" else OTHER
     check = Comparison(fingerprint)
-    sweep.recheck(_stamped(ds, fingerprint), sample=1, seed=3, comparison=check)  # clean: passes
+    SX.recheck(_stamped(ds, fingerprint), sample=1, seed=3, comparison=check)  # clean: passes
     assert check.exact == (made == "exact")
     finite = np.isfinite(ds["depth"].values)
     bad = ds.copy(deep=True)
     bad["depth"] = (ds["depth"].dims, np.where(finite, ds["depth"].values - 1e-9, ds["depth"].values))
     with pytest.raises(RecheckError, match="depth recomputed"):
-        sweep.recheck(_stamped(bad, fingerprint), sample=1, seed=3)
+        SX.recheck(_stamped(bad, fingerprint), sample=1, seed=3)
 
 
 @pytest.mark.parametrize("made", ["exact", "bounded"])
@@ -262,7 +263,7 @@ def test_sweep_workers_of_two_fingerprints_are_refused():
             return {"tcp://a": json.dumps({"numpy_simd": "X86_V3"}), "tcp://b": json.dumps({"numpy_simd": ""})}
 
     with pytest.raises(ValueError, match="2 different numerics fingerprints"):
-        sweep._workers_numerics(Client())
+        SC.workers_numerics(Client())
 
 
 def test_the_appendix_and_readme_state_the_bound_the_code_uses():

@@ -164,7 +164,7 @@ def test_chapter_10_statistic_on_the_tiny_dataset(tiny):
 
 
 def test_cost_estimate_counts_the_runs(tiny):
-    from fpulib.scale.sweep import draw_seconds
+    from fpulib.scale.grid import draw_seconds
 
     c = {**RC.CONFIG, **TINY}
     per_bag = {8: 6 + 2 * (TINY["R_steps"] + 1) + 1 + 2, 10: 6}  # placements, the R search and own modes at N = 8

@@ -1,8 +1,8 @@
 """One table of bad inputs for the surfaces: the command line, the zarr stores, the datasets, the parts tool.
 
 Like ``tests/test_bad_inputs.py`` for the engine: every case gives a bad input to a surface
-(``python -m fpulib sweep | export | recovery``, :func:`fpulib.scale.sweep.sweep`, :func:`fpulib.scale.sweep.open_sweep`,
-:func:`fpulib.scale.sweep.open_export`, :func:`fpulib.studies.recovery.load_dataset`, :func:`fpulib.studies.parts.read_parts`) and
+(``python -m fpulib sweep | export | recovery``, :func:`fpulib.scale.sweep.sweep`, :func:`fpulib.scale.exports.open_sweep`,
+:func:`fpulib.scale.exports.open_export`, :func:`fpulib.studies.recovery.load_dataset`, :func:`fpulib.studies.parts.read_parts`) and
 asserts the error (exit code 2 with one ``error:`` line, or the exception type), that its message names
 the parameter or path and what to do, that no work started (the runner is replaced by one that fails)
 and that nothing was written.  Scheduler cases use 127.0.0.1 only, with a connect timeout of 2 s.
@@ -31,6 +31,9 @@ import pytest
 pytest.importorskip("distributed")
 import xarray as xr
 
+import fpulib.scale.cluster as SC
+import fpulib.scale.exports as SX
+import fpulib.scale.stores as SS
 import fpulib.scale.sweep as S
 import fpulib.studies.recovery as REC
 from fpulib.cli import main
@@ -59,7 +62,7 @@ def no_work(monkeypatch):
 
     monkeypatch.setattr(S, "_run_pending", started)
     monkeypatch.setattr(REC, "_cell_arrays", started)
-    monkeypatch.setattr(S, "CONNECT_SECONDS", TIMEOUT)
+    monkeypatch.setattr(SC, "CONNECT_SECONDS", TIMEOUT)
     return started
 
 
@@ -424,7 +427,7 @@ def finished(tmp_path_factory, client):
     base = tmp_path_factory.mktemp("store")
     store = base / "s.zarr"
     S.sweep({"n": 8, "percent": 2.0}, 4, 0, batch=2, client=client, store=store, progress=False)
-    S.export(store, base / "s.nc")
+    SX.export(store, base / "s.nc")
     return store
 
 
@@ -459,6 +462,12 @@ def _store_case(kind, tmp_path, finished) -> tuple[Path, list[str]]:
     if kind == "missing-chunk":
         _chunk_files(p, "R")[1].unlink()
         return p, [str(p), "task"]
+    if kind == "missing-class-code-chunk":  # its fill value read as a class (0, "recurrence") in 3a57fbf's stores
+        _chunk_files(p, "class_code")[1].unlink()
+        return p, [str(p), "task 1", "class_code", "chunk missing"]
+    if kind == "missing-diverged-chunk":  # a bool array: its fill value False read as "not diverged"
+        _chunk_files(p, "diverged")[0].unlink()
+        return p, [str(p), "task 0", "diverged", "chunk missing"]
     if kind == "corrupt-chunk":
         f = _chunk_files(p, "R")[0]
         f.write_bytes(b"\x00garbage" * 4)
@@ -477,6 +486,8 @@ STORE_KINDS = [
     "partial",
     "no-attrs",
     "missing-chunk",
+    "missing-class-code-chunk",
+    "missing-diverged-chunk",
     "corrupt-chunk",
     "corrupt-meta",
 ]
@@ -487,7 +498,7 @@ STORE_KINDS = [
 def test_open_sweep_refuses_a_bad_store(tmp_path, finished, kind):
     p, names = _store_case(kind, tmp_path, finished)
     with pytest.raises(ValueError) as info:
-        S.open_sweep(p)
+        SX.open_sweep(p)
     for name in names:
         assert name in str(info.value)
 
@@ -534,7 +545,7 @@ def test_cli_export_out_refused(tmp_path, capsys, finished, monkeypatch, which):
 def test_export_refuses_store_with_a_hole_naming_the_task(tmp_path, finished):
     p, _ = _store_case("missing-chunk", tmp_path, finished)
     with pytest.raises(ValueError, match=r"task.*draws 2\.\.3") as info:
-        S.export(p, tmp_path / "o.nc")
+        SX.export(p, tmp_path / "o.nc")
     assert "run the same sweep" in str(info.value)
     assert not (tmp_path / "o.nc").exists()
 
@@ -547,7 +558,7 @@ def test_rerun_recomputes_a_deleted_chunk(tmp_path, finished, client, monkeypatc
     real = S._run_task
     monkeypatch.setattr(S, "_run_task", lambda plan, a, b, series: ran.append((a, b)) or real(plan, a, b, series))
     ds = S.sweep({"n": 8, "percent": 2.0}, 4, 0, batch=2, client=client, store=p, progress=False)
-    ref = S.open_sweep(finished)
+    ref = SX.open_sweep(finished)
     assert np.array_equal(ds["R"].values, ref["R"].values)
     assert bool(ds["done"].all())
     # the task ran in the worker process: the store's write counter says it was written twice
@@ -605,7 +616,7 @@ def test_store_creation_killed_with_sigkill_leaves_no_store(tmp_path, client):
     assert not p.exists()
     assert list(tmp_path.glob(".s.zarr.creating-*"))  # the half-made metadata, under its temporary name
     with pytest.raises(ValueError, match="does not exist"):
-        S.open_sweep(p)
+        SX.open_sweep(p)
     ds = S.sweep({"n": 8, "percent": 2.0}, 4, 0, batch=2, client=client, store=p, progress=False)
     assert bool(ds["done"].all())
     assert not list(tmp_path.glob(".s.zarr.creating-*"))
@@ -620,8 +631,8 @@ def test_half_made_store_of_old_code_is_refused_naming_the_command(tmp_path, fin
 
 _HOLDER = """
 import sys, time
-import fpulib.scale.sweep as S
-with S.store_lock(sys.argv[1]):
+import fpulib.scale.stores as SS
+with SS.store_lock(sys.argv[1]):
     print("locked", flush=True)
     time.sleep(60)
 """
@@ -727,14 +738,14 @@ def test_load_dataset_refuses(tmp_path, kind):
 def test_open_export_refuses(tmp_path, kind):
     p = _dataset_case(kind, DATA / "design_256.nc", tmp_path, "class_code")
     with pytest.raises(ValueError) as info:
-        S.open_export(p)
+        SX.open_export(p)
     assert str(p) in str(info.value) and _HINTS[kind] in str(info.value)
 
 
 def test_committed_datasets_pass_the_checks():
     ds = REC.load_dataset()
     assert ds.sizes["bag"] == 100
-    assert S.open_export(DATA / "design_256.nc").sizes["draw"] == 16
+    assert SX.open_export(DATA / "design_256.nc").sizes["draw"] == 16
 
 
 # --- 6. recovery command line -------------------------------------------------------------------------
@@ -925,7 +936,7 @@ def test_embedded_cluster_has_no_dashboard_unless_asked(monkeypatch):
 
     monkeypatch.setattr(distributed, "LocalCluster", Fake)
     for dashboard in (False, True):
-        with pytest.raises(KeyboardInterrupt), S._connect(None, None, 1, dashboard=dashboard):
+        with pytest.raises(KeyboardInterrupt), S.connect(None, None, 1, dashboard=dashboard):
             pass
     # the scheduler's HTTP server on an ephemeral port either way (no 8787), its dashboard pages only when asked
     assert [k["dashboard_address"] for k in seen] == [":0", ":0"]
@@ -944,7 +955,7 @@ def test_a_damaged_store_exported_onto_a_good_file_leaves_the_good_file(tmp_path
     store = tmp_path / "s.zarr"
     shutil.copytree(finished, store)
     good = tmp_path / "o.nc"
-    S.export(store, good)
+    SX.export(store, good)
     before = good.read_bytes()
     root = zarr.open_group(str(store), mode="r+")
     r = root["R"][...]
@@ -1045,7 +1056,7 @@ def test_an_export_that_is_not_what_its_attributes_say_is_refused(tmp_path, fini
     p = tmp_path / "bad.nc"
     bad.to_netcdf(p, engine="scipy")
     with pytest.raises(ValueError) as info:
-        S.open_export(p)
+        SX.open_export(p)
     for name in [str(p), *names]:
         assert name in str(info.value), str(info.value)
 
@@ -1125,9 +1136,9 @@ def _damage_store(kind, store: Path) -> list[str]:
         return ["'done'", "int8", "booleans", "rm -r"]
     if kind == "edited-grid":  # was "the engine changed since the sweep ran"
         meta = json.loads((store / "zarr.json").read_text())
-        key = json.loads(meta["attributes"][S.STORE_KEY_ATTR])
+        key = json.loads(meta["attributes"][SS.STORE_KEY_ATTR])
         key["args"]["grid"]["n"] = [9]
-        meta["attributes"][S.STORE_KEY_ATTR] = json.dumps(key)
+        meta["attributes"][SS.STORE_KEY_ATTR] = json.dumps(key)
         (store / "zarr.json").write_text(json.dumps(meta))
         return ["arguments", "edited", "rm -r"]
     raise AssertionError(kind)
@@ -1152,7 +1163,7 @@ def test_a_damaged_store_is_refused_naming_the_array(tmp_path, finished, kind):
     shutil.copytree(finished, p)
     names = _damage_store(kind, p)
     with pytest.raises(ValueError) as info:
-        S.open_sweep(p)
+        SX.open_sweep(p)
     for name in [str(p), *names]:
         assert name in str(info.value), str(info.value)
 
@@ -1176,24 +1187,24 @@ def test_a_damaged_store_is_one_error_line_in_export_and_in_resume(tmp_path, fin
 @pytest.mark.parametrize("edit", ["no-span", "no-args", "not-json"])
 def test_recheck_of_an_export_with_a_damaged_key_is_a_clear_error(tmp_path, finished, edit):
     ds = xr.load_dataset(finished.parent / "s.nc", engine="scipy")
-    key = json.loads(ds.attrs[S.EXPORT_KEY_ATTR])
+    key = json.loads(ds.attrs[SX.EXPORT_KEY_ATTR])
     if edit == "no-span":  # was KeyError: 'span'
         del key["args"]["span"]
         names = ["'span'", "export it again"]
     elif edit == "no-args":
         del key["args"]
         names = ["damaged", "export it again"]
-    ds.attrs[S.EXPORT_KEY_ATTR] = "{not json" if edit == "not-json" else json.dumps(key)
+    ds.attrs[SX.EXPORT_KEY_ATTR] = "{not json" if edit == "not-json" else json.dumps(key)
     if edit == "not-json":
         names = ["damaged", "export it again"]
     p = tmp_path / "bad.nc"
     ds.to_netcdf(p, engine="scipy")
     with pytest.raises(ValueError) as info:
-        S.recheck(ds, sample=1)  # the dataset in memory, as a script would pass it
-    for name in [S.EXPORT_KEY_ATTR, *names]:
+        SX.recheck(ds, sample=1)  # the dataset in memory, as a script would pass it
+    for name in [SX.EXPORT_KEY_ATTR, *names]:
         assert name in str(info.value), str(info.value)
     with pytest.raises(ValueError) as info:
-        S.open_export(p)
+        SX.open_export(p)
     for name in [str(p), *names]:
         assert name in str(info.value), str(info.value)
 
@@ -1220,7 +1231,7 @@ def test_a_symlink_loop_is_not_reported_as_missing(tmp_path, capsys, no_work):
     nc = tmp_path / "loop.nc"
     nc.symlink_to(nc)
     with pytest.raises(ValueError, match="symbolic link that leads nowhere") as info:
-        S.open_export(nc)
+        SX.open_export(nc)
     assert "does not exist" not in str(info.value)
 
 
@@ -1387,3 +1398,94 @@ def test_parts_file_ambiguous_lines_refused_naming_the_line(tmp_path, raw, names
         read_parts(p)
     for name in [str(p), *names]:
         assert name in str(info.value), str(info.value)
+
+
+# --- round 2: fill values never pass for data (issue 32) ---------------------------------------------
+
+
+@pytest.mark.slow
+def test_the_class_codes_fill_value_is_not_computed(finished):
+    """An unwritten draw of the store reads as NOT_COMPUTED, never as a class (0 is "recurrence")."""
+    import zarr
+
+    from fpulib.ensembles.recurrence import CLASSES
+    from fpulib.scale.datasets import NOT_COMPUTED
+
+    root = zarr.open_group(str(finished), mode="r")
+    assert int(root["class_code"].fill_value) == NOT_COMPUTED
+    assert NOT_COMPUTED not in range(len(CLASSES))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("var", ["class_code", "diverged"])
+def test_a_deleted_chunk_of_a_complete_store_is_recomputed_on_resume(tmp_path, finished, client, var):
+    """Fault injection: a complete store loses a chunk of an integer or bool array; the resume recomputes that
+    task (the write counter says so) and ends bit for bit as the store before, class codes included."""
+    p = tmp_path / "s.zarr"
+    shutil.copytree(finished, p)
+    _chunk_files(p, var)[1].unlink()
+    ds = S.sweep({"n": 8, "percent": 2.0}, 4, 0, batch=2, client=client, store=p, progress=False)
+    ref = SX.open_sweep(finished)
+    assert ds["task_writes"].values.tolist() == [1, 2]
+    for name in SS.CHUNKED_VARS:
+        assert np.array_equal(ds[name].values, ref[name].values, equal_nan=ds[name].dtype.kind == "f"), name
+
+
+# --- round 2: every refusal within 2 s, also for a huge N (issue 32) -------------------------------------
+
+_TIMED = {
+    "ensemble-4096": "ensemble(Setting(n=4096), draws=100000)",
+    "ensemble-2048": "ensemble(Setting(n=2048), draws=100000)",
+    "ensemble-t_end": "ensemble(Setting(n=1024), draws=100000, t_end=1e8)",
+    "sweep-api-4096": "sweep({'n': 4096}, 4, 0, store=None, progress=False)",
+    "dry-run-4096": "main(['sweep', CFG, '--dry-run'])",
+    "run-4096": "main(['sweep', CFG, '--out', OUT])",
+    "dry-run-3500": "main(['sweep', CFG3500, '--dry-run'])",
+}
+_TIMED_NAMES = {
+    "ensemble-4096": ["GB", "MAX_ENSEMBLE_BYTES", "estimate"],
+    "ensemble-2048": ["GB", "MAX_ENSEMBLE_BYTES", "estimate"],
+    "ensemble-t_end": ["GB", "MAX_ENSEMBLE_BYTES"],
+    "sweep-api-4096": ["n=4096", "1e+05 T_1", "smaller n"],
+    "dry-run-4096": ["error: ", "n=4096", "1e+05 T_1", "smaller n"],
+    "run-4096": ["error: ", "n=4096", "1e+05 T_1", "smaller n"],
+    "dry-run-3500": ["error: ", "n=3500", "1e+05 T_1", "smaller n"],
+}
+_CHILD = """
+import sys, time
+from fpulib.ensembles.ensemble import Setting, ensemble
+from fpulib.scale.sweep import sweep
+from fpulib.cli import main
+CFG, CFG3500, OUT = sys.argv[1:4]
+t = time.monotonic()
+try:
+    code = {call}
+except ValueError as exc:
+    print("ValueError:", exc, file=sys.stderr)
+    code = "raised"
+print(f"took {{time.monotonic() - t:.3f}} code {{code}}")
+"""
+
+
+@pytest.mark.parametrize("case", list(_TIMED))
+def test_a_huge_n_is_refused_within_2_s(tmp_path, case):
+    """The cheap refusals come before T_R's simulation (days at N = 4096): each refusal in <= 2 s (timed in a
+    child process after its imports, killed after 60 s; the code of 3a57fbf simulated T_R first)."""
+    cfg, cfg3500 = tmp_path / "c.yaml", tmp_path / "c3500.yaml"
+    cfg.write_text("grid:\n  n: 4096\ndraws: 4\n")
+    cfg3500.write_text("grid:\n  n: 3500\ndraws: 4\n")
+    env = {**os.environ, "FPULIB_CACHE_DIR": str(tmp_path / "cache")}
+    try:
+        res = subprocess.run(
+            [sys.executable, "-c", _CHILD.format(call=_TIMED[case]), cfg, cfg3500, tmp_path / "o.zarr"],
+            capture_output=True, text=True, timeout=60, env=env, cwd=tmp_path,
+        )  # fmt: skip
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"{case}: no answer within 60 s (T_R simulated before the refusal)")
+    took = re.search(r"took ([0-9.]+) code (\S+)", res.stdout)
+    assert took, res.stdout + res.stderr
+    assert float(took[1]) <= 2.0, (took[1], res.stderr[-500:])
+    assert took[2] in ("2", "raised"), res.stdout + res.stderr
+    for name in _TIMED_NAMES[case]:
+        assert name in res.stderr, (name, res.stderr[-800:])
+    assert not (tmp_path / "o.zarr").exists()

@@ -20,6 +20,8 @@ pytest.importorskip("distributed")
 import xarray as xr
 from distributed import Client, LocalCluster, get_task_stream
 
+import fpulib.scale.grid as SG
+import fpulib.scale.stores as SS
 import fpulib.scale.sweep as S
 from fpulib.cli import main
 from fpulib.ensembles.ensemble import Setting, ensemble
@@ -42,7 +44,7 @@ def client():
 def serial():
     """The reference: ensemble() of every setting of GRID, one thread."""
     out = {}
-    for _, s in S.SweepGrid(GRID).settings():
+    for _, s in SG.SweepGrid(GRID).settings():
         out[(s.n, s.terms, s.coupling)] = ensemble(s, DRAWS, SEED, workers=1, progress=False)
     return out
 
@@ -106,7 +108,7 @@ def test_sweep_on_one_worker_equals_two(serial, monkeypatch):
 def test_resume_after_failure_runs_only_missing_tasks(client, tmp_path, monkeypatch):
     """The driver fails after k region writes; the restart runs exactly the other tasks and ends identical."""
     store = tmp_path / "r.zarr"
-    k, real = 3, S._write_region
+    k, real = 3, S.write_region
     calls = {"n": 0}
 
     def failing(*a, **kw):
@@ -115,10 +117,10 @@ def test_resume_after_failure_runs_only_missing_tasks(client, tmp_path, monkeypa
         calls["n"] += 1
         return real(*a, **kw)
 
-    monkeypatch.setattr(S, "_write_region", failing)
+    monkeypatch.setattr(S, "write_region", failing)
     with pytest.raises(RuntimeError, match="injected"):
         S.sweep(GRID, DRAWS, SEED, batch=2, client=client, store=store, progress=False)
-    monkeypatch.setattr(S, "_write_region", real)
+    monkeypatch.setattr(S, "write_region", real)
     total = 8 * math.ceil(DRAWS / 2)
     assert int(xr.open_zarr(store, consolidated=False)["done"].sum()) == k
     with get_task_stream(client) as ts:
@@ -214,7 +216,7 @@ def test_killed_worker_result_complete_and_written_once(monkeypatch):
     with _cluster(2) as cluster, Client(cluster) as c:
         pids = c.run(os.getpid)
         killed = {}
-        real = S._write_region
+        real = S.write_region
 
         def write_and_kill(*a, **kw):
             real(*a, **kw)
@@ -231,7 +233,7 @@ def test_killed_worker_result_complete_and_written_once(monkeypatch):
                     return
                 time.sleep(0.005)
 
-        monkeypatch.setattr(S, "_write_region", write_and_kill)
+        monkeypatch.setattr(S, "write_region", write_and_kill)
         ds = S.sweep({"n": 64}, draws, 1, batch=batch, client=c, progress=False)
         c.wait_for_workers(2, timeout=60)
         assert killed, "no worker was busy with a task to kill"
@@ -297,7 +299,7 @@ def test_bad_arguments_refused_before_any_work(kwargs, message, monkeypatch):
     def no_work(*a, **kw):
         raise AssertionError("work started before the arguments were checked")
 
-    monkeypatch.setattr(S, "_connect", no_work)
+    monkeypatch.setattr(S, "connect", no_work)
     monkeypatch.setattr(Setting, "recurrence_time", no_work)
     args = {"grid": {"n": 8}, "draws": 3, **kwargs}
     with pytest.raises((ValueError, TypeError), match=message):
@@ -306,11 +308,11 @@ def test_bad_arguments_refused_before_any_work(kwargs, message, monkeypatch):
 
 def test_default_batch_follows_the_cost_model():
     """Smallest power of two reaching TASK_SECONDS, at most draws; the cost model is the documented formula."""
-    assert S.draw_seconds(64, 1.5) == pytest.approx(0.075)
-    assert S.draw_seconds(128, 1.5) / S.draw_seconds(64, 1.5) == pytest.approx(2**3.5)
+    assert SG.draw_seconds(64, 1.5) == pytest.approx(0.075)
+    assert SG.draw_seconds(128, 1.5) / SG.draw_seconds(64, 1.5) == pytest.approx(2**3.5)
     for n, draws in ((8, 10_000), (64, 1000), (128, 1000), (512, 10)):
-        b = S.default_batch(n, 1.5, draws)
-        assert b == min(draws, 2 ** math.ceil(max(0.0, math.log2(S.TASK_SECONDS / S.draw_seconds(n, 1.5)))))
+        b = SG.default_batch(n, 1.5, draws)
+        assert b == min(draws, 2 ** math.ceil(max(0.0, math.log2(SG.TASK_SECONDS / SG.draw_seconds(n, 1.5)))))
 
 
 @pytest.mark.slow
@@ -321,13 +323,13 @@ def test_cli_help(run_cli):
 
 
 def test_cli_dry_run_prints_tasks_and_core_hours(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(S, "_connect", lambda *a: pytest.fail("dry run started a cluster"))
+    monkeypatch.setattr(S, "connect", lambda *a: pytest.fail("dry run started a cluster"))
     config = tmp_path / "c.yaml"
     # the dry run makes every check of the run, the memory check too: it computes T_R of each N (cached)
     config.write_text("grid:\n  n: [16, 64]\n  coupling: [symmetric, asymmetric]\ndraws: 10\nbatch: 4\nspan: 2.0\n")
     assert main(["sweep", str(config), "--dry-run"]) == 0
     out = capsys.readouterr().out
-    hours = 2 * 10 * S.COST_C * (16**3.5 + 64**3.5) * 2.0 / 3600
+    hours = 2 * 10 * SG.COST_C * (16**3.5 + 64**3.5) * 2.0 / 3600
     assert "4 settings x 10 draws = 40 draws in 12 tasks" in out
     assert f"{hours:.3g} core-hours" in out
 
@@ -357,9 +359,9 @@ def test_cli_bad_config_names_the_key(tmp_path, capsys, text, message):
 def test_store_key_covers_the_engine_fingerprint(monkeypatch):
     """The store's key is built like the results cache's: the arguments and fpulib.ensembles.store.source_fingerprint()."""
     args = S.check_arguments({"n": 8}, 3)
-    key = S._key(args)
+    key = SS.store_key(args)
     monkeypatch.setattr("fpulib.ensembles.store.source_fingerprint", lambda: "other")
-    assert S._key(args) != key
+    assert SS.store_key(args) != key
     assert json.loads(json.dumps(args)) == args  # stored as JSON in the store's attributes
 
 
@@ -378,7 +380,7 @@ def test_embedded_cluster_closed_after_ctrl_c(monkeypatch):
         seen["workers"] = {p.pid for p in new if "resource_tracker" not in " ".join(p.cmdline())}
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(S, "_write_region", interrupt)
+    monkeypatch.setattr(S, "write_region", interrupt)
     with pytest.raises(KeyboardInterrupt):
         S.sweep({"n": 8}, 4, 0, batch=1, workers=1, progress=False)
     assert len(seen["workers"]) == 1, "workers=1 must start exactly one worker process"
@@ -394,7 +396,7 @@ def test_embedded_cluster_closed_after_ctrl_c(monkeypatch):
 def test_cli_refuses_another_sweeps_store(client, tmp_path, capsys, monkeypatch):
     store = tmp_path / "s.zarr"
     S.sweep({"n": 8}, 3, 0, client=client, store=store, progress=False)
-    monkeypatch.setattr(S, "_connect", lambda *a: pytest.fail("a refused store started a cluster"))
+    monkeypatch.setattr(S, "connect", lambda *a: pytest.fail("a refused store started a cluster"))
     config = tmp_path / "c.yaml"
     config.write_text("grid:\n  n: 8\ndraws: 4\n")
     assert main(["sweep", str(config), "--out", str(store), "--no-progress"]) == 2
@@ -404,7 +406,7 @@ def test_cli_refuses_another_sweeps_store(client, tmp_path, capsys, monkeypatch)
 
 @pytest.mark.slow
 def test_cli_needs_out_and_sane_workers(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(S, "_connect", lambda *a: pytest.fail("started a cluster"))
+    monkeypatch.setattr(S, "connect", lambda *a: pytest.fail("started a cluster"))
     config = tmp_path / "c.yaml"
     config.write_text("grid:\n  n: 8\ndraws: 4\n")
     assert main(["sweep", str(config)]) == 2
@@ -430,7 +432,7 @@ def test_the_embedded_cluster_takes_no_fixed_port_and_starts_no_dashboard(capsys
         holder.close()
         holder = None  # taken already: the check below still holds
     try:
-        with S._connect(None, None, 1) as client:
+        with S.connect(None, None, 1) as client:
             port = client.scheduler_info()["services"]["dashboard"]
             with pytest.raises(urllib.error.HTTPError) as err:
                 urllib.request.urlopen(f"http://127.0.0.1:{port}/status", timeout=10)

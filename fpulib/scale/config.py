@@ -2,7 +2,7 @@
 
 The config is a YAML mapping with the keys of :data:`CONFIG_KEYS`::
 
-    grid:                 # fpulib.scale.sweep.GRID_KEYS -> a value or a list of values
+    grid:                 # fpulib.scale.grid.GRID_KEYS -> a value or a list of values
       n: [64, 128]
       percent: [0.5, 1.0, 2.0]
       coupling: [symmetric, asymmetric]
@@ -219,19 +219,19 @@ def load_config(path) -> dict:
     if missing:
         raise ConfigError(f"config key {missing[0]!r} is required (required keys: {', '.join(REQUIRED_KEYS)})")
     if not isinstance(config["grid"], dict):
-        from .sweep import GRID_KEYS
+        from .grid import GRID_KEYS
 
         raise ConfigError(f"config key 'grid' must be a mapping of {', '.join(GRID_KEYS)} -> value or list")
     return config
 
 
 def sweep_arguments(config: dict) -> dict:
-    """The config's values as keyword arguments of :func:`fpulib.scale.sweep.sweep`, ``grid`` a checked :class:`~fpulib.scale.sweep.SweepGrid`.
+    """The config's values as keyword arguments of :func:`fpulib.scale.sweep.sweep`, ``grid`` a checked :class:`~fpulib.scale.grid.SweepGrid`.
 
     ``grid``'s values are checked here (:class:`ConfigError` naming ``grid``); the other values by
     :func:`fpulib.scale.sweep.check_arguments`, which this does not call.
     """
-    from .sweep import SweepGrid
+    from .grid import SweepGrid
 
     try:
         grid = SweepGrid(config["grid"])

@@ -304,7 +304,7 @@ def _grid_data(coupling: str, plan, data_dir=None) -> dict:
     :data:`DRAWS_128` draws, run to :data:`!SPAN_128` with the book's seed: else ``ValueError`` (remake it
     with ``make design-data``).
     """
-    from ..scale.sweep import EXPORT_KEY_ATTR, export_settings
+    from ..scale.exports import EXPORT_KEY_ATTR, export_settings
 
     cells = {}
     for n in GRID_DATA_SIZES:
@@ -358,13 +358,14 @@ def committed_sizes(data_dir=None) -> tuple[int, ...]:
 
 
 def load_committed(n: int, data_dir=None):
-    """The exported dataset of size ``n`` (:func:`fpulib.scale.sweep.open_export`), checked against its config.
+    """The exported dataset of size ``n`` (:func:`fpulib.scale.exports.open_export`), checked against its config.
 
     Raises ``ValueError`` if it is missing, incomplete, or was not made from the committed config
     (the sweep's checked arguments must equal the config's: grid, draws, seed, span, method, ...).
     """
     from ..scale.config import load_config, sweep_arguments
-    from ..scale.sweep import EXPORT_KEY_ATTR, check_arguments, open_export
+    from ..scale.exports import EXPORT_KEY_ATTR, open_export
+    from ..scale.sweep import check_arguments
 
     config, path = committed_paths(n, data_dir)
     if not path.is_file():
@@ -398,7 +399,7 @@ def committed_cells(coupling: str, data_dir=None) -> tuple[dict, dict]:
 
 def _dataset_cells(ds, coupling: str) -> tuple[dict, dict]:
     """:func:`committed_cells` of one loaded dataset ``ds`` (:func:`load_committed`), one coupling."""
-    from ..scale.sweep import export_settings
+    from ..scale.exports import export_settings
 
     cells, ideal = {}, {}
     dims = [d for d in ds["R"].dims if d != "draw"]
@@ -449,12 +450,12 @@ def chart_grid(coupling: str, *, data_dir=None) -> DesignGrid:
 
 def recheck_committed(*, data_dir=None, sample: int = RECHECK_DRAWS, seed: int = BOOK_SEED, comparison=None) -> list:
     """Recompute ``sample`` committed draws of each :data:`!RECHECK_SIZES` dataset (``default_rng(seed)``)
-    through :func:`fpulib.ensembles.ensemble.simulate_draw`, compared as :func:`fpulib.scale.sweep.recheck`
+    through :func:`fpulib.ensembles.ensemble.simulate_draw`, compared as :func:`fpulib.scale.exports.recheck`
     compares them (bit for bit on the file's numerics fingerprint, else within the rounding bound; pass
     ``comparison``, a :class:`~fpulib.scale.datasets.Comparison`, to read which afterwards);
-    :class:`fpulib.scale.sweep.RecheckError` names the first that differs.  Returns the ``(setting,
+    :class:`fpulib.scale.datasets.RecheckError` names the first that differs.  Returns the ``(setting,
     draw)`` pairs checked (none if no such dataset is committed)."""
-    from ..scale.sweep import recheck
+    from ..scale.exports import recheck
 
     checked = []
     for n in RECHECK_SIZES:

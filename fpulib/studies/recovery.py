@@ -255,11 +255,11 @@ def runs_per_bag(placement: str, config: dict) -> int:
 def estimate_core_hours(config: dict | None = None) -> float:
     """Core-hours the Monte Carlo of :data:`CONFIG` (updated by ``config``) costs, by the sweep's cost model.
 
-    :func:`fpulib.scale.sweep.draw_seconds` per run of ``run_length`` T_R, times the runs of every cell
+    :func:`fpulib.scale.grid.draw_seconds` per run of ``run_length`` T_R, times the runs of every cell
     (each placement, :func:`!runs_per_bag`, plus two own-mode runs per bag); the proxy search's own
     work (O(N) per step) is left out.
     """
-    from ..scale.sweep import draw_seconds
+    from ..scale.grid import draw_seconds
 
     c = check_config(config or {})
     total = 0.0

@@ -297,7 +297,7 @@ def plot_levels(ax, levels: dict, laws: dict, *, names: dict, colours: dict, mor
 
 def plot_draw_cost(ax, measured: dict, model, *, model_sizes, span: float):
     """Seconds of one draw against N, log–log: ``measured`` (N -> s) as filled points, the cost model
-    ``model(n, span)`` (:func:`fpulib.scale.sweep.draw_seconds`) as a line, and ``model_sizes`` that were not
+    ``model(n, span)`` (:func:`fpulib.scale.grid.draw_seconds`) as a line, and ``model_sizes`` that were not
     measured as open points labelled "model"."""
     n = np.array(sorted(measured))
     line = np.geomspace(min(n.min(), *model_sizes) * 0.8, max(n.max(), *model_sizes) * 1.25, 50)
