@@ -1441,6 +1441,7 @@ _TIMED = {
     "dry-run-4096": "main(['sweep', CFG, '--dry-run'])",
     "run-4096": "main(['sweep', CFG, '--out', OUT])",
     "dry-run-3500": "main(['sweep', CFG3500, '--dry-run'])",
+    "dry-run-2048-memory": "main(['sweep', CFG2048, '--dry-run'])",
 }
 _TIMED_NAMES = {
     "ensemble-4096": ["GB", "MAX_ENSEMBLE_BYTES", "estimate"],
@@ -1450,13 +1451,14 @@ _TIMED_NAMES = {
     "dry-run-4096": ["error: ", "n=4096", "1e+05 T_1", "smaller n"],
     "run-4096": ["error: ", "n=4096", "1e+05 T_1", "smaller n"],
     "dry-run-3500": ["error: ", "n=3500", "1e+05 T_1", "smaller n"],
+    "dry-run-2048-memory": ["error: ", "GB (on T_R's estimate, not computed)", "MAX_ENSEMBLE_BYTES"],
 }
 _CHILD = """
 import sys, time
 from fpulib.ensembles.ensemble import Setting, ensemble
 from fpulib.scale.sweep import sweep
 from fpulib.cli import main
-CFG, CFG3500, OUT = sys.argv[1:4]
+CFG, CFG3500, OUT, CFG2048 = sys.argv[1:5]
 t = time.monotonic()
 try:
     code = {call}
@@ -1474,10 +1476,12 @@ def test_a_huge_n_is_refused_within_2_s(tmp_path, case):
     cfg, cfg3500 = tmp_path / "c.yaml", tmp_path / "c3500.yaml"
     cfg.write_text("grid:\n  n: 4096\ndraws: 4\n")
     cfg3500.write_text("grid:\n  n: 3500\ndraws: 4\n")
+    cfg2048 = tmp_path / "c2048.yaml"  # T_R is searchable (~8e4 T_1, hours to simulate); one task is too large
+    cfg2048.write_text("grid:\n  n: 2048\ndraws: 100000\nbatch: 100000\n")
     env = {**os.environ, "FPULIB_CACHE_DIR": str(tmp_path / "cache")}
     try:
         res = subprocess.run(
-            [sys.executable, "-c", _CHILD.format(call=_TIMED[case]), cfg, cfg3500, tmp_path / "o.zarr"],
+            [sys.executable, "-c", _CHILD.format(call=_TIMED[case]), cfg, cfg3500, tmp_path / "o.zarr", cfg2048],
             capture_output=True, text=True, timeout=60, env=env, cwd=tmp_path,
         )  # fmt: skip
     except subprocess.TimeoutExpired:

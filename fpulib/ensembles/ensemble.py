@@ -65,6 +65,7 @@ __all__ = [
     "RunPlan",
     "Setting",
     "check_ensemble_arguments",
+    "check_memory_on_estimate",
     "draw_batches",
     "draw_seed",
     "ensemble",
@@ -306,13 +307,10 @@ def plan_ensemble(args: dict) -> RunPlan:
         )
     # the memory check first, on t_end or on T_R's estimate (a lower bound by ESTIMATE_MARGIN), so that a run
     # refused for its size is refused before T_R's simulation, which for a large N takes hours
-    estimate = estimated_recurrence_time(setting.n, setting.alpha, mode=setting.mode, amplitude=setting.amplitude)
     if args["t_end"] is not None:
         _check_memory(args, sample_every, args["t_end"], "")
-    elif estimate is not None:
-        _check_memory(
-            args, sample_every, DEFAULT_SPAN * estimate / ESTIMATE_MARGIN, " (on T_R's estimate, not computed)"
-        )
+    else:
+        check_memory_on_estimate(args, DEFAULT_SPAN)
     t_rec = setting.recurrence_time()
     t_end = DEFAULT_SPAN * t_rec if args["t_end"] is None else args["t_end"]
     if t_end < (1.0 + window) * t_rec:
@@ -327,6 +325,18 @@ def plan_ensemble(args: dict) -> RunPlan:
         t_recurrence=t_rec,
         times=sample_times(t_end, sample_every),
     )
+
+
+def check_memory_on_estimate(args: dict, span: float) -> None:
+    """Refuse, before T_R is simulated, a run of ``span`` T_R whose arrays exceed :data:`MAX_ENSEMBLE_BYTES` on T_R's
+    estimate (:func:`fpulib.ensembles.recurrence.estimated_recurrence_time`, a lower bound by ``ESTIMATE_MARGIN``);
+    nothing for a setting without an estimate.  ``args`` are :func:`check_ensemble_arguments`'s."""
+    setting = args["setting"]
+    estimate = estimated_recurrence_time(setting.n, setting.alpha, mode=setting.mode, amplitude=setting.amplitude)
+    if estimate is None:
+        return
+    sample_every = fundamental_period(setting.n) / 8 if args["sample_every"] is None else args["sample_every"]
+    _check_memory(args, sample_every, span * estimate / ESTIMATE_MARGIN, " (on T_R's estimate, not computed)")
 
 
 def _check_memory(args: dict, sample_every: float, t_end: float, how: str) -> None:

@@ -39,6 +39,7 @@ from ..ensembles.ensemble import (
     MAX_DRAWS,
     Setting,
     check_ensemble_arguments,
+    check_memory_on_estimate,
     draw_batches,
     plan_ensemble,
     run_batch,
@@ -340,6 +341,14 @@ def _prepare(
     for s, b in zip(settings, batches, strict=True):
         t_run = args["t_end"]
         if t_run is None:
+            # a task too large for memory is refused on T_R's estimate, before T_R's simulation (hours at a large N)
+            check_memory_on_estimate(
+                check_ensemble_arguments(
+                    s, b, args["seed"], t_end=None, sample_every=args["sample_every"], keep_modes=min(SERIES_MODES, s.n),
+                    window=args["window"], method=args["method"], dt=args["dt"], workers=1, progress=False,
+                ),
+                args["span"],
+            )  # fmt: skip
             t_run = args["span"] * _recurrence_time_of(s)
         ens_args = check_ensemble_arguments(
             s,
