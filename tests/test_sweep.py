@@ -138,9 +138,12 @@ def test_resume_after_failure_runs_only_missing_tasks(client, tmp_path, monkeypa
 @pytest.mark.slow
 @pytest.mark.timeout(300)
 def test_cli_killed_with_sigkill_resumes(client, tmp_path, run_cli):
-    """`python -m fpulib sweep` SIGKILLed (with its cluster) after some tasks; run again: complete and identical."""
+    """`python -m fpulib sweep` SIGKILLed (with its cluster) after some tasks; run again: complete and identical.
+
+    N = 128 draws (about 10x an N = 64 one), so that the kill lands mid-run even with warm caches on a loaded
+    machine; a run that ends before the kill is a failure of the test's setup, said as such."""
     config = tmp_path / "c.yaml"
-    config.write_text("grid:\n  n: 64\ndraws: 24\nseed: 3\nbatch: 1\n")
+    config.write_text("grid:\n  n: 128\ndraws: 12\nseed: 3\nbatch: 1\n")
     store = tmp_path / "k.zarr"
     cmd = run_cli.argv("sweep", config, "--out", store, "--workers", "1", "--no-progress")
     proc = subprocess.Popen(cmd, env=run_cli.env(), cwd=tmp_path, start_new_session=True, stderr=subprocess.DEVNULL)
@@ -157,18 +160,21 @@ def test_cli_killed_with_sigkill_resumes(client, tmp_path, run_cli):
                     break
             time.sleep(0.02)
     finally:
-        os.killpg(proc.pid, signal.SIGKILL)
+        finished = proc.poll() is not None
+        if not finished:
+            os.killpg(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
+    assert not finished, f"the sweep ended (exit {proc.returncode}) before the kill, after {done} tasks seen"
     partial = xr.open_zarr(store, consolidated=False)
     got = int(partial["done"].sum())
-    assert 2 <= got < 24, f"kill landed at {got} of 24 tasks"
+    assert 2 <= got < 12, f"kill landed at {got} of 12 tasks"
     with get_task_stream(client) as ts:
-        resumed = S.sweep({"n": 64}, 24, 3, batch=1, client=client, store=store, progress=False)
-    assert _sweep_tasks(ts) == 24 - got
+        resumed = S.sweep({"n": 128}, 12, 3, batch=1, client=client, store=store, progress=False)
+    assert _sweep_tasks(ts) == 12 - got
     assert bool(resumed["done"].all())
     # a kill between a task's write count and its done mark leaves that one task counted twice, no other
-    assert int(resumed["task_writes"].sum()) in (24, 25) and int(resumed["task_writes"].max()) <= 2
-    ref = ensemble(Setting(n=64), 24, 3, workers=1, progress=False)
+    assert int(resumed["task_writes"].sum()) in (12, 13) and int(resumed["task_writes"].max()) <= 2
+    ref = ensemble(Setting(n=128), 12, 3, workers=1, progress=False)
     assert resumed["R"].values.tobytes() == ref.R.tobytes()
     assert list(resumed["class"].values) == list(ref.labels)
 
