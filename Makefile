@@ -64,13 +64,18 @@ lint: setup-test
 	$(BIN)/lint-imports --no-cache
 	$(BIN)/python tools/notebooks.py check $(NOTEBOOKS)
 
+# Both unit tiers run on TEST_WORKERS pytest-xdist workers (default 2, one per core of the 2-core machine;
+# `make unit TEST_WORKERS=0` runs in this process): each test file on one worker, so its module fixtures are made
+# once, the longest files first (tests/conftest.py, LONG_FIRST).
+TEST_WORKERS ?= 2
+XDIST := $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder)
 unit: setup-test
-	$(BIN)/python -m pytest tests -m "not browser"
+	$(BIN)/python -m pytest tests -m "not browser" $(XDIST)
 
 # The fast tier for someone changing one module: every fpulib module keeps at least one test here; the long
 # accuracy runs, notebook executions and cold compiles are marked `slow` (CI runs them: `make unit`).
 unit-fast: setup-test
-	$(BIN)/python -m pytest tests -m "not slow and not browser"
+	$(BIN)/python -m pytest tests -m "not slow and not browser" $(XDIST)
 
 notebooks: setup-test
 	$(BIN)/python -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider book

@@ -36,3 +36,59 @@ class _CLI:
 def run_cli():
     """``run_cli(*args, timeout=120)`` runs the command line bounded; ``run_cli.argv`` / ``run_cli.env()`` for a Popen."""
     return _CLI()
+
+
+# --- order of the files: the longest first -----------------------------------------------------------------------
+
+#: Test files whose tests take longest in all, longest first.  They run first, so that ``make unit``'s two
+#: workers (``-n 2 --dist loadfile --no-loadscope-reorder``: each file on one worker, its module fixtures made
+#: once) end near together instead of one worker starting a long file last; the other files follow in the
+#: usual order.  Within a file the order stays as written.
+LONG_FIRST = (
+    "test_surfaces.py",
+    "test_fidelity_data.py",
+    "test_design_data.py",
+    "test_rechecks.py",
+    "test_isa.py",
+    "test_benchmarks_smoke.py",
+    "test_sweep.py",
+    "test_figures.py",
+    "test_api_docs.py",
+    "test_nbexec_parallel.py",
+    "test_nbexec.py",
+    "test_soak.py",
+    "test_integrators.py",
+    "test_recovery.py",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {name: i for i, name in enumerate(LONG_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: each file's own order kept
+
+
+# --- shared Dask clusters ------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="session")
+def one_worker_cluster():
+    """A LocalCluster of one single-threaded worker process, started once per session (per xdist worker).
+
+    Tests that run sweeps on "a cluster with one worker" share it; a test that kills or counts workers, or needs
+    a cluster of its own, starts its own.  Each user makes its own Client (or reaches it by its address).
+    """
+    pytest.importorskip("distributed")
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None, timeout=60) as c:
+        yield c
+
+
+@pytest.fixture(scope="session")
+def idle_scheduler():
+    """The address of a running scheduler with no workers (in this process), started once per session."""
+    pytest.importorskip("distributed")
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=0, processes=False, protocol="tcp://", dashboard_address=None) as cluster:
+        yield cluster.scheduler_address

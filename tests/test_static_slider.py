@@ -37,10 +37,11 @@ def test_reusing_the_layout_gives_the_same_png_bytes():
     from fpulib.viz.static_slider import render_frames
 
     use_book_style()
+    before = plt.get_fignums()  # figures another test in this process left open are not this one's
     setting = Setting(n=16, percent=1.0, terms="linear", coupling="asymmetric")
     grid = (1.0, 20.0, 40.0, 60.0)
     alone, captions = render_frames(setting, grid, draws=2, reuse_layout=False)
     reused, again = render_frames(setting, grid, draws=2)
     assert "diverged" in captions["3,1"] and again == captions
     assert [k for k in alone if alone[k] != reused[k]] == []
-    assert plt.get_fignums() == []  # every frame's figure closed
+    assert plt.get_fignums() == before  # every frame's figure closed

@@ -311,15 +311,6 @@ def http_port():
     server.server_close()
 
 
-@pytest.fixture
-def idle_scheduler():
-    """A running scheduler with no workers."""
-    from distributed import LocalCluster
-
-    with LocalCluster(n_workers=0, processes=False, protocol="tcp://", dashboard_address=None) as cluster:
-        yield cluster.scheduler_address
-
-
 def _address(kind, request) -> tuple[str, list[str]]:
     if kind == "refused":
         a = f"tcp://127.0.0.1:{_free_port()}"
@@ -408,13 +399,10 @@ def test_largest_seed_is_accepted():
 
 
 @pytest.fixture(scope="module")
-def client():
-    from distributed import Client, LocalCluster
+def client(one_worker_cluster):
+    from distributed import Client
 
-    with (
-        LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None, timeout=60) as c,
-        Client(c) as cl,
-    ):
+    with Client(one_worker_cluster) as cl:  # the session's one-worker cluster (tests/conftest.py)
         yield cl
 
 

@@ -90,10 +90,10 @@ def test_sweep_equals_serial_ensemble_bit_for_bit(client, serial, batch):
 
 @pytest.mark.slow
 @pytest.mark.timeout(240)
-def test_sweep_on_one_worker_equals_two(serial, monkeypatch):
+def test_sweep_on_one_worker_equals_two(serial, monkeypatch, one_worker_cluster):
     """One worker, the default batch, reached through $FPULIB_SCHEDULER: the same numbers."""
-    with _cluster(1) as cluster, Client(cluster) as watcher:
-        monkeypatch.setenv("FPULIB_SCHEDULER", cluster.scheduler_address)
+    with Client(one_worker_cluster) as watcher:  # the session's one-worker cluster (tests/conftest.py)
+        monkeypatch.setenv("FPULIB_SCHEDULER", one_worker_cluster.scheduler_address)
         with get_task_stream(watcher) as ts:
             ds = S.sweep(GRID, DRAWS, SEED, progress=False)
     assert _sweep_tasks(ts) == 8  # the default batch at N = 8, 16 covers the 5 draws: one task per setting
