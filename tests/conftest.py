@@ -43,7 +43,8 @@ def run_cli():
 #: Test files whose tests take longest in all, longest first.  They run first, so that ``make unit``'s two
 #: workers (``-n 2 --dist loadfile --no-loadscope-reorder``: each file on one worker, its module fixtures made
 #: once) end near together instead of one worker starting a long file last; the other files follow in the
-#: usual order.  Within a file the order stays as written.
+#: usual order.  Within a file the order stays as written.  test_nbexec*.py stay after test_live.py: they install
+#: tools/kernelwait.py's fix in the process, which test_live.py checks is not there before it serves.
 LONG_FIRST = (
     "test_surfaces.py",
     "test_fidelity_data.py",
@@ -54,8 +55,6 @@ LONG_FIRST = (
     "test_sweep.py",
     "test_figures.py",
     "test_api_docs.py",
-    "test_nbexec_parallel.py",
-    "test_nbexec.py",
     "test_soak.py",
     "test_integrators.py",
     "test_recovery.py",
