@@ -297,14 +297,7 @@ def check_ensemble_arguments(
 def plan_ensemble(args: dict) -> RunPlan:
     """Resolve the defaults (``t_end = 1.5 T_R``, ``sample_every = T_1/8``) and refuse a run that cannot fit."""
     setting, window = args["setting"], args["window"]
-    sample_every = fundamental_period(setting.n) / 8 if args["sample_every"] is None else args["sample_every"]
-    if args["dt"] is not None:
-        check_real("dt", args["dt"], minimum=0.0, maximum=min(sample_every, 2.0), min_inclusive=False)
-    elif args["method"] in SCHEMES and sample_every < DEFAULT_DT:
-        raise ValueError(
-            f"sample_every must be >= the default step dt = {DEFAULT_DT} of {args['method']!r}, got {sample_every:.6g}: "
-            "raise sample_every or pass a smaller dt"
-        )
+    sample_every = _checked_sample_every(args)
     # the memory check first, on t_end or on T_R's estimate (a lower bound by ESTIMATE_MARGIN), so that a run
     # refused for its size is refused before T_R's simulation, which for a large N takes hours
     if args["t_end"] is not None:
@@ -327,15 +320,29 @@ def plan_ensemble(args: dict) -> RunPlan:
     )
 
 
+def _checked_sample_every(args: dict) -> float:
+    """The run's sample interval (default T_1/8), refused if the step does not fit in it."""
+    setting = args["setting"]
+    sample_every = fundamental_period(setting.n) / 8 if args["sample_every"] is None else args["sample_every"]
+    if args["dt"] is not None:
+        check_real("dt", args["dt"], minimum=0.0, maximum=min(sample_every, 2.0), min_inclusive=False)
+    elif args["method"] in SCHEMES and sample_every < DEFAULT_DT:
+        raise ValueError(
+            f"sample_every must be >= the default step dt = {DEFAULT_DT} of {args['method']!r}, got {sample_every:.6g}: "
+            "raise sample_every or pass a smaller dt"
+        )
+    return sample_every
+
+
 def check_memory_on_estimate(args: dict, span: float) -> None:
     """Refuse, before T_R is simulated, a run of ``span`` T_R whose arrays exceed :data:`MAX_ENSEMBLE_BYTES` on T_R's
     estimate (:func:`fpulib.ensembles.recurrence.estimated_recurrence_time`, a lower bound by ``ESTIMATE_MARGIN``);
     nothing for a setting without an estimate.  ``args`` are :func:`check_ensemble_arguments`'s."""
     setting = args["setting"]
+    sample_every = _checked_sample_every(args)  # the step's refusal first, as plan_ensemble orders them
     estimate = estimated_recurrence_time(setting.n, setting.alpha, mode=setting.mode, amplitude=setting.amplitude)
     if estimate is None:
         return
-    sample_every = fundamental_period(setting.n) / 8 if args["sample_every"] is None else args["sample_every"]
     _check_memory(args, sample_every, span * estimate / ESTIMATE_MARGIN, " (on T_R's estimate, not computed)")
 
 
