@@ -19,6 +19,9 @@ def test_serve_installs_the_kernel_wait_fix_before_voila_starts(monkeypatch):
     original = AsyncZMQSocketChannel.get_msg
     seen = {}
 
+    async def unpatched(self, timeout=None):  # jupyter_client's own wait, whatever an earlier test installed
+        raise AssertionError("never awaited here")
+
     def fake_launch(argv):
         seen["installed"] = kernelwait.installed()
         seen["argv"] = argv
@@ -27,7 +30,7 @@ def test_serve_installs_the_kernel_wait_fix_before_voila_starts(monkeypatch):
 
     monkeypatch.setattr(voila.app.Voila, "launch_instance", staticmethod(fake_launch))
     try:
-        AsyncZMQSocketChannel.get_msg = original
+        AsyncZMQSocketChannel.get_msg = unpatched
         assert not kernelwait.installed()
         live.serve(live.NOTEBOOK, 8123)
     finally:
