@@ -169,11 +169,13 @@ def _wait_for(paths, seconds=60.0):
 def test_ctrl_c_kills_every_child_and_kernel(tmp_path):
     book = _book(tmp_path, {"a": 120.0, "b": 120.0, "c": 0.1})
     children = []
+    # only the build's children: the session's shared Dask clusters (tests/conftest.py) are children too
+    before = {c.pid for c in psutil.Process().children()}
 
     def log(message):  # Ctrl-C arrives once both notebooks are running
         if message.startswith("nbexec: executing") and "(2 running)" in message:
             _wait_for([tmp_path / "pid-a", tmp_path / "pid-b"])
-            children.extend(psutil.Process().children())
+            children.extend(c for c in psutil.Process().children() if c.pid not in before)
             raise KeyboardInterrupt
 
     start = time.monotonic()
@@ -181,6 +183,7 @@ def test_ctrl_c_kills_every_child_and_kernel(tmp_path):
         nbexec.preexecute(book, 2, log=log)
     assert time.monotonic() - start < 60
     kernels = [int((tmp_path / f"pid-{n}").read_text()) for n in "ab"]
+    assert len(children) >= 2  # the two notebooks' executors
     assert all(_gone(pid) for pid in kernels + [c.pid for c in children])
     assert not (tmp_path / "start-c").exists()  # nothing new started
     assert not _cached(book, "a") and not _cached(book, "b")
