@@ -71,11 +71,10 @@ lint: setup-test
 	$(BIN)/lint-imports --no-cache
 	$(BIN)/python tools/notebooks.py check $(NOTEBOOKS)
 
-# Both unit tiers run in this process by default; `make unit TEST_WORKERS=2` runs them on two pytest-xdist workers
-# (one per core of the 2-core machine): each test file on one worker, so its module fixtures are made once, the
-# longest files first (tests/conftest.py, LONG_FIRST).  Not the default yet: on two workers test_live.py can run
-# after a test_nbexec file in one process, and test_nbexec_parallel.py's Ctrl-C case has failed there.
-TEST_WORKERS ?= 0
+# Both unit tiers run on TEST_WORKERS pytest-xdist workers (default 2, one per core of the 2-core machine;
+# `make unit TEST_WORKERS=0` runs in this process): each test file on one worker, so its module fixtures are made
+# once, the longest files first (tests/conftest.py, LONG_FIRST).
+TEST_WORKERS ?= 2
 XDIST := $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder)
 unit: setup-test
 	$(BIN)/python -m pytest tests -m "not browser" $(XDIST)
