@@ -460,3 +460,19 @@ def test_a_dashboard_without_bokeh_is_refused_before_any_work():
         pytest.skip("bokeh is installed here")
     with pytest.raises(ValueError, match="dashboard=True needs bokeh"):
         S.check_sweep({"n": 8}, 2, 0, dashboard=True)
+
+
+def test_read_benchmark_returns_the_committed_report(tmp_path):
+    """The committed sweep benchmark's JSON is read back as the file holds it (chapter 09 and Appendix A plot its
+    per-draw times), and a file of another schema is refused, naming it."""
+    from pathlib import Path
+
+    from fpulib.scale.exports import BENCHMARK_JSON, read_benchmark
+
+    report = read_benchmark()
+    assert report == json.loads(Path(BENCHMARK_JSON).read_text(encoding="utf-8"))
+    assert report["draw"]["rows"] and all("seconds" in r for r in report["draw"]["rows"])
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps({"schema": 2}))
+    with pytest.raises(ValueError, match=r"other\.json is not the sweep benchmark's JSON"):
+        read_benchmark(other)

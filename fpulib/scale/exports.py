@@ -435,3 +435,4 @@ def read_benchmark(path=None) -> dict:
         raise ValueError(f"{path} is not valid JSON: {exc}") from None
     if not isinstance(report, dict) or report.get("schema") != 1 or "draw" not in report:
         raise ValueError(f"{path} is not the sweep benchmark's JSON (schema 1 with a 'draw' section)")
+    return report
