@@ -23,6 +23,7 @@ import signal
 import sys
 import threading
 from contextlib import contextmanager
+from pathlib import Path
 
 from .scale.config import CONFIG_KEYS, ConfigError, load_config, sweep_arguments
 
@@ -168,6 +169,24 @@ def _cmd_recovery(ns) -> int:
     return 0
 
 
+def _cmd_recovery_combine(ns) -> int:
+    from .scale.datasets import check_output
+    from .studies.recovery import combine_datasets, load_dataset, write_dataset
+
+    check_output(ns.out, suffix=".nc", name="--out")
+    if any(Path(p).resolve() == Path(ns.out).resolve() for p in ns.parts):
+        raise ConfigError(f"--out {ns.out} is one of the parts: write the combined dataset to a new file")
+    try:
+        parts = [load_dataset(p) for p in ns.parts]
+        ds = combine_datasets(parts)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(str(exc)) from exc
+    path = write_dataset(ds, ns.out)
+    sizes = ", ".join(str(int(n)) for n in ds["n"].values)
+    print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB): N = {sizes} from {len(parts)} parts")
+    return 0
+
+
 class _Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one ``error:`` line (exit 2), pointing at ``--help``."""
 
@@ -237,6 +256,17 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--sizes", type=int, nargs="+", help="override CONFIG['sizes']")
     r.add_argument("--bags", type=int, help="override CONFIG['bags']")
     r.set_defaults(func=_cmd_recovery)
+    rc = sub.add_parser(
+        "recovery-combine",
+        parents=[common],
+        help="join recovery datasets of disjoint sizes (e.g. from several machines) into one",
+        description="Join runs of `python -m fpulib recovery --sizes ...` over disjoint sizes into one dataset "
+        "(fpulib.studies.recovery.combine_datasets): the parts must share the config's bags, seed, steps and "
+        "coordinates; costs add up and each part's provenance stays on record.",
+    )
+    rc.add_argument("parts", nargs="+", help="recovery datasets (.nc) to join, of disjoint sizes")
+    rc.add_argument("--out", required=True, help="netCDF file to write (.nc), not one of the parts")
+    rc.set_defaults(func=_cmd_recovery_combine)
     f = sub.add_parser(
         "fidelity",
         parents=[common],

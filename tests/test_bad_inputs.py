@@ -411,8 +411,6 @@ CASES = [
     case("gq-empty", EN.growth_quantiles, ENS, [], match="quantiles must be a non-empty list"),
     case("gq-ens", EN.growth_quantiles, None, exc=TE, match="ens must be"),
     case("gap-none", EN.growth_at_peak, None, exc=TE, match="ens must be"),
-    case("mg-tmax-negative", EN.max_growth, ENS, -1.0, match="t_max must be >= 0"),
-    case("mg-tmax-str", EN.max_growth, ENS, "1", exc=TE, match="t_max must be a real number"),
     case("df-confidence", EN.divergence_fraction, ENS, 1.5, match="confidence must be < 1"),
     case("dt-int", EN.divergence_times, 0, exc=TE, match="ens must be"),
     case("grc-growth-shape", EN.growth_recurrence_correlation, ENS, [1.0], match="growth must have one value per"),

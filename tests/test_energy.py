@@ -127,14 +127,14 @@ def test_divergence_helpers_match_direct_counting(small_ensemble):
     expected = np.sort(np.array(stops)[status]) / ens.t_recurrence
     np.testing.assert_allclose(E.divergence_times(ens), expected, rtol=1e-12)
     assert np.all(E.divergence_times(ens) < 1.5)
-    # energy ratio: +inf after each stop, finite before; max growth is inf exactly for early divergers
+    # energy ratio: +inf after each stop, finite before; its maximum up to t_max is inf exactly for early divergers
     ratio = E.energy_ratio(ens)
     for d in range(12):
         assert np.all(np.isfinite(ratio[d, : ens.n_valid[d]]))
         assert np.all(np.isinf(ratio[d, ens.n_valid[d] :]))
     t_max = 1.25 * ens.t_recurrence
     early = np.array(status) & (np.array(stops) <= t_max)
-    np.testing.assert_array_equal(np.isinf(E.max_growth(ens, t_max)), early)
+    np.testing.assert_array_equal(np.isinf(ratio[:, ens.t <= t_max].max(axis=1)), early)
 
 
 def test_growth_quantiles_count_diverged_draws_at_the_top(small_ensemble):

@@ -10,22 +10,47 @@ from fpulib.engine.modes import mode_matrix
 from fpulib.ensembles.ensemble import Setting
 from fpulib.studies.own_modes import own_mode_energies, own_modes
 from fpulib.studies.placement import (
-    all_pairings,
     bag_sizes,
     centrosymmetric_pairing,
     chain_from_parts,
     draw_bag,
     evaluate_placement,
-    is_centrosymmetric,
     linear_leak,
     matched_pairs,
     nearest_pairing,
-    pairing_cost,
     proxy_rank_check,
     random_placement,
     search_placement,
     sorted_placement,
 )
+
+
+# The brute-force oracles of the pairing tests (independent of the module's sorted-gap search).
+def pairing_cost(values, pairs) -> tuple[float, float]:
+    """``(Σ |a-b|, Σ (a-b)²)`` over ``pairs`` (index pairs into ``values``)."""
+    v = np.asarray(values, dtype=float)
+    d = np.array([v[a] - v[b] for a, b in pairs], dtype=float)
+    return float(np.abs(d).sum()), float((d * d).sum())
+
+
+def is_centrosymmetric(values, *, atol: float = 0.0) -> bool:
+    """True when ``|v[p] - v[m-1-p]| <= atol`` for every position ``p``."""
+    v = np.asarray(values, dtype=float)
+    return bool(np.all(np.abs(v - v[::-1]) <= atol))
+
+
+def all_pairings(indices):
+    """Every perfect pairing of an even number of ``indices`` (a generator of lists of pairs)."""
+    indices = list(indices)
+    assert len(indices) % 2 == 0
+    if not indices:
+        yield []
+        return
+    first, rest = indices[0], indices[1:]
+    for k in range(len(rest)):
+        for tail in all_pairings(rest[:k] + rest[k + 1 :]):
+            yield [(first, rest[k]), *tail]
+
 
 VARIANTS = [(c, t) for c in ("symmetric", "asymmetric") for t in ("both", "linear", "nonlinear")]
 
@@ -186,8 +211,6 @@ def test_bad_inputs():
         chain_from_parts(Setting(n=8, coupling="asymmetric"), _bag(8, 0))
     with pytest.raises(ValueError, match="use objective='R'"):
         search_placement(Setting(n=8, terms="nonlinear"), _bag(8, 0), seed=0)
-    with pytest.raises(ValueError, match="even length"):
-        list(all_pairings(range(3)))
     with pytest.raises(TypeError, match="setting must be"):
         bag_sizes("symmetric")
     assert mode_matrix(8).shape == (8, 8)  # the sine basis the leak is measured from

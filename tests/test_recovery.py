@@ -53,9 +53,9 @@ def test_dataset_holds_the_monte_carlo(tiny):
     np.testing.assert_array_equal(
         cell8["own_R"].sel(start="sine", measure="sine").values, cell8["R"].sel(placement="random").values
     )
-    counts = RC.class_counts(cell)
-    assert int(counts["computed"].sel(placement="random")) == 3
-    assert sum(int(counts[c].sel(placement="sorted")) for c in CLASSES) == 3
+    codes = cell["class_code"]
+    assert int((codes.sel(placement="random") != RC.NOT_COMPUTED).sum()) == 3
+    assert sum(int((codes.sel(placement="sorted") == i).sum()) for i in range(len(CLASSES))) == 3
     for key in ("fpulib_version", "git_hash", "seed", "span", "method", "command"):
         assert key in tiny.attrs
 
@@ -171,7 +171,6 @@ def test_cost_estimate_counts_the_runs(tiny):
     expected = sum(k * 3 * 2 * 2 * draw_seconds(n, RC.RUN_LENGTH) for n, k in per_bag.items()) / 3600
     assert RC.estimate_core_hours(TINY) == pytest.approx(expected)
     assert tiny.attrs["model_core_hours"] == pytest.approx(expected)
-    assert RC.calibrated_core_hours(tiny, TINY) == pytest.approx(tiny.attrs["seconds"] * tiny.attrs["workers"] / 3600)
     assert c["bags"] == 3
 
 
@@ -289,7 +288,7 @@ def test_level_ratio_is_a_paired_bootstrap(tiny):
         RC.level_ratio(levels["sorted"], RC.placement_levels(tiny, ["random"], "Eq. 2 both", n_boot=20)["random"])
 
 
-def test_runs_over_disjoint_sizes_combine_into_the_whole(tiny):
+def test_runs_over_disjoint_sizes_combine_into_the_whole(tiny, tmp_path, capsys):
     # N = 8 and N = 10 run apart (as on two machines) give, combined, the bits of the single run
     a = RC.recovery_dataset({**TINY, "sizes": (8,)}, workers=1)
     b = RC.recovery_dataset({**TINY, "sizes": (10,), "search_sizes": (), "own_sizes": ()}, workers=2)
@@ -302,6 +301,18 @@ def test_runs_over_disjoint_sizes_combine_into_the_whole(tiny):
     assert list(both.attrs["search_sizes"]) == [8] and list(both.attrs["own_sizes"]) == [8]
     assert both.attrs["combined_from"] == 2
     RC.recheck(both, sample=1, seed=2, n=10)
+    # the same through the command line: the written file holds the bits of the single run
+    from fpulib.cli import main
+
+    pa, pb, out = (RC.write_dataset(a, tmp_path / "a.nc"), RC.write_dataset(b, tmp_path / "b.nc"), tmp_path / "ab.nc")
+    assert main(["recovery-combine", str(pb), str(pa), "--out", str(out)]) == 0
+    back = RC.load_dataset(out)
+    for name in tiny.data_vars:
+        np.testing.assert_array_equal(back[name].values, tiny[name].values)
+    assert main(["recovery-combine", str(pa), str(pa), "--out", str(tmp_path / "aa.nc")]) == 2
+    assert "disjoint" in capsys.readouterr().err
+    assert main(["recovery-combine", str(pa), str(pb), "--out", str(pa)]) == 2
+    assert "one of the parts" in capsys.readouterr().err and RC.load_dataset(pa)["n"].values.tolist() == [8]
     with pytest.raises(ValueError, match="disjoint"):
         RC.combine_datasets([a, a])
     with pytest.raises(ValueError, match="bags"):

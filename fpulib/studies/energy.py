@@ -30,7 +30,7 @@ or an :class:`~fpulib.ensembles.ensemble.EnsembleResult`; :func:`conserved_energ
   the homogeneous modes (Eq. ``eq-modes`` of the book).
 * :func:`mass_weighted_force`, :func:`loop_work` — the work of ``M a`` around a closed loop in
   configuration space: zero (to rounding) for a gradient, nonzero otherwise.
-* :func:`energy_ratio`, :func:`growth_quantiles`, :func:`growth_at_peak`, :func:`max_growth` —
+* :func:`energy_ratio`, :func:`growth_quantiles`, :func:`growth_at_peak` —
   the growth of ``Σ_k E_k(t)/E(0)`` over an ensemble.
 * :func:`divergence_fraction`, :func:`divergence_times` — how many draws crossed the cubic barrier
   ``r = -1/α`` (or became non-finite) before the end of the run, and when.
@@ -73,7 +73,6 @@ __all__ = [
     "harmonic_series",
     "loop_work",
     "mass_weighted_force",
-    "max_growth",
     "relative_drift",
     "rk8_run",
     "solver_check",
@@ -320,19 +319,6 @@ def growth_at_peak(ens: EnsembleResult) -> np.ndarray:
     idx = np.searchsorted(ens.t, ens.t_peak[ok])
     out[ok] = ens.total[np.flatnonzero(ok), idx] / ens.reference[ok]
     return out
-
-
-def max_growth(ens: EnsembleResult, t_max: float | None = None) -> np.ndarray:
-    """``max_{t <= t_max} Σ_k E_k(t) / E(0)`` of every draw (default ``t_max``: end of the R window).
-
-    ``inf`` for a draw that diverged before ``t_max``.
-    """
-    ens = check_ensemble(ens)
-    if t_max is None:
-        t_max = (1.0 + ens.window) * ens.t_recurrence
-    t_max = check_real("t_max", t_max, minimum=0.0, maximum=float(ens.t[-1]))
-    ratio = energy_ratio(ens)[:, ens.t <= t_max]
-    return ratio.max(axis=1)
 
 
 def divergence_fraction(ens: EnsembleResult, confidence: float = 0.95) -> tuple[float, float, float, int, int]:

@@ -97,18 +97,15 @@ __all__ = [
     "PLACEMENTS",
     "PlacementComparison",
     "SearchResult",
-    "all_pairings",
     "bag_sizes",
     "centrosymmetric_pairing",
     "chain_from_parts",
     "compare_placements",
     "draw_bag",
     "evaluate_placement",
-    "is_centrosymmetric",
     "linear_leak",
     "matched_pairs",
     "nearest_pairing",
-    "pairing_cost",
     "placed_chain",
     "placement_bag",
     "placement_score",
@@ -204,13 +201,6 @@ def sorted_placement(values, *, descending: bool = False) -> np.ndarray:
     return v[::-1].copy() if descending else v
 
 
-def pairing_cost(values, pairs) -> tuple[float, float]:
-    """``(Σ |a-b|, Σ (a-b)²)`` over ``pairs`` (index pairs into ``values``)."""
-    v = np.asarray(values, dtype=float)
-    d = np.array([v[a] - v[b] for a, b in pairs], dtype=float)
-    return float(np.abs(d).sum()), float((d * d).sum())
-
-
 def nearest_pairing(values) -> tuple[list[tuple[int, int]], int | None]:
     """The nearest pairing of ``values`` (module docstring): ``(pairs, leftover)``, as indices into ``values``.
 
@@ -281,26 +271,6 @@ def matched_pairs(values, *, order: str = "ascending", seed=None) -> np.ndarray:
     pairs, left = nearest_pairing(v)
     means = [0.5 * (v[a] + v[b]) for a, b in pairs]
     return _place_pairs([(c, c) for c in means], None if left is None else v[left], v.size, order, seed)
-
-
-def is_centrosymmetric(values, *, atol: float = 0.0) -> bool:
-    """True when ``|v[p] - v[m-1-p]| <= atol`` for every position ``p``."""
-    v = _values("values", values)
-    return bool(np.all(np.abs(v - v[::-1]) <= atol))
-
-
-def all_pairings(indices):
-    """Every perfect pairing of an even number of ``indices`` (a generator of lists of pairs): for brute force."""
-    indices = list(indices)
-    if len(indices) % 2:
-        raise ValueError(f"indices must have an even length, got {len(indices)}")
-    if not indices:
-        yield []
-        return
-    first, rest = indices[0], indices[1:]
-    for k in range(len(rest)):
-        for tail in all_pairings(rest[:k] + rest[k + 1 :]):
-            yield [(first, rest[k]), *tail]
 
 
 # ----------------------------------------------------------------------------- scoring

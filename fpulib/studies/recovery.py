@@ -101,11 +101,8 @@ __all__ = [
     "SCAN_PATH",
     "VARIANTS",
     "RecheckError",
-    "calibrated_core_hours",
     "check_config",
-    "class_counts",
     "combine_datasets",
-    "cost_scale",
     "estimate_core_hours",
     "level_ratio",
     "load_dataset",
@@ -268,19 +265,6 @@ def estimate_core_hours(config: dict | None = None) -> float:
         runs += len(STARTS) if n in c["own_sizes"] else 0
         total += runs * c["bags"] * len(c["variants"]) * len(c["percents"]) * draw_seconds(n, RUN_LENGTH)
     return total / 3600.0
-
-
-def cost_scale(ds) -> float:
-    """Measured over modelled cost of the dataset: ``seconds * workers / 3600`` over ``model_core_hours``.
-
-    Wall clock times threads: an upper bound on the core time on a shared machine.
-    """
-    return float(ds.attrs["seconds"]) * int(ds.attrs["workers"]) / 3600.0 / float(ds.attrs["model_core_hours"])
-
-
-def calibrated_core_hours(ds, config: dict | None = None) -> float:
-    """:func:`estimate_core_hours` of ``config`` scaled by the dataset's :func:`cost_scale`."""
-    return estimate_core_hours(config) * cost_scale(ds)
 
 
 def _computed(placement: str, n: int, config: dict) -> bool:
@@ -500,14 +484,6 @@ def load_dataset(path=None, *, scan: bool = False):
         codes={"class_code": allowed, "own_class_code": allowed},
         flags=("diverged", "own_diverged"),
     )
-
-
-def class_counts(ds, code_var: str = "class_code") -> dict:
-    """``{class: counts over the bag axis}`` (a DataArray each) and ``"computed"``: bags with a class."""
-    codes = ds[code_var]
-    out = {c: (codes == i).sum("bag") for i, c in enumerate(CLASSES)}
-    out["computed"] = (codes != NOT_COMPUTED).sum("bag")
-    return out
 
 
 def _settings_of(ds):
