@@ -139,7 +139,7 @@ def main(argv=None) -> None:
             t, t_tr = draw_time(n, repeats, SPAN_128)
             rows.append({"n": n, "span": SPAN_128, "seconds": t, "repeats": repeats, "t_recurrence_seconds": t_tr})
             print(f"| {n} | {t:.4g} | {t / (n**3.5 * SPAN_128):.3g} | {t_tr:.3g} |", flush=True)
-        print(f"\nfpulib.sweep.COST_C = {SG.COST_C:.3g}\n")
+        print(f"\nfpulib.scale.grid.COST_C = {SG.COST_C:.3g}\n")
         report["draw"] = {**run, "rows": rows}
 
     if "2" in ns.sections or "3" in ns.sections:
