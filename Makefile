@@ -76,8 +76,9 @@ lint: setup-test
 # once, the longest files first (tests/conftest.py, LONG_FIRST).
 TEST_WORKERS ?= 2
 XDIST := $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder)
+# `make unit` prints its 30 slowest items (where the tier's time goes).
 unit: setup-test
-	$(BIN)/python -m pytest tests -m "not browser" $(XDIST)
+	$(BIN)/python -m pytest tests -m "not browser" $(XDIST) --durations=30
 
 # The fast tier for someone changing one module: every fpulib module keeps at least one test here; the long
 # accuracy runs, notebook executions and cold compiles are marked `slow` (CI runs them: `make unit`).
