@@ -171,6 +171,10 @@ def test_cost_estimate_counts_the_runs(tiny):
     expected = sum(k * 3 * 2 * 2 * draw_seconds(n, RC.RUN_LENGTH) for n, k in per_bag.items()) / 3600
     assert RC.estimate_core_hours(TINY) == pytest.approx(expected)
     assert tiny.attrs["model_core_hours"] == pytest.approx(expected)
+    # measured over modelled: the dataset's own wall clock and workers against its model (chapter 10's run time)
+    scaled = {**tiny.attrs, "seconds": 2 * tiny.attrs["seconds"]}
+    assert RC.cost_scale(tiny.assign_attrs(scaled)) == pytest.approx(2 * RC.cost_scale(tiny))
+    assert RC.cost_scale(tiny) * expected * 3600 == pytest.approx(tiny.attrs["seconds"] * tiny.attrs["workers"])
     assert c["bags"] == 3
 
 

@@ -103,6 +103,7 @@ __all__ = [
     "RecheckError",
     "check_config",
     "combine_datasets",
+    "cost_scale",
     "estimate_core_hours",
     "level_ratio",
     "load_dataset",
@@ -265,6 +266,14 @@ def estimate_core_hours(config: dict | None = None) -> float:
         runs += len(STARTS) if n in c["own_sizes"] else 0
         total += runs * c["bags"] * len(c["variants"]) * len(c["percents"]) * draw_seconds(n, RUN_LENGTH)
     return total / 3600.0
+
+
+def cost_scale(ds) -> float:
+    """Measured over modelled cost of the dataset: ``seconds * workers / 3600`` over ``model_core_hours``.
+
+    Wall clock times threads: an upper bound on the core time on a shared machine.
+    """
+    return float(ds.attrs["seconds"]) * int(ds.attrs["workers"]) / 3600.0 / float(ds.attrs["model_core_hours"])
 
 
 def _computed(placement: str, n: int, config: dict) -> bool:
