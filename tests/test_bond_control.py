@@ -168,3 +168,8 @@ def test_the_ledger_shows_the_control_beside_the_papers_variants_and_counts_only
     assert shown["control_diverged"] == len(CE.CONTROL_LEVELS)
     assert f"{len(CE.CONTROL_LEVELS)} of {4 * len(CE.CONTROL_LEVELS)} draws" in shown["text"]
     assert CE.verdict_bounded(shown) == CE.verdict_bounded(bare)
+    # what the control is comes from its measured loop work, not from the text
+    assert "control:" in shown["text"] and "Hamiltonian" not in shown["text"]
+    measured = CE.stat_bounded(inputs | control | {"loop work": work})
+    assert "control (Hamiltonian):" in measured["text"]
+    assert "control (not Hamiltonian):" in CE.stat_bounded(inputs | control | {"loop work": {CE.CONTROL: 1e-3}})["text"]

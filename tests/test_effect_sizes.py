@@ -172,3 +172,9 @@ def test_a_verdict_that_depends_on_the_choice_of_R_shows_both(base):
     assert same.verdict == "agrees" and same.by_initial == ""
     assert ledger.evaluate("C2", replicate=False).by_initial == ""
     assert ledger.evaluate_all(dependence=True)[0].by_initial == ev.by_initial
+    # R₀ without the sensitivity grid, and the grid without R₀
+    alone = ledger.evaluate_all(by_initial=True)[0]
+    assert alone.by_initial == ev.by_initial and not alone.dependence
+    assert ledger.evaluate_all(dependence=True, by_initial=False)[0].by_initial == ""
+    with pytest.raises(TypeError, match="by_initial must be"):
+        ledger.evaluate_all(by_initial="yes")

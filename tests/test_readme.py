@@ -53,6 +53,15 @@ def test_readme_performance_table_is_the_benchmark_reports_own():
         path.write_text(json.dumps(data))
         changed = perf.render(text, Path(tmp))
     assert changed != text and "| **1×** |" in changed
+    # only a "no" marks a miss, not a word that contains it
+    assert [perf.missed(m) for m in ("**no**", "no (loaded machine)", "yes", "—", "not measured", "unknown")] == [
+        True,
+        True,
+        False,
+        False,
+        False,
+        False,
+    ]
 
 
 def test_readme_carries_no_git_hashes_or_load_averages():

@@ -3,7 +3,7 @@
 ``python tools/readme_perf.py`` rewrites the table between the README's ``<!-- perf:begin -->`` and
 ``<!-- perf:end -->`` markers from the "Summary" table that ``benchmarks/run_benchmarks.py`` stores in each
 ``benchmarks/results*.json`` (one column of measurements per report); ``--check`` exits 1 if the README's table
-differs from what the reports give (``tests/test_readme.py`` runs it).  The reports themselves carry the
+differs from what the reports give (``tests/test_readme.py`` compares the README with :func:`render`).  The reports themselves carry the
 command, the CPU, the instruction set and the load of each run.
 """
 
@@ -29,6 +29,12 @@ def _summary(path: Path) -> dict:
     raise ValueError(f"{path} holds no 'Summary' table (rerun benchmarks/run_benchmarks.py)")
 
 
+def missed(met: str) -> bool:
+    """Whether a Summary row's "met" cell says the target was missed: "no", or "no" with a qualifier ("no (…)")."""
+    word = met.strip(" *").split(" ", 1)[0].rstrip(",;:").lower()
+    return word == "no"
+
+
 def table(bench_dir: Path = ROOT / "benchmarks") -> str:
     """The Markdown table: one row per requirement of the reports' Summary tables, its target, and each report's
     measurement (bold where it misses the target)."""
@@ -42,7 +48,7 @@ def table(bench_dir: Path = ROOT / "benchmarks") -> str:
         for row in s["table"]["rows"]:
             entry = rows.setdefault(row[at["requirement"]], {"target": row[at["target"]], "measured": {}})
             measured, met = row[at["measured"]], row[at["met"]]
-            entry["measured"][i] = f"**{measured}**" if "no" in met else measured
+            entry["measured"][i] = f"**{measured}**" if missed(met) else measured
     head = "| requirement | target | " + " | ".join(f"`benchmarks/{s['report']}`" for s in summaries) + " |"
     lines = [head, "|---" * (2 + len(summaries)) + "|"]
     for name, entry in rows.items():

@@ -390,6 +390,7 @@ CLAIMS: tuple[Claim, ...] = (
         ),
         energy.stat_bounded,
         energy.verdict_bounded,
+        evidence=(("loop work", loop_work_evidence),),
         chapter="07",
         paper=False,
     ),

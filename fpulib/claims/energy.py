@@ -79,7 +79,9 @@ def verdict_conservative(v) -> str:
 
 def stat_bounded(inputs):
     """Diverged fraction (95 % CI) of each non-conservative variant at ±1…10 %; beside them, where its ensembles are
-    among the inputs, the number of draws of the control (:data:`fpulib.claims.energy.CONTROL`) that diverged at :data:`fpulib.claims.energy.CONTROL_LEVELS`."""
+    among the inputs, the number of draws of the control (:data:`fpulib.claims.energy.CONTROL`) that diverged at
+    :data:`fpulib.claims.energy.CONTROL_LEVELS`, said to be Hamiltonian or not by its loop work where the evidence
+    holds it (:func:`stat_conservative`'s rule)."""
     from ..studies.energy import divergence_fraction
 
     div = {
@@ -97,7 +99,9 @@ def stat_bounded(inputs):
         control = sum(int(np.sum(inputs[k].labels == "diverged")) for k in keys)
         total = sum(inputs[k].draws for k in keys)
         levels = "/".join(f"{x:g}" for x in CONTROL_LEVELS)
-        text += f"; the book's bond-disordered control (Hamiltonian): {control} of {total} draws at ±{levels} %"
+        work = inputs.get("loop work", {}).get(CONTROL)  # what the control is, measured (C10's evidence), if given
+        kind = "" if work is None else (" (Hamiltonian)" if abs(work) <= LOOP_WORK_ZERO else " (not Hamiltonian)")
+        text += f"; the book's bond-disordered control{kind}: {control} of {total} draws at ±{levels} %"
     return {"diverged": div, "clean_levels": clean, "control_diverged": control, "text": text}
 
 

@@ -7,6 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .._validate import check_bool
 from ..ensembles.ensemble import EnsembleResult, Setting
 from ..ensembles.paper import BOOK_DRAWS, paper_ensemble
 from ..ensembles.recurrence import WEAK_THRESHOLD, WINDOW
@@ -233,15 +234,23 @@ class Ledger:
         return ev
 
     def evaluate_all(
-        self, thresholds: Thresholds | None = None, *, replicate: bool = True, dependence: bool = False, **fields
+        self,
+        thresholds: Thresholds | None = None,
+        *,
+        replicate: bool = True,
+        dependence: bool = False,
+        by_initial: bool | None = None,
+        **fields,
     ) -> list[Evaluation]:
-        """Every claim's :meth:`evaluate`; ``dependence``: with its :meth:`dependence` on the sensitivity grid and its
-        statistic by R₀ where that verdict differs (``by_initial``)."""
+        """Every claim's :meth:`evaluate`; ``dependence``: with its :meth:`dependence` on the sensitivity grid;
+        ``by_initial`` (default: as ``dependence``, so that the ledger shows both kinds of dependence): with its
+        statistic by R₀ where that verdict differs (:meth:`evaluate`)."""
         if fields:
             if thresholds is not None:
                 raise ValueError("give either thresholds or its fields, not both")
             thresholds = Thresholds(**fields)
-        out = [self.evaluate(c, thresholds, replicate=replicate, by_initial=dependence) for c in self.claims]
+        by_initial = dependence if by_initial is None else check_bool("by_initial", by_initial)
+        out = [self.evaluate(c, thresholds, replicate=replicate, by_initial=by_initial) for c in self.claims]
         if dependence:
             out = [replace(e, dependence=self.dependence(e.claim)) for e in out]
         return out

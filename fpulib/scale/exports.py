@@ -126,8 +126,8 @@ def open_sweep(store):
         raise StoreMismatchError(
             f"store {store} cannot be read ({type(exc).__name__}: {exc}); clear it with: rm -r {store}"
         ) from None
-    # a draw of a task not done reads as zarr's fill value (0 for int8 in a store whose chunk was never
-    # written, which is the code of "recurrence"): the manifest, not the value, says which draws exist
+    # a draw of a task not done reads as zarr's fill value (NOT_COMPUTED where the chunk was never written, and
+    # the same for a deleted chunk): the manifest, not the value, says which draws exist
     present = present_draws(ds)
     bad = np.flatnonzero(present & ~np.isin(ds["class_code"].values, np.arange(len(CLASSES))))
     if bad.size:
@@ -365,7 +365,7 @@ def recheck(ds, *, sample: int = 2, seed: int = 0, sizes=None, comparison=None) 
         raise ParameterTypeError(f"comparison must be a fpulib.scale.datasets.Comparison, got {comparison!r}")
     if not hasattr(ds, "attrs") or EXPORT_KEY_ATTR not in ds.attrs:
         raise ParameterTypeError(
-            f"ds must be an exported sweep dataset (fpulib.scale.sweep.open_export), got {ds!r:.80}"
+            f"ds must be an exported sweep dataset (fpulib.scale.exports.open_export), got {ds!r:.80}"
         )
     args = _export_args(ds, "the exported sweep dataset given to recheck")
     if args["span"] is None:
