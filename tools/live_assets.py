@@ -1,4 +1,4 @@
-"""Write the static files of the book's live panels (issue 30) into ``_build/live/fpulive/``.
+"""Write the static files of the book's live panels into ``_build/live/fpulive/``.
 
 The book serves them at ``fpulive/`` (``_config.yml``: ``html_extra_path``), beside ``_static/``, where the
 panel script ``_static/fpulive_panel.js`` finds them.  Every number the
