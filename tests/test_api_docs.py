@@ -207,6 +207,7 @@ def test_the_appendix_builds_alone_under_nitpick(tmp_path):
     assert (tmp_path / "out" / "index.html").stat().st_size > 100_000  # the whole reference, rendered
 
 
+@pytest.mark.slow  # several seconds: make unit runs it, make unit-fast does not
 def test_the_appendix_build_fails_on_an_unresolved_reference(tmp_path):
     (tmp_path / "src").mkdir()
     page = (

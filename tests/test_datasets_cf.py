@@ -90,6 +90,7 @@ def test_every_committed_dataset_is_self_described_in_plain_xarray():
     assert plain_xarray_problems(FILES) == []
 
 
+@pytest.mark.slow  # several seconds: make unit runs it, make unit-fast does not
 def test_the_check_fails_on_a_dataset_that_does_not_describe_itself(tmp_path):
     import xarray as xr
 

@@ -43,6 +43,7 @@ def test_conservative_chain_with_energy_below_the_barrier_never_diverges():
     assert res.success and res.t_stop == res.t[-1] == 2e4
 
 
+@pytest.mark.slow  # several seconds: make unit runs it, make unit-fast does not
 def test_the_fixed_step_dop853_of_the_solver_check_matches_scipys_adaptive_dop853():
     from fpulib.studies.energy import CHECK_STEP, rk8_run
 
