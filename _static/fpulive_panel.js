@@ -275,6 +275,347 @@
     go();
   }
 
+  // ---------------------------------------------------------------- chapter 09: one cell of the design chart, live
+  // Every <div class="fpu-live-ens"> (fpulib.viz.live_panel.ensemble_panel): draws 0..k-1 of one setting run in a
+  // pool of Web Workers (the same worker and kernel as the panels above), one draw per message, each worker
+  // taking the next draw when it answers; the class fractions and the recurrence fraction with its 95 %
+  // Clopper-Pearson interval, beside the chart's own classes of that cell when it is one.
+  const ENS_LIMITS = { percent: [0, 20], n: [8, 32], draws: [20, 100] };
+  const ENS_MODELS = { eq2: { label: "Eq. 2 (symmetric)", coupling: "symmetric" }, eq5: { label: "Eq. 5 (asymmetric)", coupling: "asymmetric" } };
+  const CLASS_ORDER = ["recurrence", "weak", "broken", "no exchange", "diverged"]; // fpulib.ensembles.recurrence.CLASSES
+  const POOL_CAP = 4; // workers at most: one per logical core the browser reports, from 1 to 4
+  function poolSize() {
+    const h = Math.floor(Number(navigator.hardwareConcurrency)) || 1;
+    return Math.max(1, Math.min(h, POOL_CAP));
+  }
+  const ensembleDeviates = () => fetched("ensemble_deviates.f64", (r) => r.arrayBuffer().then((b) => new Float64Array(b)));
+
+  // P(X >= k) for X ~ Binomial(n, x): the regularized incomplete beta I_x(k, n - k + 1), summed term by term in logs
+  function upperTail(k, n, x) {
+    if (k <= 0 || x >= 1) return 1.0;
+    if (k > n || x <= 0) return 0.0;
+    const lx = Math.log(x), l1 = Math.log1p(-x);
+    let logC = 0.0, sum = 0.0;
+    for (let j = 1; j <= n; j++) {
+      logC += Math.log((n - j + 1) / j);
+      if (j >= k) sum += Math.exp(logC + j * lx + (n - j) * l1);
+    }
+    return Math.min(sum, 1.0);
+  }
+  function bisect(f, target) { // f increasing on [0, 1]
+    let lo = 0.0, hi = 1.0;
+    for (let i = 0; i < 200; i++) {
+      const mid = 0.5 * (lo + hi);
+      if (mid === lo || mid === hi) break;
+      if (f(mid) < target) lo = mid; else hi = mid;
+    }
+    return 0.5 * (lo + hi);
+  }
+  // The Clopper-Pearson interval of fpulib.ensembles.stats.binomial_interval: beta quantiles as binomial tails
+  function clopperPearson(k, n, confidence = 0.95) {
+    if (!Number.isInteger(n) || n < 1) throw new RangeError(`n must be an integer >= 1, got ${n}`);
+    if (!Number.isInteger(k) || k < 0 || k > n) throw new RangeError(`k must be an integer in 0..${n}, got ${k}`);
+    if (!(confidence > 0 && confidence < 1)) throw new RangeError(`confidence must be in (0, 1), got ${confidence}`);
+    const a = 1.0 - confidence;
+    const lo = k === 0 ? 0.0 : bisect((x) => upperTail(k, n, x), a / 2);
+    const hi = k === n ? 1.0 : bisect((x) => upperTail(k + 1, n, x), 1 - a / 2);
+    return [lo, hi];
+  }
+
+  class EnsembleRunner {
+    constructor() { this.pool = []; this.job = null; this.seq = 0; this.trKnown = new Map(); }
+    drop(job) { // terminate the workers computing a stale or failed run (the kernel call is synchronous)
+      for (const w of job.busy) w.terminate();
+      this.pool = this.pool.filter((w) => !job.busy.has(w));
+      job.busy.clear();
+    }
+    cancel() {
+      const job = this.job;
+      if (!job) return;
+      this.job = null;
+      this.drop(job);
+      job.reject(Object.assign(new Error("cancelled"), { cancelled: true }));
+    }
+    fail(job, err) {
+      if (this.job !== job) return;
+      this.job = null;
+      this.drop(job);
+      job.reject(err);
+    }
+    close() { this.cancel(); for (const w of this.pool) w.terminate(); this.pool = []; }
+    async run(s, count, onDraw) {
+      this.cancel();
+      const job = { id: ++this.seq, busy: new Set(), results: new Array(count), done: 0, next: 0 };
+      this.job = job;
+      const answer = new Promise((resolve, reject) => Object.assign(job, { resolve, reject }));
+      try {
+        const [url, module, scheme, geom, z] = await Promise.all([
+          workerURL(), kernelModule(), json("scheme.json"), json(`geometry/${s.n}.json`), ensembleDeviates(),
+        ]);
+        if (this.job !== job) return answer; // superseded while fetching
+        const per = scheme.ensemble_deviates;
+        if (!(per >= 2 * s.n + 1) || z.length < count * per) {
+          throw new Error(`ensemble_deviates.f64 holds ${z.length} deviates, ${count} draws at N = ${s.n} need ${per} each`);
+        }
+        const size = Math.min(poolSize(), count);
+        while (this.pool.length < size) this.pool.push(new Worker(url));
+        const workers = this.pool.slice(0, size);
+        const key = `${s.n}|${s.alpha}`, t0 = performance.now();
+        const send = (w) => {
+          const d = job.next++;
+          job.busy.add(w);
+          w.onmessage = (ev) => {
+            if (this.job !== job || !ev.data.id || ev.data.id.job !== job.id) return; // a stale answer
+            job.busy.delete(w);
+            if (!ev.data.ok) { this.fail(job, new Error(ev.data.message)); return; }
+            const r = ev.data.result;
+            job.results[ev.data.id.draw] = r;
+            job.done++;
+            this.trKnown.set(key, r.tR);
+            if (onDraw) onDraw(job.done, count, ev.data.id.draw, r);
+            if (job.done === count) {
+              this.job = null;
+              job.resolve({ results: job.results, tR: r.tR, t1: r.t1, workers: size, seconds: (performance.now() - t0) / 1000 });
+              return;
+            }
+            for (const v of workers) if (!job.busy.has(v) && job.next < count) send(v); // T_R is known from now on
+          };
+          w.onerror = (ev) => { ev.preventDefault(); this.fail(job, new Error(ev.message || "a worker failed")); };
+          const tR = this.trKnown.get(key);
+          w.postMessage({ id: { job: job.id, draw: d }, module, scheme, geom, z: z.slice(d * per, (d + 1) * per),
+            setting: { ...s, draw: d, tR, brief: true } });
+        };
+        if (this.trKnown.has(key)) workers.forEach((w) => job.next < count && send(w));
+        else send(workers[0]); // T_R of the ideal chain first, in one worker with draw 0; then every worker
+      } catch (err) {
+        this.fail(job, err);
+      }
+      return answer;
+    }
+  }
+
+  function clampIn(limits, name, raw, notes) {
+    const [lo, hi] = limits[name];
+    let v = Number(raw);
+    if (raw === "" || !Number.isFinite(v)) { notes.push(`${name}: "${raw}" is not a number, set to ${lo}`); return lo; }
+    if (name !== "percent") {
+      const r = Math.round(v);
+      if (r !== v) notes.push(`${name} ${v} rounded to ${r}`);
+      v = r;
+    }
+    if (v < lo || v > hi) {
+      const c = Math.min(Math.max(v, lo), hi);
+      notes.push(`${name} ${v} is outside ${lo}..${hi}: clamped to ${c}`);
+      v = c;
+    }
+    return v;
+  }
+
+  const pct = (x) => `${(100 * x).toFixed(0)} %`;
+
+  function setupEnsemble(div) {
+    if (div.dataset.ready) return;
+    div.dataset.ready = "1";
+    const colours = JSON.parse(div.dataset.classColours || "{}");
+    const letters = JSON.parse(div.dataset.classLetters || "{}");
+    const chart = JSON.parse(div.dataset.chart || "{}");
+    const alpha = Number(div.dataset.alpha || "0.25");
+    const byLetter = Object.fromEntries(Object.entries(letters).map(([c, l]) => [l, c]));
+    const cells = {}; // coupling -> [[n, percent, letters]]
+    for (const [coupling, m] of Object.entries(chart)) {
+      cells[coupling] = Object.entries(m).map(([k, v]) => { const [n, p] = k.split("|"); return [Number(n), Number(p), v]; });
+    }
+    const runner = new EnsembleRunner();
+    const controls = {};
+    div.replaceChildren();
+    const form = el("div", { class: "fpu-live-controls" });
+    function numberControl(name, label, value, step) {
+      const [lo, hi] = ENS_LIMITS[name];
+      const range = el("input", { type: "range", min: lo, max: hi, step, value, name, "aria-label": label });
+      const box = el("input", { type: "number", min: lo, max: hi, step: name === "percent" ? "any" : step, value, name: name + "-value", "aria-label": label + " (value)" });
+      controls[name] = { value: Number(value) };
+      const set = (raw) => {
+        const notes = [];
+        const v = clampIn(ENS_LIMITS, name, raw, notes);
+        controls[name].value = v;
+        range.value = v;
+        box.value = v;
+        note(notes);
+        schedule();
+      };
+      range.addEventListener("input", () => set(range.value));
+      box.addEventListener("change", () => set(box.value));
+      form.append(el("label", { class: "fpu-live-control" }, el("span", { text: label }), range, box));
+    }
+    function selectControl(name, label, options, value) {
+      const sel = el("select", { name, "aria-label": label });
+      for (const [v, text] of options) sel.append(el("option", { value: v, text }));
+      sel.value = value;
+      controls[name] = { get value() { return sel.value; } };
+      sel.addEventListener("change", () => { note([]); schedule(); });
+      form.append(el("label", { class: "fpu-live-control" }, el("span", { text: label }), sel));
+    }
+    numberControl("percent", "tolerance ± %", div.dataset.percent || "1", "0.05");
+    numberControl("n", "N", div.dataset.n || "32", "1");
+    selectControl("model", "model", Object.entries(ENS_MODELS).map(([k, m]) => [k, m.label]), div.dataset.coupling === "asymmetric" ? "eq5" : "eq2");
+    selectControl("terms", "terms", [["both", "both"], ["linear", "linear"], ["nonlinear", "nonlinear"]], div.dataset.terms || "both");
+    numberControl("draws", "draws", div.dataset.draws || "20", "1");
+
+    const bar = el("progress", { class: "fpu-ens-progress", max: "1", value: "0" });
+    const barText = el("span", { class: "fpu-ens-progress-text" });
+    const canvas = el("canvas", { class: "fpu-live-canvas", width: "720", height: "280", role: "img", "aria-label": "R of every draw and the class fractions" });
+    const readout = el("div", { class: "fpu-live-readout", "aria-live": "polite" });
+    const classes = el("div", { class: "fpu-ens-classes" });
+    const chartLine = el("div", { class: "fpu-ens-chart" });
+    const notes = el("div", { class: "fpu-live-note" });
+    const error = el("div", { class: "fpu-live-error", role: "alert" });
+    div.append(form, el("div", { class: "fpu-ens-bar" }, bar, barText), canvas, readout, classes, chartLine, notes, error);
+    div.dataset.state = "idle";
+    div.dataset.runs = "0";
+    function note(list) { notes.textContent = list.join("; "); }
+
+    function setting() {
+      const m = ENS_MODELS[controls.model.value];
+      return { n: controls.n.value, alpha, percent: controls.percent.value, terms: controls.terms.value, coupling: m.coupling };
+    }
+    let timer = null;
+    function schedule() { clearTimeout(timer); timer = setTimeout(go, 60); }
+
+    async function go() {
+      const s = setting(), count = controls.draws.value;
+      if (div.dataset.crash) s.crash = div.dataset.crash;
+      div.dataset.state = "running";
+      bar.max = count;
+      bar.value = 0;
+      barText.textContent = ` 0 of ${count} draws`;
+      readout.textContent = runner.trKnown.has(`${s.n}|${s.alpha}`) ? "computing…" : `computing T_R of the ideal chain (N = ${s.n}), then the draws…`;
+      const partial = new Array(count);
+      try {
+        const out = await runner.run(s, count, (done, total, d, r) => {
+          partial[d] = r;
+          bar.value = done;
+          barText.textContent = ` ${done} of ${total} draws`;
+          drawFigure(partial, count, null);
+        });
+        error.textContent = "";
+        const summary = summarise(out.results);
+        drawFigure(out.results, count, summary);
+        show(summary, s, count, out);
+        div.fpuLast = { setting: s, count, results: out.results, summary, workers: out.workers, seconds: out.seconds };
+        div.dataset.runs = String(Number(div.dataset.runs) + 1);
+        div.dataset.state = "done";
+      } catch (err) {
+        if (err.cancelled) return;
+        const hint = location.protocol === "file:"
+          ? " (this page was opened as a file: browsers refuse a Web Worker and its fetches under file://; serve the book's folder over http, e.g. python -m http.server in _build/html)"
+          : "";
+        error.textContent = `The live computation failed: ${err.message}${hint}`;
+        readout.textContent = "";
+        div.dataset.state = "error";
+      }
+    }
+
+    function summarise(results) {
+      const counts = Object.fromEntries(CLASS_ORDER.map((c) => [c, 0]));
+      const rs = [];
+      for (const r of results) {
+        counts[r.label] += 1;
+        if (r.label !== "diverged" && Number.isFinite(r.R)) rs.push(r.R);
+      }
+      rs.sort((a, b) => a - b);
+      const m = rs.length;
+      const median = m ? (m % 2 ? rs[(m - 1) / 2] : 0.5 * (rs[m / 2 - 1] + rs[m / 2])) : NaN;
+      const k = counts.recurrence, n = results.length;
+      return { counts, k, n, ci: clopperPearson(k, n), median };
+    }
+
+    function chartCell(s) {
+      if (s.terms !== "both") return null;
+      return (cells[s.coupling] || []).find(([n, p]) => n === s.n && p === s.percent) || null;
+    }
+
+    function show(sum, s, count, out) {
+      const model = ENS_MODELS[controls.model.value].label;
+      readout.replaceChildren(
+        el("strong", { class: "fpu-ens-fraction", text: `recurrence ${sum.k} of ${sum.n} = ${pct(sum.k / sum.n)} [${pct(sum.ci[0])}, ${pct(sum.ci[1])}]` }),
+        ` (95 % Clopper–Pearson) · median R ${Number.isFinite(sum.median) ? sum.median.toFixed(3) : "—"} (diverged draws left out)` +
+        ` · T_R = ${(out.tR / out.t1).toFixed(1)} T_1 · ${model}, ±${s.percent} % in ${s.terms}, N = ${s.n}, draws 0–${count - 1}` +
+        ` · ${out.workers} worker${out.workers > 1 ? "s" : ""}, ${out.seconds.toFixed(2)} s`,
+      );
+      classes.replaceChildren(...CLASS_ORDER.map((c) => {
+        const sw = el("span", { class: "fpu-ens-swatch" });
+        sw.style.background = colours[c] || "#888";
+        return el("span", { class: "fpu-ens-class", "data-class": c }, sw, ` ${c}: ${sum.counts[c]} (${pct(sum.counts[c] / sum.n)})`);
+      }));
+      const cell = chartCell(s);
+      if (!cell) {
+        const sizes = [...new Set((cells[s.coupling] || []).map((c) => c[0]))].join(", ");
+        const tols = [...new Set((cells[s.coupling] || []).map((c) => c[1]))].sort((a, b) => a - b).join(", ");
+        chartLine.textContent = `Not a cell of the design chart (its cells here: N = ${sizes} at ±${tols} %, tolerance in both terms).`;
+        return;
+      }
+      const all = [...cell[2]], first = all.slice(0, count);
+      const kAll = all.filter((l) => byLetter[l] === "recurrence").length;
+      const kFirst = first.filter((l) => byLetter[l] === "recurrence").length;
+      const ciAll = clopperPearson(kAll, all.length);
+      const same = first.length === count && first.every((l, d) => byLetter[l] === out.results[d].label);
+      chartLine.textContent = `The chart's cell (${model}, ±${cell[1]} %, N = ${cell[0]}): recurrence ${kAll} of ${all.length} = ` +
+        `${pct(kAll / all.length)} [${pct(ciAll[0])}, ${pct(ciAll[1])}]; its draws 0–${first.length - 1}: ${kFirst} of ${first.length}` +
+        (first.length === count ? (same ? ", every draw's class the same as here." : ", classes NOT the same as here.") : ".");
+      chartLine.dataset.same = same ? "1" : "0";
+    }
+
+    function drawFigure(results, count, sum) {
+      const ctx = canvas.getContext("2d");
+      const W = canvas.width, H = canvas.height, L = 44, Rt = 190, T = 12, B = 34;
+      const pw = W - L - Rt, top = T, bot = H - B - 18; // R in [0, 1] from bot to top; diverged row below
+      const X = (d) => L + (count > 1 ? (d / (count - 1)) : 0.5) * pw, Y = (y) => bot - y * (bot - top);
+      ctx.clearRect(0, 0, W, H);
+      ctx.font = "12px sans-serif"; ctx.strokeStyle = "#999"; ctx.lineWidth = 1; ctx.fillStyle = "#333";
+      ctx.strokeRect(L - 6, top - 4, pw + 12, H - B - top + 4);
+      ctx.textAlign = "right";
+      for (const y of [0, 0.5, 0.8, 1]) ctx.fillText(String(y), L - 9, Y(y) + 4);
+      ctx.fillText("div.", L - 9, H - B - 5);
+      ctx.setLineDash([3, 3]);
+      for (const [y, c] of [[0.8, colours.recurrence], [0.5, colours.weak]]) {
+        ctx.strokeStyle = c || "#666"; ctx.beginPath(); ctx.moveTo(L - 6, Y(y)); ctx.lineTo(L + pw + 6, Y(y)); ctx.stroke();
+      }
+      ctx.setLineDash([]);
+      ctx.textAlign = "center"; ctx.fillStyle = "#333";
+      ctx.fillText(`draw (0–${count - 1})`, L + pw / 2, H - 8);
+      ctx.save(); ctx.translate(11, (top + bot) / 2); ctx.rotate(-Math.PI / 2); ctx.fillText("R", 0, 0); ctx.restore();
+      for (let d = 0; d < count; d++) {
+        const r = results[d];
+        if (!r) continue;
+        ctx.fillStyle = colours[r.label] || "#888"; ctx.strokeStyle = ctx.fillStyle;
+        if (r.label === "diverged" || !Number.isFinite(r.R)) { // counted and marked on its own row, never a NaN point
+          const x = X(d), y = H - B - 9;
+          ctx.beginPath(); ctx.moveTo(x - 3, y - 3); ctx.lineTo(x + 3, y + 3); ctx.moveTo(x - 3, y + 3); ctx.lineTo(x + 3, y - 3); ctx.stroke();
+        } else {
+          ctx.beginPath(); ctx.arc(X(d), Y(Math.min(Math.max(r.R, 0), 1)), 3, 0, 2 * Math.PI); ctx.fill();
+        }
+      }
+      // the class fractions, one stacked bar (done draws only while running)
+      const bx = W - Rt + 30, bw = 34, bh = H - B - top;
+      const done = results.filter(Boolean);
+      let y0 = top;
+      ctx.strokeStyle = "#999"; ctx.strokeRect(bx, top, bw, bh);
+      for (const c of CLASS_ORDER) {
+        const k = done.filter((r) => r.label === c).length;
+        if (!k) continue;
+        const h = (k / count) * bh;
+        ctx.fillStyle = colours[c] || "#888"; ctx.fillRect(bx, y0, bw, h);
+        ctx.fillStyle = "#333"; ctx.textAlign = "left";
+        if (h >= 11) ctx.fillText(`${c} ${pct(k / count)}`, bx + bw + 6, y0 + h / 2 + 4);
+        y0 += h;
+      }
+      ctx.textAlign = "center"; ctx.fillStyle = "#333";
+      ctx.fillText(sum ? `${sum.n} draws` : `${done.length} of ${count}`, bx + bw / 2, H - 8);
+    }
+
+    go();
+  }
+
   const STYLE = `.fpu-live{border:1px solid #ddd;border-radius:4px;padding:.6em;margin:1em 0}
 .fpu-live-controls{display:flex;flex-wrap:wrap;gap:.4em 1.2em;font-size:.85em}
 .fpu-live-control{display:flex;align-items:center;gap:.4em}
@@ -282,15 +623,24 @@
 .fpu-live-canvas{width:100%;max-width:720px;height:auto;display:block;margin:.5em 0}
 .fpu-live-readout{font-size:.9em}.fpu-live-note{font-size:.85em;color:#8a5a00}
 .fpu-live-error{color:#b00020;font-weight:bold}
-@media print{.fpu-live{display:none}}`; // the PDF keeps the static slider, whose caption names the live panel
+.fpu-live-ens{border:1px solid #ddd;border-radius:4px;padding:.6em;margin:1em 0}
+.fpu-ens-bar{font-size:.85em;margin:.4em 0}.fpu-ens-bar progress{width:16em;vertical-align:middle}
+.fpu-ens-classes{display:flex;flex-wrap:wrap;gap:.2em 1em;font-size:.85em}.fpu-ens-chart{font-size:.85em;margin-top:.3em}
+.fpu-ens-swatch{display:inline-block;width:.8em;height:.8em;vertical-align:middle}
+@media print{.fpu-live,.fpu-live-ens{display:none}}`; // the PDF keeps a static figure, whose caption names the live panel
 
   function all() {
-    if (document.querySelector(".fpu-live") && !document.getElementById("fpu-live-style")) {
+    if (document.querySelector(".fpu-live, .fpu-live-ens") && !document.getElementById("fpu-live-style")) {
       document.head.append(el("style", { id: "fpu-live-style", text: STYLE }));
     }
     document.querySelectorAll(".fpu-live").forEach((div) => {
       try { setupPanel(div); } catch (err) {
         div.append(el("div", { class: "fpu-live-error", role: "alert", text: `The live panel could not start: ${err.message}` }));
+      }
+    });
+    document.querySelectorAll(".fpu-live-ens").forEach((div) => {
+      try { setupEnsemble(div); } catch (err) {
+        div.append(el("div", { class: "fpu-live-error", role: "alert", text: `The live ensemble could not start: ${err.message}` }));
       }
     });
   }
@@ -302,6 +652,13 @@
       const done = () => r.worker && r.worker.terminate();
       return r.run({ ...s, full: true }).finally(done);
     },
+    // draws 0..count-1 of a setting through a fresh pool of workers: {results (per draw), tR, workers, seconds}
+    ensemble: (s, count) => {
+      const r = new EnsembleRunner();
+      return r.run(s, count).finally(() => r.close());
+    },
+    interval: clopperPearson,
+    poolSize,
   };
   if (document.readyState === "loading") document.addEventListener("DOMContentLoaded", all); else all();
 })();

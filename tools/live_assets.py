@@ -14,6 +14,9 @@ browser cannot compute with the engine's bits is taken from fpulib here, at buil
   and ``ω_k²``) and ``T_1``: the values that need a ``sin``.
 * ``scheme.json`` — the default splitting scheme's coefficients and step, the class thresholds and the
   window of :mod:`fpulib.ensembles.recurrence`.
+* ``ensemble_deviates.f64`` — for chapter 09's live ensemble (N <= ``ENSEMBLE_LIMITS["n"][1]``): the first
+  ``2 N_max + 1`` deviates of every draw 0..``BOOK_DRAWS`` - 1, the same numbers as ``deviates/<d>.json``, as
+  one little-endian float64 array (draw-major), fetched once instead of 100 files.
 * the worker's JavaScript (``kernel/web/``); ``make live-assets`` adds the kernel's WebAssembly build.
 
 JSON's numbers round-trip doubles exactly (Python writes the shortest repr, JavaScript parses it back).
@@ -37,11 +40,13 @@ from fpulib.engine.modes import fundamental_period, mode_frequencies, mode_matri
 from fpulib.ensembles import recurrence  # noqa: E402
 from fpulib.ensembles.ensemble import draw_seed  # noqa: E402
 from fpulib.ensembles.paper import BOOK_DRAWS, BOOK_SEED  # noqa: E402
+from fpulib.viz.live_panel import ENSEMBLE_LIMITS  # noqa: E402
 
 TARGET = ROOT / "_build" / "live" / "fpulive"
 WEB = ROOT / "kernel" / "web"
 MIN_LIVE_N, MAX_LIVE_N = 8, 128
 MODES = 4  # E_1..E_4, as the ensembles keep
+ENSEMBLE_DEVIATES = 2 * ENSEMBLE_LIMITS["n"][1] + 1  # per draw in ensemble_deviates.f64
 
 
 def deviates(draw: int, count: int = 2 * MAX_LIVE_N + 1) -> np.ndarray:
@@ -70,6 +75,7 @@ def scheme() -> dict:
         "draws": BOOK_DRAWS,
         "min_n": MIN_LIVE_N,
         "max_n": MAX_LIVE_N,
+        "ensemble_deviates": ENSEMBLE_DEVIATES,
         "window": recurrence.WINDOW,
         "recurrence": recurrence.RECURRENCE_THRESHOLD,
         "weak": recurrence.WEAK_THRESHOLD,
@@ -85,6 +91,8 @@ def write(target: Path = TARGET) -> Path:
     for d in range(BOOK_DRAWS):
         z = deviates(d)
         (target / "deviates" / f"{d}.json").write_text(json.dumps({"seed": BOOK_SEED, "draw": d, "z": z.tolist()}))
+    table = np.stack([deviates(d)[:ENSEMBLE_DEVIATES] for d in range(BOOK_DRAWS)])
+    (target / "ensemble_deviates.f64").write_bytes(table.astype("<f8").tobytes())
     for n in range(MIN_LIVE_N, MAX_LIVE_N + 1):
         (target / "geometry" / f"{n}.json").write_text(json.dumps(geometry(n)))
     (target / "scheme.json").write_text(json.dumps(scheme()))

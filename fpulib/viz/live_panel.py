@@ -18,7 +18,7 @@ from .._validate import ParameterTypeError, check_int
 from ..ensembles.ensemble import Setting
 from .plot import CLASS_COLOURS, MODE_COLOURS
 
-__all__ = ["LIVE_ALPHA_MIN", "LIVE_LIMITS", "live_panel"]
+__all__ = ["CLASS_LETTERS", "ENSEMBLE_LIMITS", "LIVE_ALPHA_MIN", "LIVE_LIMITS", "chart_classes", "ensemble_panel", "live_panel"]
 
 #: Ranges of the panel's controls (the page clamps a typed value into them, with a note).
 LIVE_LIMITS = {"percent": (0.0, 20.0), "draw": (0, 99), "n": (8, 128), "alpha": (-1.0, 1.0)}
@@ -69,3 +69,89 @@ def live_panel(setting: Setting | None = None, draw: int = 0) -> str:
     }
     data = " ".join(f'data-{k}="{html.escape(str(v))}"' for k, v in attrs.items())
     return f'<div class="fpu-live" {data}><p class="fpu-live-fallback"><em>{_NOTE}</em></p></div>'
+
+
+#: Ranges of the controls of chapter 09's ensemble panel, tolerance in %, N and the number of draws 0..k-1.
+ENSEMBLE_LIMITS = {"percent": (0.0, 20.0), "n": (8, 32), "draws": (20, 100)}
+#: One letter per class (``fpulib.ensembles.recurrence.CLASSES``) in the chart's per-draw strings.
+CLASS_LETTERS = {"recurrence": "r", "weak": "w", "broken": "b", "no exchange": "x", "diverged": "d"}
+
+_ENSEMBLE_NOTE = (
+    "Live ensemble: one cell of the design chart (tolerance 0-20 %, N 8-32, Eq. 2 or Eq. 5 and its terms, "
+    "20-100 draws) run in your browser by the C kernel compiled to WebAssembly, split over Web Workers. It needs "
+    "JavaScript and a page served over http(s) (e.g. <code>python -m http.server</code> in <code>_build/html</code>); "
+    "opened as a file (<code>file://</code>) browsers refuse its workers and fetches, and the panel says so."
+)
+
+
+def chart_classes(grids, max_n: int = ENSEMBLE_LIMITS["n"][1]) -> dict:
+    """The class of every draw of every chart cell with N <= ``max_n``, for the ensemble panel.
+
+    ``grids`` maps a coupling to its :class:`fpulib.studies.design.DesignGrid` (the chart's cells, tolerance in
+    both terms).  Returns ``{coupling: {"<N>|<percent!r>": letters}}``, one :data:`CLASS_LETTERS` letter per draw
+    in draw order, each class as :func:`fpulib.ensembles.recurrence.classify` gives it from the cell's R, depth
+    and divergence (the classes the chart counts).
+    """
+    from ..ensembles.recurrence import classify
+    from ..studies.design import DesignGrid
+
+    if not isinstance(grids, dict) or not all(isinstance(g, DesignGrid) for g in grids.values()):
+        raise ParameterTypeError("grids must be a dict of coupling -> fpulib.studies.design.DesignGrid")
+    out = {}
+    for coupling, g in grids.items():
+        cells = {}
+        for s, n in enumerate(g.sizes):
+            if n > max_n:
+                continue
+            for j, p in enumerate(g.percents):
+                d = int(g.draws[s, j])
+                if d:
+                    labels = (
+                        classify(g.R[s, j, i], g.depth[s, j, i], bool(g.diverged[s, j, i])) for i in range(d)
+                    )
+                    cells[f"{int(n)}|{float(p)!r}"] = "".join(CLASS_LETTERS[x] for x in labels)
+        out[str(coupling)] = cells
+    return out
+
+
+def ensemble_panel(setting: Setting | None = None, draws: int = 20, chart: dict | None = None) -> str:
+    """The HTML of the live ensemble panel starting at ``setting`` (default: Eq. 2, both terms, ±1 %, N = 32).
+
+    The page runs draws ``0..draws-1`` of the book's ensembles (seed ``BOOK_SEED``) in Web Workers and shows
+    the class fractions and the recurrence fraction with its 95 % Clopper–Pearson interval.  ``chart``
+    (:func:`chart_classes`) gives the chart's classes of its cells, shown beside a live cell that is one of
+    them.  ``setting`` must lie in :data:`ENSEMBLE_LIMITS` (Eq. 2 or Eq. 5, α = 0.25 as the chart, the paper's
+    initial state); ``20 <= draws <= 100``.
+    """
+    setting = Setting(n=32) if setting is None else setting
+    if not isinstance(setting, Setting):
+        raise ParameterTypeError(f"setting must be an fpulib.ensembles.ensemble.Setting, got {type(setting).__name__}")
+    lo, hi = ENSEMBLE_LIMITS["draws"]
+    draws = check_int("draws", draws, minimum=lo, maximum=hi)
+    for name in ("percent", "n"):
+        lo, hi = ENSEMBLE_LIMITS[name]
+        value = getattr(setting, name)
+        if not lo <= value <= hi:
+            raise ValueError(f"setting.{name} must be in [{lo:g}, {hi:g}] for the ensemble panel, got {value:g}")
+    if setting.coupling not in ("symmetric", "asymmetric"):
+        raise ValueError(f"setting.coupling must be 'symmetric' or 'asymmetric' (Eq. 2 or 5), got {setting.coupling!r}")
+    if (setting.alpha, setting.mode, setting.amplitude) != (0.25, 1, 1.0):
+        raise ValueError(
+            "the ensemble panel runs the chart's α = 0.25 from the paper's state (mode 1, amplitude 1), got "
+            f"α = {setting.alpha:g}, mode {setting.mode}, amplitude {setting.amplitude:g}"
+        )
+    if chart is not None and not isinstance(chart, dict):
+        raise ParameterTypeError(f"chart must be a dict from chart_classes, got {type(chart).__name__}")
+    attrs = {
+        "n": setting.n,
+        "alpha": f"{setting.alpha!r}",
+        "percent": f"{setting.percent!r}",
+        "terms": setting.terms,
+        "coupling": setting.coupling,
+        "draws": draws,
+        "class-colours": json.dumps(CLASS_COLOURS),
+        "class-letters": json.dumps(CLASS_LETTERS),
+        "chart": json.dumps(chart or {}, separators=(",", ":")),
+    }
+    data = " ".join(f'data-{k}="{html.escape(str(v))}"' for k, v in attrs.items())
+    return f'<div class="fpu-live-ens" {data}><p class="fpu-live-fallback"><em>{_ENSEMBLE_NOTE}</em></p></div>'

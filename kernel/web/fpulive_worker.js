@@ -3,8 +3,9 @@
 // The page (_static/fpulive_panel.js) fetches every file once and starts this worker from a Blob of
 // fpulive_core.js + this file, so that a worker restarted to cancel a stale run needs no network.
 // Message in: {id, module (a compiled WebAssembly.Module of fput_kernel.wasm), scheme, geom, z, setting:
-// {n, alpha, percent, terms, coupling, draw, tR?, full?, crash?}} (full: every sample and the harmonic total,
-// for the tests; else at most ~1500 samples).  Out: {id, ok: true, result} or {id, ok: false, message}.
+// {n, alpha, percent, terms, coupling, draw, tR?, full?, brief?, crash?}} (full: every sample and the harmonic
+// total, for the tests; brief: no samples, only the draw's numbers, for the ensemble panel; else at most ~1500
+// samples).  Out: {id, ok: true, result} or {id, ok: false, message}.
 "use strict";
 if (typeof FpuLive === "undefined") importScripts("fpulive_core.js"); // started from its own URL (Node-free tests)
 
@@ -34,7 +35,7 @@ self.onmessage = async (ev) => {
     const tR = trCache.get(key);
     const { run, metrics } = FpuLive.simulateDraw(kernel, scheme, geom, z, s, tR);
     const m = run.m;
-    const shown = s.full ? { t: run.t, e: run.e } : thin(run, m, 1500);
+    const shown = s.brief ? { t: new Float64Array(0), e: new Float64Array(0) } : s.full ? { t: run.t, e: run.e } : thin(run, m, 1500);
     self.postMessage({
       id, ok: true,
       result: {
