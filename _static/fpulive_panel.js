@@ -361,6 +361,7 @@
         while (this.pool.length < size) this.pool.push(new Worker(url));
         const workers = this.pool.slice(0, size);
         const key = `${s.n}|${s.alpha}`, t0 = performance.now();
+        if (typeof s.tR === "number") this.trKnown.set(key, s.tR); // known to the caller (the benchmark)
         const send = (w) => {
           const d = job.next++;
           job.busy.add(w);
@@ -568,14 +569,14 @@
     function drawFigure(results, count, sum) {
       const ctx = canvas.getContext("2d");
       const W = canvas.width, H = canvas.height, L = 44, Rt = 190, T = 12, B = 34;
-      const pw = W - L - Rt, top = T, bot = H - B - 18; // R in [0, 1] from bot to top; diverged row below
+      const pw = W - L - Rt, top = T, bot = H - B - 26; // R in [0, 1] from bot to top; diverged row below
       const X = (d) => L + (count > 1 ? (d / (count - 1)) : 0.5) * pw, Y = (y) => bot - y * (bot - top);
       ctx.clearRect(0, 0, W, H);
       ctx.font = "12px sans-serif"; ctx.strokeStyle = "#999"; ctx.lineWidth = 1; ctx.fillStyle = "#333";
       ctx.strokeRect(L - 6, top - 4, pw + 12, H - B - top + 4);
       ctx.textAlign = "right";
       for (const y of [0, 0.5, 0.8, 1]) ctx.fillText(String(y), L - 9, Y(y) + 4);
-      ctx.fillText("div.", L - 9, H - B - 5);
+      ctx.fillText("div.", L - 9, H - B - 4);
       ctx.setLineDash([3, 3]);
       for (const [y, c] of [[0.8, colours.recurrence], [0.5, colours.weak]]) {
         ctx.strokeStyle = c || "#666"; ctx.beginPath(); ctx.moveTo(L - 6, Y(y)); ctx.lineTo(L + pw + 6, Y(y)); ctx.stroke();
@@ -589,7 +590,7 @@
         if (!r) continue;
         ctx.fillStyle = colours[r.label] || "#888"; ctx.strokeStyle = ctx.fillStyle;
         if (r.label === "diverged" || !Number.isFinite(r.R)) { // counted and marked on its own row, never a NaN point
-          const x = X(d), y = H - B - 9;
+          const x = X(d), y = H - B - 8;
           ctx.beginPath(); ctx.moveTo(x - 3, y - 3); ctx.lineTo(x + 3, y + 3); ctx.moveTo(x - 3, y + 3); ctx.lineTo(x + 3, y - 3); ctx.stroke();
         } else {
           ctx.beginPath(); ctx.arc(X(d), Y(Math.min(Math.max(r.R, 0), 1)), 3, 0, 2 * Math.PI); ctx.fill();

@@ -1,10 +1,11 @@
 """The live panel in headless Chromium against the numba engine, on the same settings, side by side in one run.
 
-    .venv/bin/python benchmarks/browser_benchmark.py             # N = 64 draw, a move at N = 32, 3 rounds
+    .venv/bin/python benchmarks/browser_benchmark.py             # N = 64 draw, a move at N = 32, ensembles, 3 rounds
     .venv/bin/python benchmarks/browser_benchmark.py --rounds 5
 
 Serves the panel's files (``make live-assets``: ``_build/live/fpulive/``, ``_static/fpulive_panel.js``) and a
-page holding one :func:`fpulib.viz.live_panel.live_panel` from a temporary folder on 127.0.0.1, opens it in
+page holding one :func:`fpulib.viz.live_panel.live_panel` and one :func:`fpulib.viz.live_panel.ensemble_panel`
+from a temporary folder on 127.0.0.1, opens it in
 Debian's Chromium through Playwright, and times, in turns with the engine (``--rounds``, best of each):
 
 * **one N = 64 draw** (Eq. 2, ±1 %, draw 0, 1.5 T_R) computed by ``FpuLivePanels.compute`` with T_R known (a
@@ -13,9 +14,13 @@ Debian's Chromium through Playwright, and times, in turns with the engine (``--r
 * the same with the **T_R search** (a fresh worker, nothing cached), against the engine's work of the same
   search (:func:`engine_search`: the ideal chain over the same windows, projected and smoothed);
 * **a slider move at N = 32** in the panel: from the input event to the redrawn figure (the page's own
-  scheduling included), against ``simulate_draw`` of the moved setting.
+  scheduling included), against ``simulate_draw`` of the moved setting;
+* **the 100-draw ensemble at N = 32** (chapter 09's panel: ±1 %, Eq. 2, draws 0..99) by
+  ``FpuLivePanels.ensemble``, a fresh pool of ``navigator.hardwareConcurrency`` workers (capped), with T_R
+  known and with its search, against :func:`fpulib.ensembles.ensemble.ensemble` with ``workers=2`` (T_R
+  from the results cache); every draw's class is checked against the engine's.
 
-Prints one markdown table with the times, the ratios, the CPU and the load average before and after.
+Prints one markdown table with the times, the ratios, the CPU, ``uptime`` and the load average before and after.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ import functools
 import http.server
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import threading
@@ -34,10 +40,10 @@ from pathlib import Path
 from fpulib.engine.models import eq1_homogeneous, mode_initial_state
 from fpulib.engine.modes import fundamental_period, mode_energies, mode_share
 from fpulib.engine.simulate import simulate
-from fpulib.ensembles.ensemble import Setting, simulate_draw
+from fpulib.ensembles.ensemble import Setting, ensemble, simulate_draw
 from fpulib.ensembles.recurrence import recurrence_time, smoothed_fraction
 from fpulib.studies.fidelity import machine
-from fpulib.viz.live_panel import live_panel
+from fpulib.viz.live_panel import ensemble_panel, live_panel
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tools"))
@@ -60,7 +66,7 @@ def _site(tmp: Path, start: Setting) -> Path:
     (tmp / "book").mkdir()
     (tmp / "book" / "bench.html").write_text(
         '<!doctype html><html><head><meta charset="utf-8"><script src="../_static/fpulive_panel.js"></script>'
-        f"</head><body>{live_panel(start)}</body></html>"
+        f"</head><body>{live_panel(start)}{ensemble_panel()}</body></html>"
     )
     return tmp
 
@@ -74,6 +80,18 @@ MOVE = """async (v) => {
   box.value = v; box.dispatchEvent(new Event('input', {bubbles: true}));
   while (!(Number(d.dataset.runs) > runs && d.dataset.state === 'done')) await new Promise(r => setTimeout(r, 2));
   return (performance.now() - t0) / 1000; }"""
+
+
+ENSEMBLE = """async ([s, count]) => { const t0 = performance.now(); const out = await FpuLivePanels.ensemble(s, count);
+  return {seconds: (performance.now() - t0) / 1000, workers: out.workers, labels: out.results.map((r) => r.label)}; }"""
+ENSEMBLE_DRAWS = 100
+
+
+def _uptime() -> str:
+    try:
+        return subprocess.run(["uptime"], capture_output=True, text=True, timeout=10, check=False).stdout.strip()
+    except OSError:
+        return "uptime not available"
 
 
 def engine_search(n: int, t_r: float) -> None:
@@ -97,11 +115,14 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright
 
-    load_start = os.getloadavg()
+    load_start, uptime_start = os.getloadavg(), _uptime()
     big, small = Setting(n=64, percent=1.0), Setting(n=32, percent=1.0)
     t_r64 = recurrence_time(64)
     simulate_draw(big, 0)  # numba: compiled or loaded from its cache before any timing
-    times = {k: [] for k in ("draw64_web", "draw64_numba", "tr64_web", "tr64_numba", "move32_web", "move32_numba")}
+    ensemble(small, draws=4, workers=2, progress=False)  # the ensemble's kernel and T_R(32), before any timing
+    keys = ("draw64", "tr64", "move32", "ens32", "ens32tr")
+    times = {f"{k}_{w}": [] for k in keys for w in ("web", "numba")}
+    workers = None
     with tempfile.TemporaryDirectory(prefix="fpulive_bench_") as tmp:
         site = _site(Path(tmp), small)
         server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), functools.partial(_Quiet, directory=str(site)))
@@ -132,18 +153,31 @@ def main(argv=None) -> int:
                 start = time.perf_counter()
                 simulate_draw(small, d)
                 times["move32_numba"].append(time.perf_counter() - start)
+                s32 = {"n": 32, "alpha": 0.25, "percent": 1.0, "terms": "both", "coupling": "symmetric"}
+                start = time.perf_counter()
+                want = ensemble(small, draws=ENSEMBLE_DRAWS, workers=2, progress=False)
+                times["ens32_numba"].append(time.perf_counter() - start)
+                times["ens32tr_numba"].append(times["ens32_numba"][-1])
+                for key, s in (("ens32", {**s32, "tR": recurrence_time(32)}), ("ens32tr", s32)):
+                    r = page.evaluate(ENSEMBLE, [s, ENSEMBLE_DRAWS])
+                    times[f"{key}_web"].append(r["seconds"])
+                    workers = r["workers"]
+                    assert r["labels"] == want.labels.tolist(), (key, r["labels"])
             browser.close()
         server.shutdown()
-    load_end = os.getloadavg()
+    load_end, uptime_end = os.getloadavg(), _uptime()
     best = {k: min(v) for k, v in times.items()}
     print(f"Chromium {version} (headless, Playwright) vs numba, best of {args.rounds} rounds in turns | {machine()} | "
           f"load {load_start[0]:.2f} → {load_end[0]:.2f}\n")  # fmt: skip
+    print(f"`uptime` before: `{uptime_start}`; after: `{uptime_end}`\n")
     print("| run | browser (wasm in a Web Worker) | numba engine | browser ÷ numba |")
     print("|---|---|---|---|")
     for key, what in (
         ("draw64", "one N = 64 draw, ±1 %, 1.5 T_R (T_R known; a fresh worker)"),
         ("tr64", "T_R search at N = 64 (a fresh worker, nothing cached)"),
         ("move32", "a draw-slider move at N = 32, input to redrawn figure"),
+        ("ens32", f"{ENSEMBLE_DRAWS}-draw ensemble, N = 32, ±1 %, T_R known ({workers} workers; numba: workers=2)"),
+        ("ens32tr", "the same with the T_R search in the page (target ≤ 10 s; numba: T_R cached)"),
     ):
         web, nb = best[f"{key}_web"], best[f"{key}_numba"]
         print(f"| {what} | {web:.3f} s | {nb:.3f} s | {web / nb:.2f}× |")
