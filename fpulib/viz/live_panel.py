@@ -18,7 +18,15 @@ from .._validate import ParameterTypeError, check_int
 from ..ensembles.ensemble import Setting
 from .plot import CLASS_COLOURS, MODE_COLOURS
 
-__all__ = ["CLASS_LETTERS", "ENSEMBLE_LIMITS", "LIVE_ALPHA_MIN", "LIVE_LIMITS", "chart_classes", "ensemble_panel", "live_panel"]
+__all__ = [
+    "CLASS_LETTERS",
+    "ENSEMBLE_LIMITS",
+    "LIVE_ALPHA_MIN",
+    "LIVE_LIMITS",
+    "chart_classes",
+    "ensemble_panel",
+    "live_panel",
+]
 
 #: Ranges of the panel's controls (the page clamps a typed value into them, with a note).
 LIVE_LIMITS = {"percent": (0.0, 20.0), "draw": (0, 99), "n": (8, 128), "alpha": (-1.0, 1.0)}
@@ -106,9 +114,7 @@ def chart_classes(grids, max_n: int = ENSEMBLE_LIMITS["n"][1]) -> dict:
             for j, p in enumerate(g.percents):
                 d = int(g.draws[s, j])
                 if d:
-                    labels = (
-                        classify(g.R[s, j, i], g.depth[s, j, i], bool(g.diverged[s, j, i])) for i in range(d)
-                    )
+                    labels = (classify(g.R[s, j, i], g.depth[s, j, i], bool(g.diverged[s, j, i])) for i in range(d))
                     cells[f"{int(n)}|{float(p)!r}"] = "".join(CLASS_LETTERS[x] for x in labels)
         out[str(coupling)] = cells
     return out
