@@ -91,8 +91,7 @@ def capture(*args):
     captured["args"] = args
     return 0, 0, 0
 kernel_call(kernel_input(2), LANES, kernel=capture)  # the benchmark's arguments, the kernel not called
-sig = tuple(numba.typeof(a) for a in captured["args"])
-sig += (numba.types.Omitted(None),) * (integrate_batch_kernel.py_func.__code__.co_argcount - len(sig))  # springs=None
+sig = tuple(numba.typeof(a) for a in captured["args"])  # the records' types: L and springs=None are in them
 fresh = numba.njit(nogil=True, boundscheck=False)(integrate_batch_kernel.py_func)
 fresh.compile(sig)
 asm = fresh.inspect_asm(sig)

@@ -17,6 +17,11 @@ from fpulib.engine.integrators.splitting import (
     DEFAULT_SCHEME,
     LANES,
     SCHEMES,
+    ChainParams,
+    Control,
+    LaneState,
+    Outputs,
+    StepProgram,
     integrate_batch_kernel,
     integrate_kernel,
     interval_program,
@@ -80,8 +85,8 @@ def kernel_call(inp: KernelInput, lanes: int | None = None, kernel=None, clock=t
     timed by ``clock`` around the call only (like the C programs, which time their loop).
 
     ``lanes=None`` calls the scalar kernel (``kernel`` defaults to ``integrate_kernel``), a number of
-    lanes the batch kernel (``kernel`` defaults to ``integrate_batch_kernel``; a fresh compile of it, or a
-    stand-in that records its arguments, may be passed).  The stop flag
+    lanes the batch kernel (``kernel`` defaults to ``integrate_batch_kernel``, called with its records;
+    a fresh compile of it, or a stand-in that records its arguments, may be passed).  The stop flag
     (:class:`fpulib._interrupt.StopToken`) is never set here.
     """
     y0, w0, mass, ratio, bonds = chain_arrays(inp, lanes)
@@ -91,13 +96,20 @@ def kernel_call(inp: KernelInput, lanes: int | None = None, kernel=None, clock=t
         out_e, out_total = np.full((inp.n_samples, MODES), np.nan), np.full(inp.n_samples, np.nan)
         empty = np.empty((0, inp.n))
         tail = (empty, empty, inp.proj, out_e, out_total, stop)
+        args = (y0, w0, mass, ratio, bonds, ALPHA, True, inp.h, inp.program, inp.n_samples, *tail)
     else:
         kernel = integrate_batch_kernel if kernel is None else kernel
         out_e = np.full((inp.n_samples, MODES, lanes), np.nan)
         out_total = np.full((inp.n_samples, lanes), np.nan)
-        tail = (inp.proj, out_e, out_total, stop, (0,) * lanes)
+        args = (
+            LaneState(y0, w0),
+            ChainParams(mass, ratio, bonds, ALPHA, True),
+            StepProgram(inp.h, inp.program, inp.n_samples),
+            Outputs(inp.proj, out_e, out_total),
+            Control.for_lanes(lanes, stop),
+        )
     start = clock()
-    status, written, pairs = kernel(y0, w0, mass, ratio, bonds, ALPHA, True, inp.h, inp.program, inp.n_samples, *tail)
+    status, written, pairs = kernel(*args)
     seconds = clock() - start
     return seconds, status, written, pairs, out_e
 

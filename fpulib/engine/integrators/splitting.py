@@ -37,6 +37,7 @@ to ~6e-6, because the disorder puts energy into the fastest modes).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -62,7 +63,12 @@ __all__ = [
     "LANES_BY_ISA",
     "OTHER_LANES",
     "SCHEMES",
+    "ChainParams",
+    "Control",
+    "LaneState",
+    "Outputs",
     "SplittingScheme",
+    "StepProgram",
     "integrate_batch_kernel",
     "integrate_kernel",
     "integrate_splitting",
@@ -577,6 +583,74 @@ def lanes_for(features) -> int:
 LANES = lanes_for(target_features())
 
 
+# The arguments of the batch kernel, as records numba compiles (named tuples: typed field by field,
+# unpacked in the kernel at no cost).  Arrays are flat, lanes innermost: item i L + b is site
+# (or bond) i of lane b.
+
+
+class LaneState(NamedTuple):
+    """Where the lanes start, in the kernels' coordinates ``y = m x``, ``w = m v`` (read only).
+
+    ``y0``, ``w0``: ``N L`` floats each, item ``i L + b`` site ``i`` of lane ``b``.
+    """
+
+    y0: np.ndarray
+    w0: np.ndarray
+
+
+class ChainParams(NamedTuple):
+    """The chains of the lanes (:func:`_kernel_inputs` of each, interleaved lanes innermost).
+
+    ``mass``: ``m_i``, ``N L`` floats; ``ratio``: ``ℓ_i / m_i``, ``N L`` floats (unused when
+    ``conservative``); ``bonds``: ``b_j``, ``(N + 1) L`` floats; ``alpha``: the shared ``α`` (float);
+    ``conservative``: whether every lane is Hamiltonian (bool; the fast force loop); ``springs``:
+    ``None``, or the spring constants ``k_j`` laid out as ``bonds`` (only with ``conservative``).
+    """
+
+    mass: np.ndarray
+    ratio: np.ndarray
+    bonds: np.ndarray
+    alpha: float
+    conservative: bool
+    springs: np.ndarray | None = None
+
+
+class StepProgram(NamedTuple):
+    """The steps, shared by the lanes: ``h`` the step (float), ``program`` the :func:`interval_program`
+    ``(lead, kicks, drifts, check)`` of one sample interval, ``n_samples`` the samples (int, with
+    sample 0, the initial state)."""
+
+    h: float
+    program: tuple
+    n_samples: int
+
+
+class Outputs(NamedTuple):
+    """What is sampled and where it goes: ``proj`` the :func:`_projection` ``(N + 1, M)`` (sine vectors
+    of the ``M >= 1`` kept modes, then their ``ω²``); ``out_e`` the mode energies, ``(n_samples, M, L)``;
+    ``out_total`` the harmonic energy, ``(n_samples, L)``.  The kernel writes rows ``1..`` only."""
+
+    proj: np.ndarray
+    out_e: np.ndarray
+    out_total: np.ndarray
+
+
+class Control(NamedTuple):
+    """``stop``: the uint8 flag of a :class:`fpulib._interrupt.StopToken` (one item, only read);
+    ``lanes``: the lane indices ``(0, 1, …, L - 1)``, a tuple whose length is the lane count ``L``,
+    known to numba at compile time (:meth:`for_lanes` builds it)."""
+
+    stop: np.ndarray
+    lanes: tuple
+
+    @classmethod
+    def for_lanes(cls, lanes: int, stop: np.ndarray) -> Control:
+        """The control of a batch of ``lanes`` lanes (an int >= 1) polling the flag ``stop``."""
+        if isinstance(lanes, bool) or not isinstance(lanes, int | np.integer) or lanes < 1:
+            raise ValueError(f"lanes must be an int >= 1, got {lanes!r}")
+        return cls(stop, tuple(range(int(lanes))))
+
+
 # The batch kernel's arrays are flat, lanes innermost.  The per-site arrays of the hot loops
 # (y, w, the kick rows, ℓ/m) have a leading row for the left wall: item k = (i + 1) L + b is site i
 # of lane b, items 0..L-1 hold the wall (y = w = 0, ℓ/m = 1), and k - L is the same lane's left
@@ -584,15 +658,15 @@ LANES = lanes_for(target_features())
 # (g, α b) have no such row: item j L + b is bond j (bond i, left of site i, is item k - L).  The
 # loops over k index with unsigned integers: numba then emits no negative-index wraparound, the
 # addresses stay affine in k, and LLVM sees that the only dependence between iterations (on
-# k - L) is L items apart, which it vectorises L wide.  L = len(tag) is a compile-time constant
-# (tag is a tuple of L items).
+# k - L) is L items apart, which it vectorises L wide.  L = len(ids) is a compile-time constant:
+# ids is :attr:`Control.lanes`, a tuple of L items, whose length numba types into the code.
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
-def _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, tag, springs=None):
+def _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, ids, springs=None):
     """The bond forces ``g`` of every lane of ``y``, with the operations of :mod:`fpulib.engine.forces` per lane."""
     _wide_vectors()
-    lanes = np.uint64(len(tag))
+    lanes = np.uint64(len(ids))
     end = np.uint64(y.shape[0])  # (N + 1) L: the wall row and the N sites
     if springs is not None:  # bond_forces_y_springs
         for k in range(lanes, end):
@@ -613,7 +687,7 @@ def _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, tag, springs=None
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
-def _batch_barrier(y, alpha_bonds, running_min, worst, tag):
+def _batch_barrier(y, alpha_bonds, running_min, worst, ids):
     """:func:`fpulib.engine.forces.barrier_indicator` of every lane into ``worst``, with its operations per lane.
 
     The minimum over the bonds runs along the sites, ``running_min[j] = min(running_min[j - L],
@@ -621,7 +695,7 @@ def _batch_barrier(y, alpha_bonds, running_min, worst, tag):
     across lanes like the fused loop.
     """
     _wide_vectors()
-    lanes = np.uint64(len(tag))
+    lanes = np.uint64(len(ids))
     size = np.uint64(running_min.shape[0])  # N L: bonds 0..N-1 (bond N is done below)
     for b in range(lanes):  # bond 0: α b_0 y_0
         running_min[b] = alpha_bonds[b] * y[lanes + b]
@@ -633,10 +707,10 @@ def _batch_barrier(y, alpha_bonds, running_min, worst, tag):
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
-def _freeze(b, active, y, w, g, tag):
+def _freeze(b, active, y, w, g, ids):
     """Freeze lane ``b`` at rest: ``y = w = g = 0`` is a fixed point of every step (no overflow, no
     subnormals), so a stopped lane costs the others nothing but its share of the vector."""
-    lanes = len(tag)
+    lanes = len(ids)
     active[b] = False
     for k in range(b, y.shape[0], lanes):
         y[k] = 0.0
@@ -646,35 +720,34 @@ def _freeze(b, active, y, w, g, tag):
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
-def integrate_batch_kernel(
-    y0,
-    w0,
-    mass,
-    ratio,
-    bonds,
-    alpha,
-    conservative,
-    h,
-    program,
-    n_samples,
-    proj,
-    out_e,
-    out_total,
-    stop,
-    tag,
-    springs=None,
-):
-    """:func:`integrate_kernel` for ``L = len(tag)`` chains at once, lanes innermost: one draw per lane.
+def _spring(springs, j):
+    """``springs[j]``, for the batch kernel, which receives ``springs`` inside :class:`ChainParams`.
 
-    ``tag`` is a tuple of ``L`` items; only its length is used, which numba knows at compile
-    time (one kernel is compiled per ``L``).  Arrays are flat, lanes innermost: ``y0[i * L + b]``
-    is site ``i`` of lane ``b`` (``y0``, ``w0``, ``mass``, ``ratio``: ``N L`` items; ``bonds``:
-    ``(N + 1) L``); ``out_e`` has shape ``(n_samples, M, L)`` and ``out_total`` ``(n_samples, L)``,
-    ``M >= 1`` (``proj`` as in :func:`integrate_kernel`).  ``alpha``, ``h``, ``program`` and
-    ``conservative`` are shared by the lanes.  The general path with ``ratio = 1`` gives the
-    bits of the conservative one (``1.0 * y == y``), so a batch that mixes the two runs the
-    general path.  ``springs`` (``(N + 1) L`` spring constants, laid out as ``bonds``; only with
-    ``conservative``) runs the loop of :func:`integrate_kernel` with springs, in every lane.
+    numba prunes a ``springs is not None`` branch only in a function that has ``springs`` as an
+    argument; the kernel's loop with springs (dead code when ``springs`` is ``None``) indexes it
+    through this one, which then compiles to ``1.0`` and is never called.  LLVM inlines it, so
+    the loop is the one it would be with ``springs[j]`` written out.
+    """
+    if springs is None:
+        return 1.0
+    return springs[j]
+
+
+@nb.njit(cache=True, nogil=True, boundscheck=False)
+def integrate_batch_kernel(state, chains, steps, outputs, control):
+    """:func:`integrate_kernel` for ``L = len(control.lanes)`` chains at once, lanes innermost: one draw per lane.
+
+    The arguments are the records :class:`LaneState`, :class:`ChainParams`, :class:`StepProgram`,
+    :class:`Outputs` and :class:`Control` (their fields, shapes and layout are documented there).
+    ``L`` is a compile-time constant: ``control.lanes`` is a tuple of ``L`` items, whose type
+    (``UniTuple(int64 x L)``) carries its length, so numba compiles one kernel per ``L`` and the hot
+    loops see a constant stride (see the comment above :func:`_batch_bond_forces`).
+    ``chains.springs`` is ``None`` or an array, and the two compile two kernels: the spring
+    branches are pruned from the helpers that index it (:func:`_spring`).
+    ``alpha``, ``conservative``, ``h`` and the program are shared by the lanes.  The general path
+    with ``ratio = 1`` gives the bits of the conservative one (``1.0 * y == y``), so a batch that
+    mixes the two runs the general path.  Springs run the loop of :func:`integrate_kernel` with
+    springs, in every lane.
 
     Every lane does the operations of :func:`integrate_kernel` in the same order on its own
     numbers, so its results are bit-identical to it; only the order between lanes differs.  The
@@ -689,7 +762,12 @@ def integrate_batch_kernel(
     ``(status, samples_written, pairs_done)`` per lane.  Row 0 of the outputs is not written.
     """
     _wide_vectors()
-    nl = len(tag)  # L as a signed integer, for the loops that are not hot
+    y0, w0 = state
+    mass, ratio, bonds, alpha, conservative, springs = chains
+    h, program, n_samples = steps
+    proj, out_e, out_total = outputs
+    stop, ids = control
+    nl = len(ids)  # L as a signed integer, for the loops that are not hot
     lanes = np.uint64(nl)  # L and the size N L as unsigned integers, for the hot loops (see above)
     sz = mass.shape[0]
     size = np.uint64(sz)
@@ -738,22 +816,21 @@ def integrate_batch_kernel(
     running = nl
     a0 = lead * h
     done = 0
-    # ``springs`` stays the argument (never rebound), so that numba prunes its branches when it is omitted
     coef = _barrier_coefficients(alpha_bonds, springs)
-    _batch_barrier(y, coef, running_min, worst, tag)
+    _batch_barrier(y, coef, running_min, worst, ids)
     for b in range(nl):
         if worst[b] < -1.0:  # started past the barrier
             status[b], written[b] = _BARRIER, 1
-            _freeze(b, active, y, w, g, tag)
+            _freeze(b, active, y, w, g, ids)
             running -= 1
     if running == 0:
         return status, written, pairs_done
-    _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, tag, springs)
+    _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, ids, springs)
     for s in range(1, n_samples):
         if a0 != 0.0:
             for k in range(lanes, end):
                 y[k] += a0 * w[k]
-            _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, tag, springs)
+            _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, ids, springs)
         for p in range(pairs):
             kick = kick_mass[kick_row[p]]
             a = drifts[p] * h
@@ -765,9 +842,9 @@ def integrate_batch_kernel(
                     w[j + lanes] += kick[j + lanes] * (g[j + lanes] - g[j])
                     yk = y[j + lanes] + a * w[j + lanes]
                     y[j + lanes] = yk
-                    g[j] = bond_force_spring(yk - y[j], springs[j], alpha_bonds[j])
+                    g[j] = bond_force_spring(yk - y[j], _spring(springs, j), alpha_bonds[j])
                 for k in range(end - lanes, end):
-                    g[k] = bond_force_spring(-y[k], springs[k], alpha_bonds[k])
+                    g[k] = bond_force_spring(-y[k], _spring(springs, k), alpha_bonds[k])
             elif conservative:
                 # j = i L + b: site i of lane b is item j + L of y, w, kick; kick it with bonds i + 1
                 # and i (items j + L and j of g), drift it, then the new force of bond i from the new
@@ -791,11 +868,11 @@ def integrate_batch_kernel(
                     g[k] = bond_force_general(-(ratio[k] * y[k]), -y[k], alpha_bonds[k])
             done += 1
             if check[p]:
-                _batch_barrier(y, coef, running_min, worst, tag)
+                _batch_barrier(y, coef, running_min, worst, ids)
                 for b in range(nl):
                     if active[b] and worst[b] < -1.0:
                         status[b], written[b], pairs_done[b] = _BARRIER, s, done
-                        _freeze(b, active, y, w, g, tag)
+                        _freeze(b, active, y, w, g, ids)
                         running -= 1
                 if running == 0:
                     return status, written, pairs_done
@@ -803,7 +880,7 @@ def integrate_batch_kernel(
                     for b in range(nl):
                         if active[b]:
                             status[b], written[b], pairs_done[b] = _INTERRUPTED, s, done
-                            _freeze(b, active, y, w, g, tag)
+                            _freeze(b, active, y, w, g, ids)
                     return status, written, pairs_done
         # the sample: x = y/m, v = w/m, the energies of the kept modes and the harmonic total, per lane.
         # The sums over the sites run along them (item k adds to item k - L), in the scalar kernel's
@@ -848,7 +925,7 @@ def integrate_batch_kernel(
         for b in range(nl):
             if active[b] and bad[b]:
                 status[b], written[b], pairs_done[b] = _NONFINITE, s, done
-                _freeze(b, active, y, w, g, tag)
+                _freeze(b, active, y, w, g, ids)
                 running -= 1
         if running == 0:
             return status, written, pairs_done
@@ -1003,29 +1080,19 @@ def integrate_splitting_batch(
     y0, w0, m, ratio, bonds, springs = (
         np.ascontiguousarray(np.stack(arrays, axis=1)).ravel() for arrays in zip(*inputs, strict=True)
     )
+    conservative = all(c.is_conservative for c in chains)
     # a batch with springs runs them in every lane (k = 1 gives the bits of the other loop: 1.0 * r == r)
-    with_springs = (springs,) if any(c.has_springs for c in chains) else ()
-    if with_springs and not all(c.is_conservative for c in chains):
+    springs = springs if any(c.has_springs for c in chains) else None
+    if springs is not None and not conservative:
         raise ValueError("a batch with spring constants must hold conservative chains only")
     out_e = np.full((n_samples, modes, lanes), np.nan)
     out_total = np.full((n_samples, lanes), np.nan)
     status, written, nfev = integrate_batch_kernel(
-        y0,
-        w0,
-        m,
-        ratio,
-        bonds,
-        alpha,
-        all(c.is_conservative for c in chains),
-        float(h),
-        program,
-        int(n_samples),
-        _projection(n, modes),
-        out_e,
-        out_total,
-        _NO_STOP if stop is None else stop.flag,
-        (0,) * lanes,
-        *with_springs,
+        LaneState(y0, w0),
+        ChainParams(m, ratio, bonds, alpha, conservative, springs),
+        StepProgram(float(h), program, int(n_samples)),
+        Outputs(_projection(n, modes), out_e, out_total),
+        Control.for_lanes(lanes, _NO_STOP if stop is None else stop.flag),
     )
     runs = []
     for b, chain in enumerate(chains):
