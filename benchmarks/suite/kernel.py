@@ -84,30 +84,30 @@ def kernel_call(inp: KernelInput, lanes: int | None = None, kernel=None, clock=t
     """One call of a compiled kernel on the chain of ``inp``: ``(seconds, status, written, pairs, out_e)``,
     timed by ``clock`` around the call only (like the C programs, which time their loop).
 
+    Both kernels take the same records (``fpulib.engine.integrators.splitting.LaneState`` and the others).
     ``lanes=None`` calls the scalar kernel (``kernel`` defaults to ``integrate_kernel``), a number of
-    lanes the batch kernel (``kernel`` defaults to ``integrate_batch_kernel``, called with its records;
-    a fresh compile of it, or a stand-in that records its arguments, may be passed).  The stop flag
+    lanes the batch kernel (``kernel`` defaults to ``integrate_batch_kernel``; a fresh compile of it, or
+    a stand-in that records its arguments, may be passed).  The stop flag
     (:class:`fpulib._interrupt.StopToken`) is never set here.
     """
     y0, w0, mass, ratio, bonds = chain_arrays(inp, lanes)
-    stop = np.zeros(1, dtype=np.uint8)
     if lanes is None:
         kernel = integrate_kernel if kernel is None else kernel
         out_e, out_total = np.full((inp.n_samples, MODES), np.nan), np.full(inp.n_samples, np.nan)
         empty = np.empty((0, inp.n))
-        tail = (empty, empty, inp.proj, out_e, out_total, stop)
-        args = (y0, w0, mass, ratio, bonds, ALPHA, True, inp.h, inp.program, inp.n_samples, *tail)
+        outputs = Outputs(inp.proj, out_e, out_total, empty, empty)
     else:
         kernel = integrate_batch_kernel if kernel is None else kernel
         out_e = np.full((inp.n_samples, MODES, lanes), np.nan)
         out_total = np.full((inp.n_samples, lanes), np.nan)
-        args = (
-            LaneState(y0, w0),
-            ChainParams(mass, ratio, bonds, ALPHA, True),
-            StepProgram(inp.h, inp.program, inp.n_samples),
-            Outputs(inp.proj, out_e, out_total),
-            Control.for_lanes(lanes, stop),
-        )
+        outputs = Outputs(inp.proj, out_e, out_total)
+    args = (
+        LaneState(y0, w0),
+        ChainParams(mass, ratio, bonds, ALPHA, True),
+        StepProgram(inp.h, inp.program, inp.n_samples),
+        outputs,
+        Control.for_lanes(1 if lanes is None else lanes, np.zeros(1, dtype=np.uint8)),
+    )
     start = clock()
     status, written, pairs = kernel(*args)
     seconds = clock() - start

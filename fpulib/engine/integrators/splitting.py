@@ -417,27 +417,93 @@ def _barrier_coefficients(alpha_bonds, springs):
     return coef
 
 
+# The arguments of the kernels (:func:`integrate_kernel`, one chain, and :func:`integrate_batch_kernel`,
+# L chains in lanes), as records numba compiles: named tuples, typed field by field and unpacked in
+# the kernels at no cost.  Arrays are flat, lanes innermost: item ``i L + b`` is site (or bond) ``i``
+# of lane ``b``; the scalar kernel is the case ``L = 1``.
+
+
+class LaneState(NamedTuple):
+    """Where the lanes start, in the kernels' coordinates ``y = m x``, ``w = m v`` (read only).
+
+    ``y0``, ``w0``: ``N L`` floats each, item ``i L + b`` site ``i`` of lane ``b``.
+    """
+
+    y0: np.ndarray
+    w0: np.ndarray
+
+
+class ChainParams(NamedTuple):
+    """The chains of the lanes: :func:`_kernel_inputs` of each, interleaved lanes innermost.
+
+    ``mass``: ``m_i``, ``N L`` floats; ``ratio``: ``ℓ_i / m_i``, ``N L`` floats (unused when
+    ``conservative``); ``bonds``: ``b_j``, ``(N + 1) L`` floats; ``alpha``: ``α``, a float shared by
+    the lanes; ``conservative``: whether every lane is Hamiltonian (a bool: the fast force loop);
+    ``springs``: ``None``, or the spring constants ``k_j`` laid out as ``bonds`` (only with
+    ``conservative``; :func:`~fpulib.engine.forces.bond_force_spring`).
+    """
+
+    mass: np.ndarray
+    ratio: np.ndarray
+    bonds: np.ndarray
+    alpha: float
+    conservative: bool
+    springs: np.ndarray | None = None
+
+
+class StepProgram(NamedTuple):
+    """The steps, shared by the lanes: ``h``, the step (a float); ``program``, the
+    :func:`interval_program` ``(lead, kicks, drifts, check)`` of one sample interval; ``n_samples``,
+    the number of samples (an int; sample 0 is the initial state)."""
+
+    h: float
+    program: tuple
+    n_samples: int
+
+
+class Outputs(NamedTuple):
+    """What the kernels sample and where they write it; they write rows ``1..`` only (row 0, the
+    initial state, is the caller's).
+
+    ``proj``: the :func:`_projection` ``(N + 1, M)``, the sine vectors of the ``M`` kept modes, then
+    their ``ω²``; ``out_e``: the mode energies, ``(n_samples, M)`` (scalar kernel, ``M >= 0``) or
+    ``(n_samples, M, L)`` (batch kernel, ``M >= 1``); ``out_total``: the harmonic energy,
+    ``(n_samples,)`` or ``(n_samples, L)`` (no rows when ``M == 0``); ``out_x``, ``out_v``: the states
+    ``x``, ``v`` at the samples, ``(n_samples, N)`` or no rows to keep none (scalar kernel only;
+    ``None`` for the batch kernel, which ignores them).
+    """
+
+    proj: np.ndarray
+    out_e: np.ndarray
+    out_total: np.ndarray
+    out_x: np.ndarray | None = None
+    out_v: np.ndarray | None = None
+
+
+class Control(NamedTuple):
+    """``stop``: the uint8 flag of a :class:`fpulib._interrupt.StopToken` (one item, only read);
+    ``lanes``: the lane indices ``(0, 1, …, L - 1)``, a tuple whose length is the lane count ``L``,
+    known to numba at compile time (:meth:`for_lanes` builds it; the scalar kernel has one lane)."""
+
+    stop: np.ndarray
+    lanes: tuple
+
+    @classmethod
+    def for_lanes(cls, lanes: int, stop: np.ndarray) -> Control:
+        """The control of ``lanes`` lanes (an int >= 1) polling the flag ``stop``."""
+        if isinstance(lanes, bool) or not isinstance(lanes, int | np.integer) or lanes < 1:
+            raise ValueError(f"lanes must be an int >= 1, got {lanes!r}")
+        return cls(stop, tuple(range(int(lanes))))
+
+
 @nb.njit(cache=True, nogil=True, boundscheck=False)
-def integrate_kernel(
-    y0,
-    w0,
-    mass,
-    ratio,
-    bonds,
-    alpha,
-    conservative,
-    h,
-    program,
-    n_samples,
-    out_x,
-    out_v,
-    proj,
-    out_e,
-    out_total,
-    stop,
-    springs=None,
-):
+def integrate_kernel(state, chains, steps, outputs, control):
     """Advance ``(y, w) = (m x, m v)`` from ``(y0, w0)`` through ``n_samples - 1`` sample intervals.
+
+    The arguments are the records :class:`LaneState`, :class:`ChainParams`, :class:`StepProgram`,
+    :class:`Outputs` and :class:`Control` of one chain (one lane: ``L = 1``; their fields are
+    documented there).  ``chains.springs`` is ``None`` or an array, and the two compile two
+    kernels: the kernel hands it to helpers only, which numba prunes when it is ``None``.
 
     The kernel works on private, padded copies (:data:`_PAD`) of everything its
     inner loops read or write; ``y0`` and ``w0`` are not modified.
@@ -477,6 +543,11 @@ def integrate_kernel(
     the arithmetic.
     """
     _wide_vectors()
+    y0, w0 = state
+    mass, ratio, bonds, alpha, conservative, springs = chains
+    h, program, n_samples = steps
+    proj, out_e, out_total, out_x, out_v = outputs
+    stop = control.stop
     lead, kicks, drifts, check = program
     n = y0.shape[0]
     store_states = out_x.shape[0] > 0
@@ -581,74 +652,6 @@ def lanes_for(features) -> int:
 
 #: The lanes of the batch kernel in this process: :func:`lanes_for` ``(`` :func:`target_features` ``())``.
 LANES = lanes_for(target_features())
-
-
-# The arguments of the batch kernel, as records numba compiles (named tuples: typed field by field,
-# unpacked in the kernel at no cost).  Arrays are flat, lanes innermost: item i L + b is site
-# (or bond) i of lane b.
-
-
-class LaneState(NamedTuple):
-    """Where the lanes start, in the kernels' coordinates ``y = m x``, ``w = m v`` (read only).
-
-    ``y0``, ``w0``: ``N L`` floats each, item ``i L + b`` site ``i`` of lane ``b``.
-    """
-
-    y0: np.ndarray
-    w0: np.ndarray
-
-
-class ChainParams(NamedTuple):
-    """The chains of the lanes (:func:`_kernel_inputs` of each, interleaved lanes innermost).
-
-    ``mass``: ``m_i``, ``N L`` floats; ``ratio``: ``ℓ_i / m_i``, ``N L`` floats (unused when
-    ``conservative``); ``bonds``: ``b_j``, ``(N + 1) L`` floats; ``alpha``: the shared ``α`` (float);
-    ``conservative``: whether every lane is Hamiltonian (bool; the fast force loop); ``springs``:
-    ``None``, or the spring constants ``k_j`` laid out as ``bonds`` (only with ``conservative``).
-    """
-
-    mass: np.ndarray
-    ratio: np.ndarray
-    bonds: np.ndarray
-    alpha: float
-    conservative: bool
-    springs: np.ndarray | None = None
-
-
-class StepProgram(NamedTuple):
-    """The steps, shared by the lanes: ``h`` the step (float), ``program`` the :func:`interval_program`
-    ``(lead, kicks, drifts, check)`` of one sample interval, ``n_samples`` the samples (int, with
-    sample 0, the initial state)."""
-
-    h: float
-    program: tuple
-    n_samples: int
-
-
-class Outputs(NamedTuple):
-    """What is sampled and where it goes: ``proj`` the :func:`_projection` ``(N + 1, M)`` (sine vectors
-    of the ``M >= 1`` kept modes, then their ``ω²``); ``out_e`` the mode energies, ``(n_samples, M, L)``;
-    ``out_total`` the harmonic energy, ``(n_samples, L)``.  The kernel writes rows ``1..`` only."""
-
-    proj: np.ndarray
-    out_e: np.ndarray
-    out_total: np.ndarray
-
-
-class Control(NamedTuple):
-    """``stop``: the uint8 flag of a :class:`fpulib._interrupt.StopToken` (one item, only read);
-    ``lanes``: the lane indices ``(0, 1, …, L - 1)``, a tuple whose length is the lane count ``L``,
-    known to numba at compile time (:meth:`for_lanes` builds it)."""
-
-    stop: np.ndarray
-    lanes: tuple
-
-    @classmethod
-    def for_lanes(cls, lanes: int, stop: np.ndarray) -> Control:
-        """The control of a batch of ``lanes`` lanes (an int >= 1) polling the flag ``stop``."""
-        if isinstance(lanes, bool) or not isinstance(lanes, int | np.integer) or lanes < 1:
-            raise ValueError(f"lanes must be an int >= 1, got {lanes!r}")
-        return cls(stop, tuple(range(int(lanes))))
 
 
 # The batch kernel's arrays are flat, lanes innermost.  The per-site arrays of the hot loops
@@ -765,7 +768,7 @@ def integrate_batch_kernel(state, chains, steps, outputs, control):
     y0, w0 = state
     mass, ratio, bonds, alpha, conservative, springs = chains
     h, program, n_samples = steps
-    proj, out_e, out_total = outputs
+    proj, out_e, out_total = outputs.proj, outputs.out_e, outputs.out_total
     stop, ids = control
     nl = len(ids)  # L as a signed integer, for the loops that are not hot
     lanes = np.uint64(nl)  # L and the size N L as unsigned integers, for the hot loops (see above)
@@ -950,8 +953,8 @@ def _projection(n: int, modes: int) -> np.ndarray:
 
 
 def _springs(chain):
-    """The kernels' ``springs`` argument: the spring constants of a chain that has them (a tuple), else ``()``."""
-    return (np.ascontiguousarray(chain.springs, dtype=np.float64),) if chain.has_springs else ()
+    """The scalar kernel's :attr:`ChainParams.springs`: the spring constants of a chain that has them, else ``None``."""
+    return np.ascontiguousarray(chain.springs, dtype=np.float64) if chain.has_springs else None
 
 
 def _kernel_inputs(chain) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -1036,20 +1039,13 @@ def integrate_splitting(
         out_v[0] = chain.v0
     if modes:
         _initial_energies(chain, modes, out_e, out_total)
+    y0, w0, m, ratio, bonds = _kernel_inputs(chain)
     status, written, nfev = integrate_kernel(
-        *_kernel_inputs(chain),
-        float(chain.alpha),
-        chain.is_conservative,
-        float(h),
-        program,
-        int(n_samples),
-        out_x,
-        out_v,
-        proj,
-        out_e,
-        out_total,
-        _NO_STOP if stop is None else stop.flag,
-        *_springs(chain),
+        LaneState(y0, w0),
+        ChainParams(m, ratio, bonds, float(chain.alpha), chain.is_conservative, _springs(chain)),
+        StepProgram(float(h), program, int(n_samples)),
+        Outputs(proj, out_e, out_total, out_x, out_v),
+        Control.for_lanes(1, _NO_STOP if stop is None else stop.flag),
     )
     return _raw_run(status, written, nfev, times, modes, out_e, out_total, out_x, out_v)
 
