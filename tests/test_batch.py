@@ -10,6 +10,7 @@ from fpulib.engine.integrators.splitting import (
     LANES,
     LANES_BY_ISA,
     OTHER_LANES,
+    Control,
     integrate_splitting,
     integrate_splitting_batch,
     lanes_for,
@@ -131,6 +132,30 @@ def test_the_batch_kernel_releases_the_gil():
     from fpulib.engine.integrators.splitting import integrate_batch_kernel
 
     assert integrate_batch_kernel.targetoptions.get("nogil") is True
+
+
+def test_the_lane_count_travels_in_the_type_of_the_control_record():
+    """L is a compile-time constant: Control.lanes is a tuple of L items, so numba types its length into
+    the kernel (one compile per L), and a batch kernel call with a short lanes tuple runs that many lanes."""
+    import numba
+
+    stop = np.zeros(1, np.uint8)
+    for lanes in (1, 4, 8):
+        control = Control.for_lanes(lanes, stop)
+        assert control.lanes == tuple(range(lanes)) and control.stop is stop
+        assert numba.typeof(control.lanes) == numba.types.UniTuple(numba.types.int64, lanes)
+    # the kernel reads L from the record: the same arrays of 2 lanes give 2 lanes of results, each its scalar run
+    chains = _chains(Setting(n=8, percent=10.0, terms="both", coupling="asymmetric", alpha=0.6, amplitude=1.5), 2)
+    times, _, options, steps = check_run_arguments(chains[0], 200.0, 4.0, "bm6", None, 1e-10, 1e-12, 10**6, None, 2)
+    batch = integrate_splitting_batch(chains, times, steps, options["dt"], "bm6", 2, lanes=2)
+    for chain, got in zip(chains, batch, strict=True):
+        assert _same(got, integrate_splitting(chain, times, steps, options["dt"], "bm6", 2))
+
+
+@pytest.mark.parametrize("lanes", [0, -1, 2.0, True, "4"])
+def test_a_control_record_refuses_a_lane_count_that_is_not_an_int_from_1(lanes):
+    with pytest.raises(ValueError, match="lanes must be an int >= 1"):
+        Control.for_lanes(lanes, np.zeros(1, np.uint8))
 
 
 def test_the_lane_count_is_one_register_of_doubles_of_the_widest_vectors():

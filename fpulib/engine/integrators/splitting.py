@@ -520,7 +520,6 @@ def integrate_kernel(state, chains, steps, outputs, control):
     :mod:`fpulib.engine.forces`, so the numbers are bit-identical to the two-pass form.
     The products ``α b_j`` and ``b h m_i`` (one row per distinct kick
     coefficient ``b``) are tabled once, with the same roundings as in the loop.
-    ``mass`` is ``m`` and ``ratio`` is ``ℓ/m`` (unused when ``conservative``).
 
     At each sample ``s >= 1`` the state ``x = y/m``, ``v = w/m`` is written into
     ``out_x[s]``/``out_v[s]`` when those have rows, and the energies of the
@@ -531,8 +530,7 @@ def integrate_kernel(state, chains, steps, outputs, control):
     ``(status, samples_written, pairs_done)``; ``pairs_done`` counts kicks,
     each of which uses one evaluation of the force field.
 
-    ``springs`` (N+1 spring constants ``k_j``, only with ``conservative``; omitted for every chain
-    without them) runs the bond force ``k_j r + α b_j r^2`` of
+    With ``springs`` (not ``None``) the kernel runs the bond force ``k_j r + α b_j r^2`` of
     :func:`~fpulib.engine.forces.bond_force_spring`, with the barrier at ``α b_j r / k_j = -1``.
 
     Stops (:class:`fpulib.engine.status.Status`): BARRIER when a bond is past the barrier, at
@@ -746,8 +744,7 @@ def integrate_batch_kernel(state, chains, steps, outputs, control):
     (``UniTuple(int64 x L)``) carries its length, so numba compiles one kernel per ``L`` and the hot
     loops see a constant stride (see the comment above :func:`_batch_bond_forces`).
     ``chains.springs`` is ``None`` or an array, and the two compile two kernels: the spring
-    branches are pruned from the helpers that index it (:func:`_spring`).
-    ``alpha``, ``conservative``, ``h`` and the program are shared by the lanes.  The general path
+    branches are pruned from the helpers that index it (:func:`_spring`).  The general path
     with ``ratio = 1`` gives the bits of the conservative one (``1.0 * y == y``), so a batch that
     mixes the two runs the general path.  Springs run the loop of :func:`integrate_kernel` with
     springs, in every lane.
