@@ -37,6 +37,7 @@ to ~6e-6, because the disorder puts energy into the fastest modes).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -62,7 +63,12 @@ __all__ = [
     "LANES_BY_ISA",
     "OTHER_LANES",
     "SCHEMES",
+    "ChainParams",
+    "Control",
+    "LaneState",
+    "Outputs",
     "SplittingScheme",
+    "StepProgram",
     "integrate_batch_kernel",
     "integrate_kernel",
     "integrate_splitting",
@@ -411,27 +417,93 @@ def _barrier_coefficients(alpha_bonds, springs):
     return coef
 
 
+# The arguments of the kernels (:func:`integrate_kernel`, one chain, and :func:`integrate_batch_kernel`,
+# L chains in lanes), as records numba compiles: named tuples, typed field by field and unpacked in
+# the kernels at no cost.  Arrays are flat, lanes innermost: item ``i L + b`` is site (or bond) ``i``
+# of lane ``b``; the scalar kernel is the case ``L = 1``.
+
+
+class LaneState(NamedTuple):
+    """Where the lanes start, in the kernels' coordinates ``y = m x``, ``w = m v`` (read only).
+
+    ``y0``, ``w0``: ``N L`` floats each, item ``i L + b`` site ``i`` of lane ``b``.
+    """
+
+    y0: np.ndarray
+    w0: np.ndarray
+
+
+class ChainParams(NamedTuple):
+    """The chains of the lanes: :func:`_kernel_inputs` of each, interleaved lanes innermost.
+
+    ``mass``: ``m_i``, ``N L`` floats; ``ratio``: ``ℓ_i / m_i``, ``N L`` floats (unused when
+    ``conservative``); ``bonds``: ``b_j``, ``(N + 1) L`` floats; ``alpha``: ``α``, a float shared by
+    the lanes; ``conservative``: whether every lane is Hamiltonian (a bool: the fast force loop);
+    ``springs``: ``None``, or the spring constants ``k_j`` laid out as ``bonds`` (only with
+    ``conservative``; :func:`~fpulib.engine.forces.bond_force_spring`).
+    """
+
+    mass: np.ndarray
+    ratio: np.ndarray
+    bonds: np.ndarray
+    alpha: float
+    conservative: bool
+    springs: np.ndarray | None = None
+
+
+class StepProgram(NamedTuple):
+    """The steps, shared by the lanes: ``h``, the step (a float); ``program``, the
+    :func:`interval_program` ``(lead, kicks, drifts, check)`` of one sample interval; ``n_samples``,
+    the number of samples (an int; sample 0 is the initial state)."""
+
+    h: float
+    program: tuple
+    n_samples: int
+
+
+class Outputs(NamedTuple):
+    """What the kernels sample and where they write it; they write rows ``1..`` only (row 0, the
+    initial state, is the caller's).
+
+    ``proj``: the :func:`_projection` ``(N + 1, M)``, the sine vectors of the ``M`` kept modes, then
+    their ``ω²``; ``out_e``: the mode energies, ``(n_samples, M)`` (scalar kernel, ``M >= 0``) or
+    ``(n_samples, M, L)`` (batch kernel, ``M >= 1``); ``out_total``: the harmonic energy,
+    ``(n_samples,)`` or ``(n_samples, L)`` (no rows when ``M == 0``); ``out_x``, ``out_v``: the states
+    ``x``, ``v`` at the samples, ``(n_samples, N)`` or no rows to keep none (scalar kernel only;
+    ``None`` for the batch kernel, which ignores them).
+    """
+
+    proj: np.ndarray
+    out_e: np.ndarray
+    out_total: np.ndarray
+    out_x: np.ndarray | None = None
+    out_v: np.ndarray | None = None
+
+
+class Control(NamedTuple):
+    """``stop``: the uint8 flag of a :class:`fpulib._interrupt.StopToken` (one item, only read);
+    ``lanes``: the lane indices ``(0, 1, …, L - 1)``, a tuple whose length is the lane count ``L``,
+    known to numba at compile time (:meth:`for_lanes` builds it; the scalar kernel has one lane)."""
+
+    stop: np.ndarray
+    lanes: tuple
+
+    @classmethod
+    def for_lanes(cls, lanes: int, stop: np.ndarray) -> Control:
+        """The control of ``lanes`` lanes (an int >= 1) polling the flag ``stop``."""
+        if isinstance(lanes, bool) or not isinstance(lanes, int | np.integer) or lanes < 1:
+            raise ValueError(f"lanes must be an int >= 1, got {lanes!r}")
+        return cls(stop, tuple(range(int(lanes))))
+
+
 @nb.njit(cache=True, nogil=True, boundscheck=False)
-def integrate_kernel(
-    y0,
-    w0,
-    mass,
-    ratio,
-    bonds,
-    alpha,
-    conservative,
-    h,
-    program,
-    n_samples,
-    out_x,
-    out_v,
-    proj,
-    out_e,
-    out_total,
-    stop,
-    springs=None,
-):
+def integrate_kernel(state, chains, steps, outputs, control):
     """Advance ``(y, w) = (m x, m v)`` from ``(y0, w0)`` through ``n_samples - 1`` sample intervals.
+
+    The arguments are the records :class:`LaneState`, :class:`ChainParams`, :class:`StepProgram`,
+    :class:`Outputs` and :class:`Control` of one chain (one lane: ``L = 1``; their fields are
+    documented there).  ``chains.springs`` is ``None`` or an array, and the two compile two
+    kernels: the kernel hands it to helpers only, which numba prunes when it is ``None``.
 
     The kernel works on private, padded copies (:data:`_PAD`) of everything its
     inner loops read or write; ``y0`` and ``w0`` are not modified.
@@ -448,7 +520,6 @@ def integrate_kernel(
     :mod:`fpulib.engine.forces`, so the numbers are bit-identical to the two-pass form.
     The products ``α b_j`` and ``b h m_i`` (one row per distinct kick
     coefficient ``b``) are tabled once, with the same roundings as in the loop.
-    ``mass`` is ``m`` and ``ratio`` is ``ℓ/m`` (unused when ``conservative``).
 
     At each sample ``s >= 1`` the state ``x = y/m``, ``v = w/m`` is written into
     ``out_x[s]``/``out_v[s]`` when those have rows, and the energies of the
@@ -459,8 +530,7 @@ def integrate_kernel(
     ``(status, samples_written, pairs_done)``; ``pairs_done`` counts kicks,
     each of which uses one evaluation of the force field.
 
-    ``springs`` (N+1 spring constants ``k_j``, only with ``conservative``; omitted for every chain
-    without them) runs the bond force ``k_j r + α b_j r^2`` of
+    With ``springs`` (not ``None``) the kernel runs the bond force ``k_j r + α b_j r^2`` of
     :func:`~fpulib.engine.forces.bond_force_spring`, with the barrier at ``α b_j r / k_j = -1``.
 
     Stops (:class:`fpulib.engine.status.Status`): BARRIER when a bond is past the barrier, at
@@ -471,6 +541,11 @@ def integrate_kernel(
     the arithmetic.
     """
     _wide_vectors()
+    y0, w0 = state
+    mass, ratio, bonds, alpha, conservative, springs = chains
+    h, program, n_samples = steps
+    proj, out_e, out_total, out_x, out_v = outputs
+    stop = control.stop
     lead, kicks, drifts, check = program
     n = y0.shape[0]
     store_states = out_x.shape[0] > 0
@@ -584,15 +659,15 @@ LANES = lanes_for(target_features())
 # (g, α b) have no such row: item j L + b is bond j (bond i, left of site i, is item k - L).  The
 # loops over k index with unsigned integers: numba then emits no negative-index wraparound, the
 # addresses stay affine in k, and LLVM sees that the only dependence between iterations (on
-# k - L) is L items apart, which it vectorises L wide.  L = len(tag) is a compile-time constant
-# (tag is a tuple of L items).
+# k - L) is L items apart, which it vectorises L wide.  L = len(ids) is a compile-time constant:
+# ids is :attr:`Control.lanes`, a tuple of L items, whose length numba types into the code.
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
-def _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, tag, springs=None):
+def _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, ids, springs=None):
     """The bond forces ``g`` of every lane of ``y``, with the operations of :mod:`fpulib.engine.forces` per lane."""
     _wide_vectors()
-    lanes = np.uint64(len(tag))
+    lanes = np.uint64(len(ids))
     end = np.uint64(y.shape[0])  # (N + 1) L: the wall row and the N sites
     if springs is not None:  # bond_forces_y_springs
         for k in range(lanes, end):
@@ -613,7 +688,7 @@ def _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, tag, springs=None
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
-def _batch_barrier(y, alpha_bonds, running_min, worst, tag):
+def _batch_barrier(y, alpha_bonds, running_min, worst, ids):
     """:func:`fpulib.engine.forces.barrier_indicator` of every lane into ``worst``, with its operations per lane.
 
     The minimum over the bonds runs along the sites, ``running_min[j] = min(running_min[j - L],
@@ -621,7 +696,7 @@ def _batch_barrier(y, alpha_bonds, running_min, worst, tag):
     across lanes like the fused loop.
     """
     _wide_vectors()
-    lanes = np.uint64(len(tag))
+    lanes = np.uint64(len(ids))
     size = np.uint64(running_min.shape[0])  # N L: bonds 0..N-1 (bond N is done below)
     for b in range(lanes):  # bond 0: α b_0 y_0
         running_min[b] = alpha_bonds[b] * y[lanes + b]
@@ -633,10 +708,10 @@ def _batch_barrier(y, alpha_bonds, running_min, worst, tag):
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
-def _freeze(b, active, y, w, g, tag):
+def _freeze(b, active, y, w, g, ids):
     """Freeze lane ``b`` at rest: ``y = w = g = 0`` is a fixed point of every step (no overflow, no
     subnormals), so a stopped lane costs the others nothing but its share of the vector."""
-    lanes = len(tag)
+    lanes = len(ids)
     active[b] = False
     for k in range(b, y.shape[0], lanes):
         y[k] = 0.0
@@ -646,35 +721,33 @@ def _freeze(b, active, y, w, g, tag):
 
 
 @nb.njit(cache=True, nogil=True, boundscheck=False)
-def integrate_batch_kernel(
-    y0,
-    w0,
-    mass,
-    ratio,
-    bonds,
-    alpha,
-    conservative,
-    h,
-    program,
-    n_samples,
-    proj,
-    out_e,
-    out_total,
-    stop,
-    tag,
-    springs=None,
-):
-    """:func:`integrate_kernel` for ``L = len(tag)`` chains at once, lanes innermost: one draw per lane.
+def _spring(springs, j):
+    """``springs[j]``, for the batch kernel, which receives ``springs`` inside :class:`ChainParams`.
 
-    ``tag`` is a tuple of ``L`` items; only its length is used, which numba knows at compile
-    time (one kernel is compiled per ``L``).  Arrays are flat, lanes innermost: ``y0[i * L + b]``
-    is site ``i`` of lane ``b`` (``y0``, ``w0``, ``mass``, ``ratio``: ``N L`` items; ``bonds``:
-    ``(N + 1) L``); ``out_e`` has shape ``(n_samples, M, L)`` and ``out_total`` ``(n_samples, L)``,
-    ``M >= 1`` (``proj`` as in :func:`integrate_kernel`).  ``alpha``, ``h``, ``program`` and
-    ``conservative`` are shared by the lanes.  The general path with ``ratio = 1`` gives the
-    bits of the conservative one (``1.0 * y == y``), so a batch that mixes the two runs the
-    general path.  ``springs`` (``(N + 1) L`` spring constants, laid out as ``bonds``; only with
-    ``conservative``) runs the loop of :func:`integrate_kernel` with springs, in every lane.
+    numba prunes a ``springs is not None`` branch only in a function that has ``springs`` as an
+    argument; the kernel's loop with springs (dead code when ``springs`` is ``None``) indexes it
+    through this one, which then compiles to ``1.0`` and is never called.  LLVM inlines it, so
+    the loop is the one it would be with ``springs[j]`` written out.
+    """
+    if springs is None:
+        return 1.0
+    return springs[j]
+
+
+@nb.njit(cache=True, nogil=True, boundscheck=False)
+def integrate_batch_kernel(state, chains, steps, outputs, control):
+    """:func:`integrate_kernel` for ``L = len(control.lanes)`` chains at once, lanes innermost: one draw per lane.
+
+    The arguments are the records :class:`LaneState`, :class:`ChainParams`, :class:`StepProgram`,
+    :class:`Outputs` and :class:`Control` (their fields, shapes and layout are documented there).
+    ``L`` is a compile-time constant: ``control.lanes`` is a tuple of ``L`` items, whose type
+    (``UniTuple(int64 x L)``) carries its length, so numba compiles one kernel per ``L`` and the hot
+    loops see a constant stride (see the comment above :func:`_batch_bond_forces`).
+    ``chains.springs`` is ``None`` or an array, and the two compile two kernels: the spring
+    branches are pruned from the helpers that index it (:func:`_spring`).  The general path
+    with ``ratio = 1`` gives the bits of the conservative one (``1.0 * y == y``), so a batch that
+    mixes the two runs the general path.  Springs run the loop of :func:`integrate_kernel` with
+    springs, in every lane.
 
     Every lane does the operations of :func:`integrate_kernel` in the same order on its own
     numbers, so its results are bit-identical to it; only the order between lanes differs.  The
@@ -689,7 +762,12 @@ def integrate_batch_kernel(
     ``(status, samples_written, pairs_done)`` per lane.  Row 0 of the outputs is not written.
     """
     _wide_vectors()
-    nl = len(tag)  # L as a signed integer, for the loops that are not hot
+    y0, w0 = state
+    mass, ratio, bonds, alpha, conservative, springs = chains
+    h, program, n_samples = steps
+    proj, out_e, out_total = outputs.proj, outputs.out_e, outputs.out_total
+    stop, ids = control
+    nl = len(ids)  # L as a signed integer, for the loops that are not hot
     lanes = np.uint64(nl)  # L and the size N L as unsigned integers, for the hot loops (see above)
     sz = mass.shape[0]
     size = np.uint64(sz)
@@ -738,22 +816,21 @@ def integrate_batch_kernel(
     running = nl
     a0 = lead * h
     done = 0
-    # ``springs`` stays the argument (never rebound), so that numba prunes its branches when it is omitted
     coef = _barrier_coefficients(alpha_bonds, springs)
-    _batch_barrier(y, coef, running_min, worst, tag)
+    _batch_barrier(y, coef, running_min, worst, ids)
     for b in range(nl):
         if worst[b] < -1.0:  # started past the barrier
             status[b], written[b] = _BARRIER, 1
-            _freeze(b, active, y, w, g, tag)
+            _freeze(b, active, y, w, g, ids)
             running -= 1
     if running == 0:
         return status, written, pairs_done
-    _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, tag, springs)
+    _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, ids, springs)
     for s in range(1, n_samples):
         if a0 != 0.0:
             for k in range(lanes, end):
                 y[k] += a0 * w[k]
-            _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, tag, springs)
+            _batch_bond_forces(y, ratio, alpha_bonds, conservative, g, ids, springs)
         for p in range(pairs):
             kick = kick_mass[kick_row[p]]
             a = drifts[p] * h
@@ -765,9 +842,9 @@ def integrate_batch_kernel(
                     w[j + lanes] += kick[j + lanes] * (g[j + lanes] - g[j])
                     yk = y[j + lanes] + a * w[j + lanes]
                     y[j + lanes] = yk
-                    g[j] = bond_force_spring(yk - y[j], springs[j], alpha_bonds[j])
+                    g[j] = bond_force_spring(yk - y[j], _spring(springs, j), alpha_bonds[j])
                 for k in range(end - lanes, end):
-                    g[k] = bond_force_spring(-y[k], springs[k], alpha_bonds[k])
+                    g[k] = bond_force_spring(-y[k], _spring(springs, k), alpha_bonds[k])
             elif conservative:
                 # j = i L + b: site i of lane b is item j + L of y, w, kick; kick it with bonds i + 1
                 # and i (items j + L and j of g), drift it, then the new force of bond i from the new
@@ -791,11 +868,11 @@ def integrate_batch_kernel(
                     g[k] = bond_force_general(-(ratio[k] * y[k]), -y[k], alpha_bonds[k])
             done += 1
             if check[p]:
-                _batch_barrier(y, coef, running_min, worst, tag)
+                _batch_barrier(y, coef, running_min, worst, ids)
                 for b in range(nl):
                     if active[b] and worst[b] < -1.0:
                         status[b], written[b], pairs_done[b] = _BARRIER, s, done
-                        _freeze(b, active, y, w, g, tag)
+                        _freeze(b, active, y, w, g, ids)
                         running -= 1
                 if running == 0:
                     return status, written, pairs_done
@@ -803,7 +880,7 @@ def integrate_batch_kernel(
                     for b in range(nl):
                         if active[b]:
                             status[b], written[b], pairs_done[b] = _INTERRUPTED, s, done
-                            _freeze(b, active, y, w, g, tag)
+                            _freeze(b, active, y, w, g, ids)
                     return status, written, pairs_done
         # the sample: x = y/m, v = w/m, the energies of the kept modes and the harmonic total, per lane.
         # The sums over the sites run along them (item k adds to item k - L), in the scalar kernel's
@@ -848,7 +925,7 @@ def integrate_batch_kernel(
         for b in range(nl):
             if active[b] and bad[b]:
                 status[b], written[b], pairs_done[b] = _NONFINITE, s, done
-                _freeze(b, active, y, w, g, tag)
+                _freeze(b, active, y, w, g, ids)
                 running -= 1
         if running == 0:
             return status, written, pairs_done
@@ -873,8 +950,8 @@ def _projection(n: int, modes: int) -> np.ndarray:
 
 
 def _springs(chain):
-    """The kernels' ``springs`` argument: the spring constants of a chain that has them (a tuple), else ``()``."""
-    return (np.ascontiguousarray(chain.springs, dtype=np.float64),) if chain.has_springs else ()
+    """The scalar kernel's :attr:`ChainParams.springs`: the spring constants of a chain that has them, else ``None``."""
+    return np.ascontiguousarray(chain.springs, dtype=np.float64) if chain.has_springs else None
 
 
 def _kernel_inputs(chain) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -959,20 +1036,13 @@ def integrate_splitting(
         out_v[0] = chain.v0
     if modes:
         _initial_energies(chain, modes, out_e, out_total)
+    y0, w0, m, ratio, bonds = _kernel_inputs(chain)
     status, written, nfev = integrate_kernel(
-        *_kernel_inputs(chain),
-        float(chain.alpha),
-        chain.is_conservative,
-        float(h),
-        program,
-        int(n_samples),
-        out_x,
-        out_v,
-        proj,
-        out_e,
-        out_total,
-        _NO_STOP if stop is None else stop.flag,
-        *_springs(chain),
+        LaneState(y0, w0),
+        ChainParams(m, ratio, bonds, float(chain.alpha), chain.is_conservative, _springs(chain)),
+        StepProgram(float(h), program, int(n_samples)),
+        Outputs(proj, out_e, out_total, out_x, out_v),
+        Control.for_lanes(1, _NO_STOP if stop is None else stop.flag),
     )
     return _raw_run(status, written, nfev, times, modes, out_e, out_total, out_x, out_v)
 
@@ -1003,29 +1073,19 @@ def integrate_splitting_batch(
     y0, w0, m, ratio, bonds, springs = (
         np.ascontiguousarray(np.stack(arrays, axis=1)).ravel() for arrays in zip(*inputs, strict=True)
     )
+    conservative = all(c.is_conservative for c in chains)
     # a batch with springs runs them in every lane (k = 1 gives the bits of the other loop: 1.0 * r == r)
-    with_springs = (springs,) if any(c.has_springs for c in chains) else ()
-    if with_springs and not all(c.is_conservative for c in chains):
+    springs = springs if any(c.has_springs for c in chains) else None
+    if springs is not None and not conservative:
         raise ValueError("a batch with spring constants must hold conservative chains only")
     out_e = np.full((n_samples, modes, lanes), np.nan)
     out_total = np.full((n_samples, lanes), np.nan)
     status, written, nfev = integrate_batch_kernel(
-        y0,
-        w0,
-        m,
-        ratio,
-        bonds,
-        alpha,
-        all(c.is_conservative for c in chains),
-        float(h),
-        program,
-        int(n_samples),
-        _projection(n, modes),
-        out_e,
-        out_total,
-        _NO_STOP if stop is None else stop.flag,
-        (0,) * lanes,
-        *with_springs,
+        LaneState(y0, w0),
+        ChainParams(m, ratio, bonds, alpha, conservative, springs),
+        StepProgram(float(h), program, int(n_samples)),
+        Outputs(_projection(n, modes), out_e, out_total),
+        Control.for_lanes(lanes, _NO_STOP if stop is None else stop.flag),
     )
     runs = []
     for b, chain in enumerate(chains):
