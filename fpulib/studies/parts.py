@@ -47,6 +47,7 @@ P(recurrence) of a random build
 
 from __future__ import annotations
 
+import codecs
 import math
 import os
 import re
@@ -136,12 +137,14 @@ def _decode(path: Path, raw: bytes, name: str) -> str:
     where = f"{name}: file {str(path)!r}"
     if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
         raise ValueError(f"{where} is not UTF-8 text but UTF-16 (Excel's 'Unicode text'); save it as 'CSV UTF-8'")
+    bom = len(codecs.BOM_UTF8) if raw.startswith(codecs.BOM_UTF8) else 0  # utf-8-sig counts bytes after it
     try:
         return raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        line = raw[: exc.start].count(b"\n") + 1
+        at = bom + exc.start
+        line = raw[:at].count(b"\n") + 1
         raise ValueError(
-            f"{where} is not UTF-8 text ({exc.reason} at byte {exc.start}, line {line}: 0x{raw[exc.start]:02x}); "
+            f"{where} is not UTF-8 text ({exc.reason} at byte {at}, line {line}: 0x{raw[at]:02x}); "
             "save it as UTF-8 ('CSV UTF-8')"
         ) from exc
 
