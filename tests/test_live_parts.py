@@ -278,3 +278,83 @@ def test_the_plan_table_in_node_equals_plan_parts_inputs(tmp_path):
                     bad.append(f"{key}: placement {name!r} of {bag} differs")
     assert not bad, "\n".join(bad)
     assert kinds["good"] >= 14 and kinds["bad"] >= 15, kinds
+
+
+# ----------------------------------------------------------------------------- the tool end to end (wasm kernel)
+#: (id, values bytes or None, bonds bytes or None, coupling, terms, alpha): what the page plans
+RUN_CASES = [
+    ("eq2-8", _rng_parts(8, 21), None, "symmetric", "both", 0.25),
+    ("eq2-16", _rng_parts(16, 22, 0.05), None, "symmetric", "both", 0.25),
+    ("eq2-32", _rng_parts(32, 23), None, "symmetric", "both", 0.25),
+    ("eq2-12-linear", _rng_parts(12, 24, 0.1), None, "symmetric", "linear", -0.3),
+    ("eq2-9-nonlinear", _rng_parts(9, 25, 0.1), None, "symmetric", "nonlinear", 0.25),
+    ("eq5-both-16", _rng_parts(16, 26), _rng_parts(17, 27), "asymmetric", "both", 0.25),
+    ("eq5-nonlinear-10", None, _rng_parts(11, 28, 0.05), "asymmetric", "nonlinear", 0.25),
+    ("eq5-linear-24-wide", _rng_parts(24, 29, 0.15), None, "asymmetric", "linear", 0.5),
+]
+
+
+@pytest.fixture(scope="module")
+def assets(tmp_path_factory):
+    import sys
+
+    from test_wasm_kernel import _need_tools, build_wasm
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    import live_assets
+
+    _need_tools()
+    out = live_assets.write(tmp_path_factory.mktemp("fpulive"))
+    build_wasm(out)
+    return out
+
+
+def test_the_tools_R_of_each_placement_equals_plan_parts(assets, tmp_path):
+    """What the page computes (reader, placements, worker, wasm kernel) against plan_parts(draws=0, search_steps=0)."""
+    from test_live_core import SMOOTHING_BOUND
+
+    from fpulib.ensembles.recurrence import EXCHANGE_THRESHOLD
+    from fpulib.studies.own_modes import SPAN_MARGIN
+    from fpulib.viz.live_parts import PARTS_SPANS
+
+    files = {}
+    for key, v, b, *_ in RUN_CASES:
+        files[key] = tuple(
+            None if raw is None else _write(tmp_path, f"{key}-{w}", raw) for w, raw in (("v", v), ("b", b))
+        )
+    cfg = {
+        "assets": str(assets), "limits": LIMITS, "spanMargin": SPAN_MARGIN, "spans": list(PARTS_SPANS),
+        "exchange": EXCHANGE_THRESHOLD,
+        "cases": [
+            {"values": None if files[k][0] is None else str(files[k][0]),
+             "bonds": None if files[k][1] is None else str(files[k][1]), "coupling": c, "terms": t, "alpha": a}
+            for k, _v, _b, c, t, a in RUN_CASES
+        ],
+    }  # fmt: skip
+    path = tmp_path / "run.json"
+    path.write_text(json.dumps(cfg))
+    out = subprocess.run(
+        [_node(), str(DRIVER.with_name("live_parts_run.mjs")), str(path)],
+        capture_output=True, text=True, timeout=900, check=False,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-3000:]
+    got = json.loads(out.stdout)
+    bad, exact, labels = [], 0, set()
+    for (key, *_rest, coupling, terms, alpha), g in zip(RUN_CASES, got, strict=True):
+        plan = plan_parts(
+            files[key][0], bonds=files[key][1], coupling=coupling, terms=terms, alpha=alpha, draws=0, search_steps=0
+        )
+        assert plan.spans == PARTS_SPANS
+        if "error" in g or g["n"] != plan.setting.n or g["best"] != plan.best:
+            bad.append(f"{key}: page {g.get('error') or (g['n'], g['best'])} != {plan.setting.n}, {plan.best}")
+            continue
+        for p in g["placements"]:
+            for k, r in enumerate(p["R"]):
+                r, w = np.nan if r is None else r, plan.R[p["name"]][k]
+                if np.isnan(r) != np.isnan(w) or (not np.isnan(w) and abs(r - w) > SMOOTHING_BOUND):
+                    bad.append(f"{key} {p['name']} span {plan.spans[k]}: R {r!r} != {w!r}")
+                exact += r == w or (np.isnan(r) and np.isnan(w))
+            labels.add(p["labels"][0])
+    assert not bad, "\n".join(bad)
+    assert len(labels) >= 2, labels  # the table sees more than one class
+    print(f"{exact} of {2 * 3 * len(RUN_CASES)} R values bit for bit; classes {sorted(labels)}")

@@ -1,0 +1,187 @@
+"""Chapter 10's parts tool in the built book, in Chromium: the engine's R for each placement, its messages, offline.
+
+* Three Eq. 2 parts lists (N = 8, 16, 32) and one Eq. 5 list with both terms, pasted into the page: the R of each
+  placement ("as given", "sorted", "pairing") at 1 and 2 T_R equals
+  :func:`fpulib.studies.parts.plan_parts` ``(..., draws=0, search_steps=0)``'s within ``SMOOTHING_BOUND`` (the
+  bound of the live panels' table: the running mean is ``np.convolve`` in fpulib), the classes and the best the same.
+* Bad input, pasted or uploaded, shows the message :func:`fpulib.studies.parts.read_parts` (or ``plan_parts``'
+  count rules) raises for the same bytes under the same file name.
+* With every request that is not to the local server aborted, the tool computes and none is tried; chapter 10
+  weighs at most 1.9 MB (its HTML and the tool's files, counted as ``test_live_panels.py`` counts).
+* A failing worker shows its message; the printed page hides the tool and shows the note that the HTML has it.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from urllib.parse import urlparse
+
+import numpy as np
+import pytest
+from browser_support import HTML, require_built
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from test_live_core import SMOOTHING_BOUND
+
+from fpulib.studies.parts import plan_parts, read_parts
+from fpulib.studies.placement import evaluate_placement
+
+pytestmark = pytest.mark.browser
+
+CHAPTER = "book/10_recovering_recurrence"
+PAGE_LIMIT = 1.9e6  # bytes, as tests/browser/test_live_panels.py
+DONE = ".fpu-parts[data-state=done]"
+NAMES = ("as given", "sorted", "pairing")
+
+
+def _open(page, book_url):
+    require_built(HTML / "fpulive" / "fpulive_parts_worker.js", "the parts tool's files (make live-assets)")
+    page.goto(f"{book_url}/{CHAPTER}.html")
+    page.wait_for_selector(DONE, timeout=120_000)
+
+
+def _values(m: int, seed: int, spread: float = 0.03) -> str:
+    v = 100.0 * (1 + spread * np.random.default_rng(seed).standard_normal(m))
+    return "value_nF\n" + "".join(f"{x:.3f}\n" for x in v)
+
+
+#: (label, values text, bonds text or None, coupling, terms)
+CASES = [
+    ("eq2-8", _values(8, 1), None, "symmetric", "both"),
+    ("eq2-16", _values(16, 2, 0.05), None, "symmetric", "both"),
+    ("eq2-32", _values(32, 3), None, "symmetric", "both"),
+    ("eq5-both-16", _values(16, 4), _values(17, 5), "asymmetric", "both"),
+]
+
+
+def _plan_in_page(page, values: str, bonds: str | None, coupling: str, terms: str):
+    """Fill the boxes, choose the model and terms, press Plan: the tool's last result once it is for these inputs."""
+    page.fill("textarea[name=values]", values)
+    page.fill("textarea[name=bonds]", bonds or "")
+    page.select_option("select[name=coupling]", coupling)
+    page.select_option("select[name=terms]", terms)
+    page.eval_on_selector(".fpu-parts", "d => { d.dataset.want = String(Number(d.dataset.runs || 0)); }")
+    page.click("button[name=plan]")
+    page.wait_for_function(
+        """([coupling, terms]) => { const d = document.querySelector('.fpu-parts');
+          const last = d.fpuLast; return d.dataset.state !== 'running' && (d.dataset.state === 'error' ||
+            (last && last.setting.coupling === coupling && last.setting.terms === terms
+             && Number(d.dataset.runs) > Number(d.dataset.want))); }""",
+        arg=[coupling, terms],
+        timeout=120_000,
+    )
+
+
+def test_the_pages_R_of_each_placement_equals_plan_parts(page, book_url, tmp_path):
+    _open(page, book_url)
+    bad, exact = [], 0
+    for label, values, bonds, coupling, terms in CASES:
+        _plan_in_page(page, values, bonds, coupling, terms)
+        assert page.get_attribute(".fpu-parts", "data-state") == "done", page.inner_text(".fpu-parts-error")
+        got = page.evaluate(
+            """() => { const L = document.querySelector('.fpu-parts').fpuLast;
+              return {n: L.inputs.n, best: L.best, placements: L.result.placements.map(p => ({name: p.name,
+                R: p.R.map(x => Number.isNaN(x) ? null : x), labels: p.labels}))}; }"""
+        )
+        vp = tmp_path / f"{label}-values.csv"
+        vp.write_text(values)
+        bp = None
+        if bonds is not None:
+            bp = tmp_path / f"{label}-bonds.csv"
+            bp.write_text(bonds)
+        plan = plan_parts(vp, bonds=bp, coupling=coupling, terms=terms, draws=0, search_steps=0)
+        if got["n"] != plan.setting.n or got["best"] != plan.best:
+            bad.append(f"{label}: N/best {got['n']}/{got['best']} != {plan.setting.n}/{plan.best}")
+        assert [p["name"] for p in got["placements"]] == list(NAMES)
+        for p in got["placements"]:
+            want = plan.R[p["name"]]
+            for k, (r, w) in enumerate(zip(p["R"], want, strict=True)):
+                r = np.nan if r is None else r
+                if np.isnan(r) != np.isnan(w) or (not np.isnan(w) and abs(r - w) > SMOOTHING_BOUND):
+                    bad.append(f"{label} {p['name']} span {plan.spans[k]}: R {r!r} != {w!r}")
+                exact += r == w
+        labels = {name: None for name in NAMES}
+        for p in got["placements"]:
+            labels[p["name"]] = p["labels"][0]
+        for name in NAMES:  # the class at 1 T_R, from the engine's own run
+            m = evaluate_placement(plan.setting, *plan.placements[name], spans=plan.spans, measures=("sine",))
+            if labels[name] != m.metrics["sine"][0].label:
+                bad.append(f"{label} {name}: class {labels[name]} != {m.metrics['sine'][0].label}")
+    assert not bad, "\n".join(bad)
+    print(f"{exact} of {len(CASES) * len(NAMES) * 2} R values bit for bit")
+
+
+def test_bad_input_shows_read_parts_message(page, book_url, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _open(page, book_url)
+    # pasted: the page names the text 'pasted text'
+    Path("pasted text").write_text("1.0\n1.1\nabc\n")
+    with pytest.raises(ValueError) as info:
+        read_parts("pasted text")
+    _plan_in_page(page, "1.0\n1.1\nabc\n", None, "symmetric", "both")
+    assert page.get_attribute(".fpu-parts", "data-state") == "error"
+    assert page.inner_text(".fpu-parts-error") == str(info.value)
+    # a count rule of plan_parts: Eq. 5 with both terms needs the bonds
+    Path("pasted text").write_text("1.0\n1.1\n0.9\n")
+    with pytest.raises(ValueError) as info:
+        plan_parts("pasted text", coupling="asymmetric", terms="both")
+    _plan_in_page(page, "1.0\n1.1\n0.9\n", None, "asymmetric", "both")
+    assert page.inner_text(".fpu-parts-error") == str(info.value)
+    # uploaded: a Latin-1 file, named as the browser names it
+    Path("parts.csv").write_bytes(b"1.0\n2.0 \xb5F\n")
+    with pytest.raises(ValueError) as info:
+        read_parts("parts.csv")
+    page.select_option("select[name=coupling]", "symmetric")
+    page.eval_on_selector(".fpu-parts", "d => { d.dataset.want = String(Number(d.dataset.runs || 0)); }")
+    page.set_input_files("input[name=values-file]", str(tmp_path / "parts.csv"))
+    page.wait_for_function(
+        "() => document.querySelector('.fpu-parts-error').textContent.includes('parts.csv')", timeout=60_000
+    )
+    assert page.inner_text(".fpu-parts-error") == str(info.value)
+    assert "parts.csv" in page.inner_text(".fpu-parts-using")
+
+
+def test_a_failing_worker_shows_its_message_and_the_print_shows_the_note(page, book_url):
+    _open(page, book_url)
+    page.eval_on_selector(".fpu-parts", "d => { d.dataset.crash = 'injected fault'; }")
+    page.click("button[name=plan]")
+    page.wait_for_selector(".fpu-parts[data-state=error]", timeout=60_000)
+    assert "injected fault" in page.inner_text(".fpu-parts-error")
+    assert not page.is_visible(".fpu-parts-print")
+    page.emulate_media(media="print")
+    assert page.is_visible(".fpu-parts-print") and not page.is_visible(".fpu-parts")
+    assert "HTML version of this page has the parts tool" in page.inner_text(".fpu-parts-print")
+
+
+def _own(path: str) -> bool:
+    return path == f"/{CHAPTER}.html" or path.startswith(("/fpulive/", "/_static/fpulive_"))
+
+
+def test_the_tool_computes_with_every_other_host_blocked_and_the_page_weighs_at_most_the_limit(page, book_url):
+    blocked, sizes = [], {}
+
+    def route(r):
+        if urlparse(r.request.url).hostname in ("127.0.0.1", "localhost"):
+            r.continue_()
+        else:
+            blocked.append(r.request.url)
+            r.abort()
+
+    page.context.route("**/*", route)
+
+    def finished(request):
+        try:
+            sizes[request.url] = request.sizes()["responseBodySize"]
+        except Exception:  # a request without sizes (data:, aborted)
+            pass
+
+    page.context.on("requestfinished", finished)
+    _open(page, book_url)
+    page.wait_for_load_state("networkidle")
+    assert not blocked, blocked
+    assert any(u.endswith("fpulive_parts_worker.js") for u in sizes), sorted(sizes)
+    own = {u: n for u, n in sizes.items() if _own(urlparse(u).path)}
+    total = sum(own.values())
+    assert total <= PAGE_LIMIT, f"{CHAPTER} weighs {total / 1e6:.2f} MB: {sorted(own.items(), key=lambda x: -x[1])[:5]}"
+    print(f"{CHAPTER}: {total / 1e6:.3f} MB counted")
