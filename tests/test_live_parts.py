@@ -358,3 +358,40 @@ def test_the_tools_R_of_each_placement_equals_plan_parts(assets, tmp_path):
     assert not bad, "\n".join(bad)
     assert len(labels) >= 2, labels  # the table sees more than one class
     print(f"{exact} of {2 * 3 * len(RUN_CASES)} R values bit for bit; classes {sorted(labels)}")
+
+
+def test_the_tools_div_carries_fpulibs_limits_and_the_example():
+    import html
+
+    from fpulib.ensembles.recurrence import EXCHANGE_THRESHOLD
+    from fpulib.studies.own_modes import SPAN_MARGIN
+    from fpulib.viz.live_parts import PARTS_PLACEMENTS, PARTS_SPANS, live_parts
+
+    out = live_parts('value\n1.01\n0.99 # it\'s "C2"\n')
+    for attr, value in (
+        ("max-parts", MAX_PARTS),
+        ("max-file-bytes", MAX_FILE_BYTES),
+        ("max-percent", repr(MAX_PERCENT)),
+        ("span-margin", repr(SPAN_MARGIN)),
+        ("exchange", repr(EXCHANGE_THRESHOLD)),
+        ("spans", json.dumps(list(PARTS_SPANS))),
+        ("placements", json.dumps(list(PARTS_PLACEMENTS))),
+        ("example", 'value\n1.01\n0.99 # it\'s "C2"\n'),
+    ):
+        assert f'data-{attr}="{html.escape(str(value))}"' in out, attr
+    assert PARTS_PLACEMENTS == parts.CANDIDATES[:3] and PARTS_SPANS == (1, 2)
+    assert 'class="fpu-parts-print"' in out and "HTML version of this page has the parts tool" in out
+
+
+@pytest.mark.parametrize(
+    ("example", "error", "match"),
+    [
+        (b"1.0\n", TypeError, "example must be a str"),
+        ("1.0\n" * (MAX_FILE_BYTES // 4 + 1), ValueError, "at most MAX_FILE_BYTES"),
+    ],
+)
+def test_the_tool_refuses_an_example_the_page_could_not_read(example, error, match):
+    from fpulib.viz.live_parts import live_parts
+
+    with pytest.raises(error, match=match):
+        live_parts(example)

@@ -32,8 +32,8 @@ __all__ = ["PARTS_PLACEMENTS", "PARTS_SPANS", "live_parts"]
 
 #: The placements the page compares (the first three of :data:`fpulib.studies.parts.CANDIDATES`), in order.
 PARTS_PLACEMENTS = ("as given", "sorted", "pairing")
-#: The recurrences the page measures: ``plan_parts``' default ``spans``.
-PARTS_SPANS = (1, 2)
+#: The recurrences the page measures, in units of T_R (the default ``spans`` of ``plan_parts``).
+PARTS_SPANS = tuple(inspect.signature(plan_parts).parameters["spans"].default)
 
 _NOTE = (
     "Parts tool: paste measured values or upload a CSV/TSV file, and the page compares the placements as given, "
@@ -53,7 +53,7 @@ def live_parts(example: str = "") -> str:
     """The HTML of the parts tool, its values box prefilled with ``example`` (the text of a parts file, or empty).
 
     Display it with ``IPython.display.HTML``.  ``example`` must be a ``str`` (at most
-    :data:`fpulib.studies.parts.MAX_FILE_BYTES` bytes in UTF-8).
+    :data:`!fpulib.studies.parts.MAX_FILE_BYTES` bytes in UTF-8).
     """
     if not isinstance(example, str):
         raise ParameterTypeError(f"example must be a str (the text of a parts file), got {type(example).__name__}")
