@@ -379,7 +379,14 @@ def test_the_tools_div_carries_fpulibs_limits_and_the_example():
         ("example", 'value\n1.01\n0.99 # it\'s "C2"\n'),
     ):
         assert f'data-{attr}="{html.escape(str(value))}"' in out, attr
-    assert PARTS_PLACEMENTS == parts.CANDIDATES[:3] and PARTS_SPANS == (1, 2)
+    import inspect
+
+    from fpulib.viz.live_parts import PARTS_ALPHA
+
+    defaults = inspect.signature(plan_parts).parameters
+    assert PARTS_PLACEMENTS == parts.CANDIDATES[:3]
+    assert PARTS_SPANS == defaults["spans"].default and PARTS_ALPHA == defaults["alpha"].default
+    assert f'data-alpha="{PARTS_ALPHA!r}"' in out
     assert 'class="fpu-parts-print"' in out and "HTML version of this page has the parts tool" in out
 
 

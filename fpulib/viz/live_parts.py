@@ -17,23 +17,24 @@ kernel the div shows its note only; there :func:`fpulib.viz.recovery.parts_widge
 from __future__ import annotations
 
 import html
-import inspect
 import json
 
 from .._validate import ParameterTypeError
 from ..engine.tolerances import MAX_PERCENT
 from ..ensembles.recurrence import EXCHANGE_THRESHOLD, WINDOW
 from ..studies.own_modes import SPAN_MARGIN
-from ..studies.parts import MAX_FILE_BYTES, MAX_PARTS, plan_parts
+from ..studies.parts import MAX_FILE_BYTES, MAX_PARTS
 from .live_panel import LIVE_ALPHA_MIN, LIVE_LIMITS
 from .plot import CLASS_COLOURS, MODE_COLOURS
 
-__all__ = ["PARTS_PLACEMENTS", "PARTS_SPANS", "live_parts"]
+__all__ = ["PARTS_ALPHA", "PARTS_PLACEMENTS", "PARTS_SPANS", "live_parts"]
 
 #: The placements the page compares (the first three of :data:`fpulib.studies.parts.CANDIDATES`), in order.
 PARTS_PLACEMENTS = ("as given", "sorted", "pairing")
-#: The recurrences the page measures, in units of T_R (the default ``spans`` of ``plan_parts``).
-PARTS_SPANS = tuple(inspect.signature(plan_parts).parameters["spans"].default)
+#: The recurrences the page measures (in units of T_R), the default ``spans`` of ``plan_parts`` (tested).
+PARTS_SPANS = (1, 2)
+#: The α the page starts with, the default ``alpha`` of ``plan_parts`` (tested).
+PARTS_ALPHA = 0.25
 
 _NOTE = (
     "Parts tool: paste measured values or upload a CSV/TSV file, and the page compares the placements as given, "
@@ -66,7 +67,7 @@ def live_parts(example: str = "") -> str:
         "max-percent": repr(MAX_PERCENT),
         "n-min": LIVE_LIMITS["n"][0],
         "n-max": LIVE_LIMITS["n"][1],
-        "alpha": repr(inspect.signature(plan_parts).parameters["alpha"].default),
+        "alpha": repr(PARTS_ALPHA),
         "alpha-min": repr(LIVE_ALPHA_MIN),
         "alpha-range": json.dumps(list(LIVE_LIMITS["alpha"])),
         "window": repr(WINDOW),

@@ -185,3 +185,12 @@ def test_the_tool_computes_with_every_other_host_blocked_and_the_page_weighs_at_
     total = sum(own.values())
     assert total <= PAGE_LIMIT, f"{CHAPTER} weighs {total / 1e6:.2f} MB: {sorted(own.items(), key=lambda x: -x[1])[:5]}"
     print(f"{CHAPTER}: {total / 1e6:.3f} MB counted")
+
+
+def test_under_file_urls_the_tool_says_why_it_cannot_run(page):
+    """Opened as a file, the reader still loads, but the browser refuses the worker's fetches: the tool says so."""
+    require_built(HTML / f"{CHAPTER}.html", "the built book")
+    page.goto((HTML / f"{CHAPTER}.html").as_uri())
+    page.wait_for_selector(".fpu-parts[data-state=error]", timeout=60_000)
+    text = page.inner_text(".fpu-parts-error")
+    assert "file://" in text and "http.server" in text, text
