@@ -57,6 +57,7 @@ READ_CASES = [
     ("parts-wide-second", b"1.0\n2.0, 3.0\n"),
     ("parts-binary", b"\xff\xfe\x00\x01"),
     ("parts-decimal-comma-third", b"1.0\n1.01\n1,02\n"),
+    ("dotless-i-inf", "1.0\nınf\n1.01\n".encode()),  # not a number in either reader (re.ASCII; JS's /i)
     # separators, quotes, comments
     ("sep-declared", b"sep=;\n1,01;0,99\n"),
     ("sep-declared-comma-row", b"sep=,\n1,01\n"),

@@ -125,7 +125,10 @@ def read_parts(source, *, name: str = "values") -> np.ndarray:
 
 
 _DECIMAL_COMMA = re.compile(r"^[-+]?[0-9]*,[0-9]+(?:[eE][-+]?[0-9]+)?$|^[-+]?[0-9]+,(?:[eE][-+]?[0-9]+)?$")
-_NUMBER = re.compile(r"^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?$|^[-+]?(?:inf|infinity|nan)$", re.I)
+# ASCII only: under re.I alone the dotless ı matches i ("ınf"), which float() then refuses without the line
+_NUMBER = re.compile(
+    r"^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?$|^[-+]?(?:inf|infinity|nan)$", re.I | re.ASCII
+)
 
 
 def _number(field: str) -> float | None:
