@@ -646,7 +646,8 @@ def tripwire(monkeypatch):
     monkeypatch.setattr(SIM, "_integrate", trip)
     monkeypatch.setattr(SIM, "simulate", trip)
     monkeypatch.setattr(ENS_MOD, "simulate_mode_energies", trip)
-    monkeypatch.setattr(ENS_MOD, "simulate_mode_energies_batch", trip)  # ensembles and sweeps run batches
+    monkeypatch.setattr(ENS_MOD, "run_mode_energies", trip)  # ensembles and sweeps run batches
+    monkeypatch.setattr(SIM, "run_mode_energies", trip)
     monkeypatch.setattr(SIM, "simulate_mode_energies_batch", trip)
     monkeypatch.setattr(FI, "simulate", trip)
     monkeypatch.setattr(R, "simulate", trip)

@@ -186,7 +186,7 @@ def test_an_interrupted_ensemble_leaves_no_entry(isolated, monkeypatch):
 
     # Ensembles run their draws in batches of the batch kernel (LANES draws): 2 LANES draws are two batches,
     # and the second one is interrupted after the first has finished.
-    real = ens_mod.simulate_mode_energies_batch
+    real = ens_mod.run_mode_energies
     calls = []
 
     def interrupted(*args, **kwargs):
@@ -195,7 +195,7 @@ def test_an_interrupted_ensemble_leaves_no_entry(isolated, monkeypatch):
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(ens_mod, "simulate_mode_energies_batch", interrupted)
+    monkeypatch.setattr(ens_mod, "run_mode_energies", interrupted)
     with pytest.raises(KeyboardInterrupt):
         cache.cached_ensemble(Setting(n=16, percent=5.0), draws=2 * LANES, seed=0, workers=2, progress=False)
     assert len(calls) == 2

@@ -248,7 +248,7 @@ def test_a_negative_alpha_is_the_mirrored_potential():
 def test_a_failing_draw_stops_the_ensemble_and_raises(small, monkeypatch):
     from fpulib.ensembles import ensemble as ens_mod
 
-    real = ens_mod.simulate_mode_energies_batch
+    real = ens_mod.run_mode_energies
     calls = []
 
     def failing(*args, **kwargs):  # one call per batch of LANES draws
@@ -257,7 +257,7 @@ def test_a_failing_draw_stops_the_ensemble_and_raises(small, monkeypatch):
             raise RuntimeError("draw failed (injected)")
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(ens_mod, "simulate_mode_energies_batch", failing)
+    monkeypatch.setattr(ens_mod, "run_mode_energies", failing)
     batches = 20
     with pytest.raises(RuntimeError, match="injected"):
         ensemble(small, draws=batches * LANES, seed=0, workers=2, progress=False)

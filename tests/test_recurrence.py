@@ -130,7 +130,18 @@ def test_the_estimated_recurrence_time_is_within_its_margin(n, alpha, amplitude)
     est = estimated_recurrence_time(n, alpha, amplitude=amplitude)
     true = recurrence_time(n, alpha, amplitude=amplitude)
     assert 1 / ESTIMATE_MARGIN < est / true < ESTIMATE_MARGIN
-    assert estimated_recurrence_time(n, alpha, mode=2, amplitude=amplitude) is None
+    # a short wave (mode past n // MODE_ESTIMATE_SHARE) has no estimate
+    assert estimated_recurrence_time(n, alpha, mode=n // 8 + 1, amplitude=amplitude) is None
+
+
+@pytest.mark.parametrize(("n", "mode"), [(16, 2), (32, 2), (32, 4), (64, 2), (64, 3), (64, 8)])
+def test_the_estimate_of_a_higher_mode_is_within_its_margin(n, mode):
+    """The long waves' estimate (mode k as mode 1 of a chain k times shorter) against the simulated T_R."""
+    from fpulib.ensembles.recurrence import ESTIMATE_MARGIN, estimated_recurrence_time
+
+    est = estimated_recurrence_time(n, 0.25, mode=mode)
+    true = recurrence_time(n, 0.25, mode=mode)
+    assert 1 / ESTIMATE_MARGIN < est / true < ESTIMATE_MARGIN
 
 
 def test_a_chain_whose_estimate_is_past_the_search_is_refused_at_once():

@@ -61,8 +61,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._limits import PERCENT
 from .._validate import MAX_N, check_array, check_choice, check_int, check_n, check_real, check_real_array
-from .tolerances import MAX_PERCENT, as_generator, draw_tolerances
+from .tolerances import as_generator, draw_values
 
 __all__ = [
     "ALL_COUPLINGS",
@@ -97,6 +98,11 @@ def mode_initial_state(n: int, mode: int = 1, amplitude: float = 1.0) -> tuple[n
     amplitude = check_real("amplitude", amplitude)
     if amplitude == 0.0:
         raise ValueError("amplitude must be non-zero (a chain at rest stays at rest)")
+    return mode_state(n, mode, amplitude)
+
+
+def mode_state(n: int, mode: int, amplitude: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`mode_initial_state` of arguments already checked (a :class:`fpulib.ensembles.ensemble.Setting`'s)."""
     i = np.arange(1, n + 1)
     return amplitude * np.sin(np.pi * i * mode / (n + 1)), np.zeros(n)
 
@@ -224,6 +230,22 @@ class FPUTChain:
         potential = np.sum(0.5 * self.springs * r * r + self.alpha * self.bonds * (r * r * r) / 3.0, axis=-1)
         return kinetic + potential
 
+    @classmethod
+    def trusted(cls, n, alpha, linear, nonlinear, bonds, x0, v0, label, springs=None) -> FPUTChain:
+        """A chain of values already checked (by a :class:`fpulib.ensembles.ensemble.Setting` and the tolerance
+        draw): the same read-only float64 copies as the checked constructor makes, without its checks."""
+        chain = object.__new__(cls)
+        object.__setattr__(chain, "n", n)
+        object.__setattr__(chain, "alpha", alpha)
+        object.__setattr__(chain, "label", label)
+        arrays = {"linear": linear, "nonlinear": nonlinear, "bonds": bonds, "x0": x0, "v0": v0}
+        arrays["springs"] = np.ones(n + 1) if springs is None else springs
+        for name, value in arrays.items():
+            arr = np.array(value, dtype=np.float64)
+            arr.setflags(write=False)
+            object.__setattr__(chain, name, arr)
+        return chain
+
     def with_initial_state(self, x0, v0) -> FPUTChain:
         """A copy of this chain with another initial state (arrays of length N)."""
         return dataclasses.replace(self, x0=x0, v0=v0)
@@ -335,28 +357,36 @@ def tolerant_chain(
     """
     n = check_n("n", n)
     alpha = check_real("alpha", alpha)
-    percent = check_real("percent", percent, minimum=0.0, maximum=MAX_PERCENT, max_inclusive=False)
+    percent = PERCENT.check(percent)
     terms = check_choice("terms", terms, TERMS)
     coupling = check_choice("coupling", coupling, ALL_COUPLINGS)
     x0 = None if x0 is None else check_array("x0", x0, length=n)
     v0 = None if v0 is None else check_array("v0", v0, length=n)
-    rng = as_generator(seed)
+    x0, v0 = _initial(n, x0, v0)
+    return drawn_chain(n, alpha, percent, terms, coupling, as_generator(seed), x0, v0)
+
+
+def drawn_chain(n, alpha, percent, terms, coupling, rng, x0, v0) -> FPUTChain:
+    """:func:`tolerant_chain` of arguments already checked (a :class:`fpulib.ensembles.ensemble.Setting`'s, a
+    ``Generator``, the initial state): the same draws and the same chain, without the checks."""
+    ones = np.ones(n + 1)
+    springs = None
+    which = {"both": "both terms", "linear": "linear terms", "nonlinear": "nonlinear terms"}[terms]
     if coupling == "symmetric":
-        t = draw_tolerances(n, percent, rng)
-        lin = t if terms in ("both", "linear") else None
-        nl = t if terms in ("both", "nonlinear") else None
-        chain = eq2_symmetric(n, alpha, linear=lin, nonlinear=nl, x0=x0, v0=v0)
+        t = draw_values(n, percent, rng)
+        lin = t if terms in ("both", "linear") else np.ones(n)
+        nl = t if terms in ("both", "nonlinear") else np.ones(n)
+        bonds, label = ones, f"Eq. 2, tolerance in {which}"
     elif coupling == "asymmetric":
-        lin = draw_tolerances(n, percent, rng) if terms in ("both", "linear") else None
-        bonds = draw_tolerances(n + 1, percent, rng) if terms in ("both", "nonlinear") else None
-        chain = eq5_asymmetric(n, alpha, linear=lin, bonds=bonds, x0=x0, v0=v0)
+        lin = draw_values(n, percent, rng) if terms in ("both", "linear") else np.ones(n)
+        bonds = draw_values(n + 1, percent, rng) if terms in ("both", "nonlinear") else ones
+        nl, label = np.ones(n), f"Eq. 5, tolerance in {which}"
     else:
-        t = draw_tolerances(n + 1, percent, rng)
-        chain = bond_disordered(n, alpha, bonds=t, x0=x0, v0=v0)
-        if terms != "both":
-            ones = np.ones(n + 1)
-            k, b = (t, ones) if terms == "linear" else (ones, t)
-            chain = dataclasses.replace(
-                chain, springs=k, bonds=b, label=f"bond-disordered, tolerance in {terms} springs"
-            )
-    return dataclasses.replace(chain, label=f"{chain.label}, ±{percent:g} %")
+        t = draw_values(n + 1, percent, rng)
+        lin, nl = np.ones(n), np.ones(n)
+        if terms == "both":
+            bonds, springs, label = t, t, "bond-disordered, tolerance in both springs"
+        else:
+            springs, bonds = (t, ones) if terms == "linear" else (ones, t)
+            label = f"bond-disordered, tolerance in {terms} springs"
+    return FPUTChain.trusted(n, alpha, lin, nl, bonds, x0, v0, f"{label}, ±{percent:g} %", springs=springs)

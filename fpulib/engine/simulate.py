@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._interrupt import StopToken, check_stop, run_interruptible
+from .._limits import DT, MAX_T_END, T_END
 from .._validate import ParameterTypeError, check_bool, check_choice, check_int, check_real
 from .integrators.raw import RawRun
 from .integrators.scipy_ivp import DEFAULT_MAX_NFEV, SCIPY_METHODS, integrate_scipy
@@ -39,10 +40,13 @@ __all__ = [
     "MAX_T_END",
     "METHODS",
     "ModeEnergyRun",
+    "RunSpec",
     "SimulationResult",
     "Status",
     "StopToken",
     "check_run_arguments",
+    "resolve_run",
+    "run_mode_energies",
     "sample_times",
     "simulate",
     "simulate_mode_energies",
@@ -53,8 +57,6 @@ __all__ = [
 METHODS = (*SCHEMES, *SCIPY_METHODS)
 #: The method used when none is named.
 DEFAULT_METHOD = DEFAULT_SCHEME
-#: Largest ``t_end`` accepted.
-MAX_T_END = 1e9
 #: Largest number of steps ``(t_end / sample_every) · ceil(sample_every / dt)`` of a splitting run —
 #: a thousand times the book's longest runs (some 1e6 steps).  Refused before any work, naming ``dt``
 #: and ``t_end``.
@@ -142,6 +144,17 @@ def sample_times(t_end: float, sample_every: float) -> np.ndarray:
     return np.arange(_sample_count(t_end, sample_every)) * sample_every
 
 
+@dataclass(frozen=True, eq=False)
+class RunSpec:
+    """A run's resolved sampling and integrator, checked once: what the kernels take (:func:`run_mode_energies`)."""
+
+    times: np.ndarray
+    method: str
+    options: dict
+    steps: int | None
+    modes: int = 0
+
+
 def check_run_arguments(chain, t_end, sample_every, method, dt, rtol, atol, max_nfev, stop, width):
     """Check everything and return ``(times, method, options, steps_per_sample)``.
 
@@ -152,19 +165,37 @@ def check_run_arguments(chain, t_end, sample_every, method, dt, rtol, atol, max_
     """
     if not isinstance(chain, FPUTChain):
         raise ParameterTypeError(f"chain must be an FPUTChain (see fpulib.engine.models), got {type(chain).__name__}")
-    t_end = check_real("t_end", t_end, minimum=0.0, maximum=MAX_T_END, min_inclusive=False)
+    t_end = T_END.check(t_end)
     sample_every = check_real("sample_every", sample_every, minimum=0.0, maximum=t_end, min_inclusive=False)
     if not isinstance(method, str):
         raise ParameterTypeError(f"method must be a string, one of {', '.join(map(repr, METHODS))}; got {method!r}")
     method = check_choice("method", method, METHODS)
-    if dt is not None:
-        dt = check_real("dt", dt, minimum=0.0, maximum=2.0, min_inclusive=False)
+    dt = DT.check_optional(dt)
     rtol = check_real("rtol", rtol, minimum=0.0, maximum=1.0, min_inclusive=False)
     atol = check_real("atol", atol, minimum=0.0, maximum=1.0, min_inclusive=False)
     if isinstance(max_nfev, bool) or not isinstance(max_nfev, numbers.Integral):
         raise ParameterTypeError(f"max_nfev must be an integer, got {type(max_nfev).__name__} {max_nfev!r}")
     max_nfev = check_int("max_nfev", max_nfev, minimum=1)
     check_stop(stop)
+    spec = resolve_run(t_end, sample_every, method, dt, width=width, rtol=rtol, atol=atol, max_nfev=max_nfev)
+    return spec.times, spec.method, spec.options, spec.steps
+
+
+def resolve_run(
+    t_end: float,
+    sample_every: float,
+    method: str,
+    dt: float | None,
+    *,
+    width: int,
+    modes: int = 0,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    max_nfev: int = DEFAULT_MAX_NFEV,
+) -> RunSpec:
+    """The :class:`RunSpec` of a run whose values are each in range already (checked by :mod:`fpulib._limits`):
+    only the checks that tie them together (the memory of ``width`` values a sample, ``dt`` against
+    ``sample_every``, the step counts)."""
     count = _sample_count(t_end, sample_every)
     size = count * (width + 1) * 8
     if size > MAX_SAMPLE_BYTES:
@@ -202,7 +233,7 @@ def check_run_arguments(chain, t_end, sample_every, method, dt, rtol, atol, max_
         options = {"dt": sample_every / steps}
     else:
         options = {"rtol": rtol, "atol": atol, "max_nfev": max_nfev}
-    return sample_times(t_end, sample_every), method, options, steps
+    return RunSpec(sample_times(t_end, sample_every), method, options, steps, modes)
 
 
 def _integrate(chain, times, method, options, steps, modes, stop, keep_states=False) -> RawRun:
@@ -446,6 +477,21 @@ def simulate_mode_energies_batch(
     times, method, options, steps = check_run_arguments(
         chains[0], t_end, sample_every, method, dt, 1e-10, 1e-12, DEFAULT_MAX_NFEV, stop, width=modes + 1
     )
+    return run_mode_energies(chains, RunSpec(times, method, options, steps, modes), stop)
+
+
+def run_mode_energies(chains, spec: RunSpec, stop: StopToken | None) -> list[ModeEnergyRun]:
+    """:func:`simulate_mode_energies_batch` of chains and a :class:`RunSpec` checked already (:func:`resolve_run`,
+    chains of one setting's draws): the kernels, without the checks; one result per chain, the same bits.
+
+    A splitting method runs :data:`!fpulib.engine.integrators.splitting.LANES` chains at a time in the batch
+    kernel; a SciPy method runs them one by one.
+    """
+    times, method, options, steps, modes = spec.times, spec.method, spec.options, spec.steps, spec.modes
+    if method not in SCHEMES:
+        return [
+            _mode_energy_run(_run(c, times, method, options, steps, modes, stop), times, _reference(c)) for c in chains
+        ]
     out = []
     for start in range(0, len(chains), LANES):
         part = chains[start : start + LANES]

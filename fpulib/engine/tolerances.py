@@ -22,18 +22,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validate import MAX_N, check_int, check_real, check_seed
+from .._limits import MAX_PERCENT, PERCENT
+from .._validate import MAX_N, check_int, check_seed
 
 __all__ = ["MAX_PERCENT", "as_generator", "draw_tolerances", "tolerance_sigma"]
-
-#: Tolerances must satisfy ``0 <= percent < MAX_PERCENT`` (100 % would allow zero stiffness).
-MAX_PERCENT = 100.0
 
 
 def tolerance_sigma(percent: float) -> float:
     """Standard deviation ``σ = τ/300`` of the Gaussian for a ``±τ %`` tolerance."""
-    percent = check_real("percent", percent, minimum=0.0, maximum=MAX_PERCENT, max_inclusive=False)
-    return percent / 300.0
+    return PERCENT.check(percent) / 300.0
 
 
 def as_generator(seed) -> np.random.Generator:
@@ -72,8 +69,12 @@ def draw_tolerances(n: int, percent: float, rng) -> np.ndarray:
         ``n`` values ``t_i ~ N(1, (τ/300)^2)`` clipped to ``[1 - τ/100, 1 + τ/100]``.
     """
     n = check_int("n", n, minimum=1, maximum=MAX_N + 1)  # N + 1 bonds of the largest chain
-    sigma = tolerance_sigma(percent)
-    gen = as_generator(rng)
+    return draw_values(n, PERCENT.check(percent), as_generator(rng))
+
+
+def draw_values(n: int, percent: float, gen: np.random.Generator) -> np.ndarray:
+    """:func:`draw_tolerances` of arguments already checked (``percent`` by :data:`fpulib._limits.PERCENT`)."""
+    sigma = percent / 300.0
     if sigma == 0.0:
         return np.ones(n)
     half_width = percent / 100.0

@@ -12,7 +12,6 @@ OpenBLAS picked; SciPy's integrators go through BLAS and carry it.
 
 from __future__ import annotations
 
-import inspect
 import json
 from pathlib import Path
 
@@ -20,7 +19,7 @@ import numpy as np
 
 from ..engine.integrators.splitting import SCHEMES
 from . import numerics, store
-from .ensemble import EnsembleResult, Setting, check_ensemble_arguments, ensemble
+from .ensemble import EnsembleResult, RunOptions, Setting, ensemble, options_of
 
 __all__ = ["cached_ensemble", "ensemble_key", "load_ensemble", "save_ensemble"]
 
@@ -39,14 +38,15 @@ _ARRAYS = (
     "depth",
 )
 
-#: ``ensemble`` options that change how it runs, not what it returns: not part of the key.
-_RUN_ONLY = ("workers", "progress")
 
-#: ``ensemble``'s parameters and defaults (read once, so a wrapped ``ensemble`` cannot change the key).
-_ENSEMBLE_SIGNATURE = inspect.signature(ensemble)
+def _run_options(setting, draws, seed, options: dict) -> RunOptions:
+    """The checked :class:`~fpulib.ensembles.ensemble.RunOptions` of ``ensemble``'s arguments (or the one given)."""
+    if isinstance(setting, RunOptions):
+        return options_of(setting, {"draws": draws, "seed": seed, **options})
+    return RunOptions(setting, draws, seed, **options)
 
 
-def ensemble_key(setting: Setting, draws: int = 100, seed: int = 0, **options) -> str:
+def ensemble_key(setting: Setting | RunOptions, draws: int = 100, seed: int = 0, **options) -> str:
     """The results-cache key of ``ensemble(setting, draws, seed, **options)`` (a SHA-256 hex digest).
 
     Its arguments are checked as :func:`~fpulib.ensembles.ensemble.ensemble` checks them (a bad one raises
@@ -57,14 +57,14 @@ def ensemble_key(setting: Setting, draws: int = 100, seed: int = 0, **options) -
     and, for SciPy's integrators only, the BLAS kernel set).  Two calls with the same key return the same result bit
     for bit, so they share one cache entry.
     """
-    bound = _ENSEMBLE_SIGNATURE.bind(setting, draws, seed, **options)
-    bound.apply_defaults()
-    args = check_ensemble_arguments(**bound.arguments)
-    for name in ("setting", *_RUN_ONLY):
-        del args[name]
+    return _key(_run_options(setting, draws, seed, options))
+
+
+def _key(opts: RunOptions) -> str:
+    args = opts.key_args()
     # the splitting schemes run in the numba kernels; SciPy's integrators go through BLAS
     parts = numerics.fingerprint().parts(blas=args["method"] not in SCHEMES)
-    return store.digest("ensemble", setting.as_dict(), args, store.source_fingerprint(), *parts)
+    return store.digest("ensemble", opts.setting.as_dict(), args, store.source_fingerprint(), *parts)
 
 
 def save_ensemble(result: EnsembleResult, path: Path, key: str = "") -> None:
@@ -107,14 +107,15 @@ def load_ensemble(path: Path, key: str | None = None) -> EnsembleResult:
     )
 
 
-def cached_ensemble(setting: Setting, draws: int = 100, seed: int = 0, *, refresh: bool = False, **options):
-    """:func:`fpulib.ensembles.ensemble.ensemble` through the on-disk cache (same arguments, checked before any work).
+def cached_ensemble(
+    setting: Setting | RunOptions, draws: int = 100, seed: int = 0, *, refresh: bool = False, **options
+):
+    """:func:`fpulib.ensembles.ensemble.ensemble` through the on-disk cache (same arguments, checked once, before any work).
 
     ``workers`` and ``progress`` do not change the result and are not part of the key.
     ``refresh=True`` recomputes and overwrites the entry.
     """
-    key = ensemble_key(setting, draws, seed, **options)
+    opts = _run_options(setting, draws, seed, options)
+    key = _key(opts)
     path = store.entry_path("ensemble", key)
-    return store.load_or_compute(
-        path, key, load_ensemble, lambda: ensemble(setting, draws, seed, **options), save_ensemble, refresh
-    )
+    return store.load_or_compute(path, key, load_ensemble, lambda: ensemble(opts), save_ensemble, refresh)

@@ -27,24 +27,27 @@ daemon threads, so a script that dies of the interrupt exits at once.
 
 from __future__ import annotations
 
-import os
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
 from .._interrupt import StopToken, run_jobs
-from .._validate import ParameterTypeError, check_bool, check_choice, check_int, check_real, check_seed
-from ..engine.integrators.splitting import DEFAULT_DT, LANES, SCHEMES
-from ..engine.models import ALL_COUPLINGS, TERMS, FPUTChain, mode_initial_state, tolerant_chain
+from .._limits import DRAWS, MAX_DRAWS, MAX_DT, MODES, SAMPLE_EVERY, SEED, SPAN, check_setting_type
+from .._limits import DT as DT_LIMIT
+from .._limits import WINDOW as WINDOW_LIMIT
+from .._validate import check_choice, check_int
+from ..engine.integrators.splitting import LANES
 from ..engine.modes import fundamental_period
 from ..engine.simulate import (
     DEFAULT_METHOD,
-    METHODS,
-    sample_times,
+    SCIPY_METHODS,
+    RunSpec,
+    resolve_run,
+    run_mode_energies,
     simulate_mode_energies,
-    simulate_mode_energies_batch,
 )
-from ..engine.tolerances import MAX_PERCENT
+from ..engine.simulate import METHODS as METHODS_ALL
+from .options import MAX_N, RunOptions, Setting, draw_seed
 from .recurrence import (
     CLASSES,
     ESTIMATE_MARGIN,
@@ -52,8 +55,8 @@ from .recurrence import (
     class_fractions,
     classify,
     estimated_recurrence_time,
+    measured_metrics,
     recurrence_metrics,
-    recurrence_time,
 )
 
 __all__ = [
@@ -62,6 +65,7 @@ __all__ = [
     "MAX_N",
     "DrawCollector",
     "EnsembleResult",
+    "RunOptions",
     "RunPlan",
     "Setting",
     "check_ensemble_arguments",
@@ -70,91 +74,16 @@ __all__ = [
     "draw_seed",
     "ensemble",
     "measure_draw",
+    "options_of",
     "plan_ensemble",
     "run_batch",
     "simulate_draw",
 ]
 
-#: Largest chain of a :class:`Setting`.  ``T_R`` is searched up to ~5e4 ``T_1`` = 1e5 (N + 1) time
-#: units, which must stay within :func:`~fpulib.engine.simulate.simulate`'s ``t_end <= 1e9``; 4096 keeps a wide
-#: margin and is far beyond what an ensemble of such chains could run.
-MAX_N = 4096
 #: Default length of each run as a multiple of ``T_R`` — ``t_end = DEFAULT_SPAN * T_R``.
 DEFAULT_SPAN = 1.5
-#: Largest ``draws`` of one ensemble.
-MAX_DRAWS = 100_000
 #: Largest estimated memory of one ensemble (its arrays plus one run per worker), in bytes — 2 GiB.
 MAX_ENSEMBLE_BYTES = 2 * 1024**3
-
-
-@dataclass(frozen=True)
-class Setting:
-    """One setting of the paper: chain size, coupling, tolerance and where it sits.
-
-    ``coupling`` is ``"symmetric"`` (Eq. 2), ``"asymmetric"`` (Eq. 5) or ``"bond"`` (the
-    bond-disordered control, :func:`fpulib.engine.models.bond_disordered`);
-    ``terms`` is ``"both"``, ``"linear"`` or ``"nonlinear"``; the initial state
-    puts amplitude ``amplitude`` in homogeneous mode ``mode`` (the paper:
-    mode 1, amplitude 1).  ``n`` is 2..:data:`MAX_N`.  ``alpha`` and
-    ``amplitude`` must be non-zero: the linear chain (α = 0) and the chain at
-    rest (A = 0) exchange no energy between modes, so their recurrence time is
-    undefined.  A negative α (or A) is the mirrored potential (x → −x) and is
-    allowed: :func:`fpulib.ensembles.recurrence.recurrence_time` simulates it as it is.
-    """
-
-    n: int = 64
-    alpha: float = 0.25
-    percent: float = 1.0
-    terms: str = "both"
-    coupling: str = "symmetric"
-    mode: int = 1
-    amplitude: float = 1.0
-
-    def __post_init__(self):
-        object.__setattr__(self, "n", check_int("n", self.n, minimum=2, maximum=MAX_N))
-        alpha = check_real("alpha", self.alpha)
-        if alpha == 0.0:
-            raise ValueError("alpha must be != 0 (either sign): the linear chain exchanges no energy, T_R is undefined")
-        object.__setattr__(self, "alpha", alpha)
-        object.__setattr__(
-            self, "percent", check_real("percent", self.percent, minimum=0.0, maximum=MAX_PERCENT, max_inclusive=False)
-        )
-        object.__setattr__(self, "terms", str(check_choice("terms", self.terms, TERMS)))
-        object.__setattr__(self, "coupling", str(check_choice("coupling", self.coupling, ALL_COUPLINGS)))
-        object.__setattr__(self, "mode", check_int("mode", self.mode, minimum=1, maximum=self.n))
-        amplitude = check_real("amplitude", self.amplitude)
-        if amplitude == 0.0:
-            raise ValueError("amplitude must be != 0 (either sign): a chain at rest stays at rest, T_R is undefined")
-        object.__setattr__(self, "amplitude", amplitude)
-
-    def chain(self, seed) -> FPUTChain:
-        """The chain of one tolerance draw from ``seed`` (int, SeedSequence or Generator)."""
-        x0, v0 = mode_initial_state(self.n, self.mode, self.amplitude)
-        return tolerant_chain(
-            self.n, self.alpha, self.percent, terms=self.terms, coupling=self.coupling, seed=seed, x0=x0, v0=v0
-        )
-
-    def draw(self, seed: int, draws: int, d: int) -> FPUTChain:
-        """Draw ``d`` of the ensemble ``(seed, draws)``: the one way :func:`ensemble` builds its chains."""
-        return self.chain(np.random.default_rng(draw_seed(seed, draws, d)))
-
-    def recurrence_time(self) -> float:
-        """``T_R`` of the homogeneous chain with this setting's N, α and initial state."""
-        return recurrence_time(self.n, self.alpha, mode=self.mode, amplitude=self.amplitude)
-
-    def as_dict(self) -> dict:
-        return asdict(self)
-
-
-def draw_seed(seed: int, draws: int, draw: int) -> np.random.SeedSequence:
-    """The seed of draw ``draw`` of an ensemble ``(seed, draws)``, equal to ``SeedSequence(seed).spawn(draws)[draw]``.
-
-    Built directly as ``SeedSequence(seed, spawn_key=(draw,))``: O(1) in ``draws``.
-    """
-    seed = check_seed(seed)
-    draws = check_int("draws", draws, minimum=1)
-    draw = check_int("draw", draw, minimum=0, maximum=draws - 1)
-    return np.random.SeedSequence(seed, spawn_key=(draw,))
 
 
 @dataclass(frozen=True, eq=False)
@@ -248,7 +177,7 @@ class EnsembleResult:
 
 @dataclass(frozen=True)
 class RunPlan:
-    """Everything one ensemble run needs, checked and resolved (T_R, defaults, sample times)."""
+    """Everything one ensemble run needs, checked and resolved (T_R, defaults, sample times, the kernel's run)."""
 
     setting: Setting
     draws: int
@@ -263,6 +192,7 @@ class RunPlan:
     progress: bool
     t_recurrence: float
     times: np.ndarray
+    run: RunSpec | None = None
 
 
 def check_ensemble_arguments(
@@ -270,88 +200,79 @@ def check_ensemble_arguments(
 ) -> dict:
     """The arguments of :func:`ensemble` checked and normalised (plain ints, floats, str), without T_R.
 
-    :func:`fpulib.ensembles.cache.cached_ensemble` keys its entries on this, so ``np.int64(4)`` and ``4`` draws
-    share one entry.
+    The dict of :meth:`RunOptions.as_args`: :func:`fpulib.ensembles.cache.cached_ensemble` keys its entries on
+    it, so ``np.int64(4)`` and ``4`` draws share one entry.
     """
-    if not isinstance(setting, Setting):
-        raise ValueError(f"setting must be an fpulib.ensembles.ensemble.Setting, got {type(setting).__name__}")
-    sample_every = (
-        None if sample_every is None else check_real("sample_every", sample_every, minimum=0.0, min_inclusive=False)
-    )
-    args = {
-        "setting": setting,
-        "draws": check_int("draws", draws, minimum=1, maximum=MAX_DRAWS),
-        "seed": check_seed(seed),
-        "t_end": None if t_end is None else check_real("t_end", t_end, minimum=0.0, maximum=1e9, min_inclusive=False),
-        "sample_every": sample_every,
-        "keep_modes": check_int("keep_modes", keep_modes, minimum=1, maximum=setting.n),
-        "window": check_real("window", window, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False),
-        "method": str(check_choice("method", method, METHODS)),
-        "dt": None if dt is None else check_real("dt", dt, minimum=0.0, min_inclusive=False),
-        "workers": check_int("workers", (os.cpu_count() or 1) if workers is None else workers, minimum=1, maximum=256),
-        "progress": check_bool("progress", progress),
-    }
-    return args
+    return RunOptions(
+        setting, draws, seed, t_end, sample_every, keep_modes, window, method, dt, workers, progress
+    ).as_args()
 
 
-def plan_ensemble(args: dict) -> RunPlan:
-    """Resolve the defaults (``t_end = 1.5 T_R``, ``sample_every = T_1/8``) and refuse a run that cannot fit."""
-    setting, window = args["setting"], args["window"]
-    sample_every = _checked_sample_every(args)
+def _options(args) -> RunOptions:
+    """``args`` as :class:`RunOptions` (a dict of :func:`check_ensemble_arguments` is checked into one)."""
+    return args if isinstance(args, RunOptions) else RunOptions(**args)
+
+
+def plan_ensemble(args: RunOptions | dict, *, span: float = DEFAULT_SPAN, t_recurrence: float | None = None) -> RunPlan:
+    """Resolve the defaults (``t_end = span T_R``, ``sample_every = T_1/8``) and refuse a run that cannot fit.
+
+    ``args`` are :class:`RunOptions` (or the dict of :func:`check_ensemble_arguments`); nothing is checked
+    again but what ties the options to T_R (the window inside the run, the run's memory).  ``span``
+    (checked by the caller: a sweep's) is the run length in T_R where ``t_end`` is not given; ``t_recurrence``
+    a T_R the caller has (a sweep's, or its estimate in a dry run) instead of the setting's own.
+    """
+    opts = _options(args)
+    setting, window, sample_every = opts.setting, opts.window, opts.every
     # the memory check first, on t_end or on T_R's estimate (a lower bound by ESTIMATE_MARGIN), so that a run
     # refused for its size is refused before T_R's simulation, which for a large N takes hours
-    if args["t_end"] is not None:
-        _check_memory(args, sample_every, args["t_end"], "")
-    else:
-        check_memory_on_estimate(args, DEFAULT_SPAN)
-    t_rec = setting.recurrence_time()
-    t_end = DEFAULT_SPAN * t_rec if args["t_end"] is None else args["t_end"]
+    if opts.t_end is not None:
+        _check_memory(opts, sample_every, opts.t_end, "")
+    elif t_recurrence is None:
+        check_memory_on_estimate(opts, span)
+    t_rec = setting.recurrence_time() if t_recurrence is None else t_recurrence
+    t_end = span * t_rec if opts.t_end is None else opts.t_end
     if t_end < (1.0 + window) * t_rec:
         raise ValueError(
             f"t_end must be >= (1 + window) * T_R = {(1 + window) * t_rec:.6g} so that the recurrence window is covered"
         )
     if sample_every > t_end:
         raise ValueError(f"sample_every must be <= t_end = {t_end:.6g}, got {sample_every}")
-    _check_memory(args, sample_every, t_end, "")
+    _check_memory(opts, sample_every, t_end, "")
+    modes = max(opts.keep_modes, setting.mode)
+    run = resolve_run(
+        t_end, sample_every, opts.method, opts.dt, width=_width(setting.n, modes, opts.method), modes=modes
+    )
     return RunPlan(
-        **{**args, "sample_every": sample_every, "t_end": t_end},
+        **{**opts.as_args(), "sample_every": sample_every, "t_end": t_end},
         t_recurrence=t_rec,
-        times=sample_times(t_end, sample_every),
+        times=run.times,
+        run=run,
     )
 
 
-def _checked_sample_every(args: dict) -> float:
-    """The run's sample interval (default T_1/8), refused if the step does not fit in it."""
-    setting = args["setting"]
-    sample_every = fundamental_period(setting.n) / 8 if args["sample_every"] is None else args["sample_every"]
-    if args["dt"] is not None:
-        check_real("dt", args["dt"], minimum=0.0, maximum=min(sample_every, 2.0), min_inclusive=False)
-    elif args["method"] in SCHEMES and sample_every < DEFAULT_DT:
-        raise ValueError(
-            f"sample_every must be >= the default step dt = {DEFAULT_DT} of {args['method']!r}, got {sample_every:.6g}: "
-            "raise sample_every or pass a smaller dt"
-        )
-    return sample_every
+def _width(n: int, modes: int, method: str) -> int:
+    """Values a run of the engine stores per sample (its memory check): the states for SciPy, the energies otherwise."""
+    return 2 * n if method in SCIPY_METHODS else modes + 1
 
 
-def check_memory_on_estimate(args: dict, span: float) -> None:
+def check_memory_on_estimate(args: RunOptions | dict, span: float) -> None:
     """Refuse, before T_R is simulated, a run of ``span`` T_R whose arrays exceed :data:`MAX_ENSEMBLE_BYTES` on T_R's
     estimate (:func:`fpulib.ensembles.recurrence.estimated_recurrence_time`, a lower bound by ``ESTIMATE_MARGIN``);
-    nothing for a setting without an estimate.  ``args`` are :func:`check_ensemble_arguments`'s."""
-    setting = args["setting"]
-    sample_every = _checked_sample_every(args)  # the step's refusal first, as plan_ensemble orders them
+    nothing for a setting without an estimate.  ``args`` are :class:`RunOptions`."""
+    opts = _options(args)
+    setting = opts.setting
     estimate = estimated_recurrence_time(setting.n, setting.alpha, mode=setting.mode, amplitude=setting.amplitude)
     if estimate is None:
         return
-    _check_memory(args, sample_every, span * estimate / ESTIMATE_MARGIN, " (on T_R's estimate, not computed)")
+    _check_memory(opts, opts.every, span * estimate / ESTIMATE_MARGIN, " (on T_R's estimate, not computed)")
 
 
-def _check_memory(args: dict, sample_every: float, t_end: float, how: str) -> None:
+def _check_memory(opts: RunOptions, sample_every: float, t_end: float, how: str) -> None:
     """Refuse a run whose arrays over ``t_end`` would exceed :data:`MAX_ENSEMBLE_BYTES` (``how`` says what t_end is)."""
-    setting, draws, keep_modes = args["setting"], args["draws"], args["keep_modes"]
+    setting, draws, keep_modes = opts.setting, opts.draws, opts.keep_modes
     samples = t_end / sample_every + 1  # estimate, before sample_times allocates them
     # each worker holds one batch of LANES runs twice (the kernel's lanes-innermost output and the per-draw copies)
-    series = draws * (keep_modes + 1) + args["workers"] * 2 * min(LANES, draws) * (max(keep_modes, setting.mode) + 1)
+    series = draws * (keep_modes + 1) + opts.workers * 2 * min(LANES, draws) * (max(keep_modes, setting.mode) + 1)
     size = 8.0 * samples * series
     if size > MAX_ENSEMBLE_BYTES:
         raise ValueError(
@@ -382,24 +303,23 @@ def simulate_draw(
 
     The one per-draw runner: :func:`ensemble` runs the same steps for each of its draws, and the
     book's sliders and the benchmarks call this.  ``run`` keeps ``E_1..E_max(modes, mode)``;
-    ``span``: run length in T_R, ``1 + window < span <= 100``; ``sample_every`` defaults to T_1/8.
+    ``span``: run length in T_R, ``1 + window < span <= MAX_SPAN``; ``sample_every`` defaults to T_1/8.
     """
-    if not isinstance(setting, Setting):
-        raise ParameterTypeError(f"setting must be an fpulib.ensembles.ensemble.Setting, got {type(setting).__name__}")
-    modes = check_int("modes", modes, minimum=1, maximum=setting.n)
-    window = check_real("window", window, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False)
-    span = check_real("span", span, minimum=1.0 + window, maximum=100.0, min_inclusive=False)
-    seed = check_seed(seed)
-    draws = check_int("draws", draws, minimum=1, maximum=MAX_DRAWS)
+    setting = check_setting_type(setting, Setting)
+    modes = MODES.check(modes, maximum=setting.n)
+    window = WINDOW_LIMIT.check(window)
+    span = SPAN.check(span)
+    if span <= 1.0 + window:
+        raise ValueError(f"span must be > {1.0 + window:g} (1 + window, the end of the recurrence window), got {span}")
+    seed = SEED.check(seed)
+    draws = DRAWS.check(draws)
     draw = check_int("draw", draw, minimum=0, maximum=draws - 1)
     t1 = fundamental_period(setting.n)
-    sample_every = (
-        t1 / 8 if sample_every is None else check_real("sample_every", sample_every, minimum=0.0, min_inclusive=False)
-    )
-    method = str(check_choice("method", method, METHODS))
-    dt = None if dt is None else check_real("dt", dt, minimum=0.0, maximum=min(sample_every, 2.0), min_inclusive=False)
+    sample_every = t1 / 8 if sample_every is None else SAMPLE_EVERY.check(sample_every)
+    method = str(check_choice("method", method, METHODS_ALL))
+    dt = DT_LIMIT.check_optional(dt, maximum=min(sample_every, MAX_DT))
     t_rec = setting.recurrence_time()
-    chain = setting.draw(seed, draws, draw)
+    chain = setting.drawn(seed, draws, draw)
     run, metrics = measure_draw(
         setting, chain, span * t_rec, sample_every, max(modes, setting.mode), t_rec, window, method, dt
     )
@@ -415,15 +335,16 @@ def measure_draw(setting, chain, t_end, sample_every, modes, t_recurrence, windo
 
 
 def _metrics(setting, res, t_recurrence, window):
-    """The recurrence metrics of one run (:func:`fpulib.ensembles.recurrence.recurrence_metrics` on the share of ``mode``)."""
-    return recurrence_metrics(
+    """The recurrence metrics of one run (:func:`fpulib.ensembles.recurrence.measured_metrics` on the share of
+    ``mode``: the run and the window are checked already)."""
+    return measured_metrics(
         res.t,
         res.energies[:, setting.mode - 1] / res.total,
         t_recurrence,
         fundamental_period(setting.n),
-        window=window,
-        t_stop=res.t_stop,
-        diverged=res.diverged,
+        window,
+        float(res.t_stop),
+        bool(res.diverged),
     )
 
 
@@ -431,17 +352,14 @@ def run_batch(plan: RunPlan, draws, stop: StopToken) -> list:
     """Simulate and measure the draws ``draws`` (a range): ``[(chain, E_1..E_keep, run, metrics), ...]``.
 
     The one per-draw runner of :func:`ensemble` and :func:`fpulib.scale.sweep.sweep`: the draws run
-    together in the batch kernel (:func:`fpulib.engine.simulate.simulate_mode_energies_batch`), each
-    bit-identical to its own run, so the results do not depend on how the draws are batched.
+    together in the batch kernel (:func:`fpulib.engine.simulate.run_mode_energies` of the plan's checked run),
+    each bit-identical to its own run, so the results do not depend on how the draws are batched.
     """
     if stop.is_set():
         raise _Stopped
     setting = plan.setting
-    chains = [setting.draw(plan.seed, plan.draws, d) for d in draws]
-    modes = max(plan.keep_modes, setting.mode)
-    runs = simulate_mode_energies_batch(
-        chains, plan.t_end, plan.sample_every, modes, method=plan.method, dt=plan.dt, stop=stop
-    )
+    chains = [setting.drawn(plan.seed, plan.draws, d) for d in draws]
+    runs = run_mode_energies(chains, plan.run, stop)
     if stop.is_set():
         raise _Stopped
     return [
@@ -541,7 +459,8 @@ def ensemble(
 
     Parameters
     ----------
-    setting : Setting
+    setting : Setting or RunOptions
+        The setting; or :class:`RunOptions` holding it and every option below (then give nothing else).
     draws : int
         Number of draws, 1..:data:`MAX_DRAWS` (the paper: 100).
     seed : int
@@ -566,17 +485,30 @@ def ensemble(
     allocated.  Integers and reals may be NumPy scalars.  Ctrl-C stops it within about a second
     (module docstring).
     """
-    args = check_ensemble_arguments(
-        setting,
-        draws,
-        seed,
-        t_end=t_end,
-        sample_every=sample_every,
-        keep_modes=keep_modes,
-        window=window,
-        method=method,
-        dt=dt,
-        workers=workers,
-        progress=progress,
-    )
-    return _run_draws(plan_ensemble(args))
+    given = {
+        "draws": draws, "seed": seed, "t_end": t_end, "sample_every": sample_every, "keep_modes": keep_modes,
+        "window": window, "method": method, "dt": dt, "workers": workers, "progress": progress,
+    }  # fmt: skip
+    return _run_draws(plan_ensemble(options_of(setting, given)))
+
+
+def options_of(setting, given: dict) -> RunOptions:
+    """The :class:`RunOptions` of an entry point's arguments: ``setting`` itself if it is one (the other
+    arguments then must be left at their defaults), else built (and checked) from ``setting`` and ``given``."""
+    if isinstance(setting, RunOptions):
+        changed = [k for k, v in given.items() if not _same(v, _DEFAULTS[k])]
+        if changed:
+            raise ValueError(
+                f"{changed[0]} is given twice: pass a RunOptions alone (its {changed[0]} is {getattr(setting, changed[0])!r}), "
+                "or a Setting with keyword arguments"
+            )
+        return setting
+    return RunOptions(setting, **given)
+
+
+def _same(a, b) -> bool:
+    return a is b or (type(a) is type(b) and a == b)
+
+
+#: :class:`RunOptions`' defaults, which :func:`options_of` compares the other arguments with.
+_DEFAULTS = {f: getattr(RunOptions, f) for f in RunOptions.__dataclass_fields__ if f != "setting"}

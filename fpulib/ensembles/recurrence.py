@@ -55,6 +55,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .._limits import WINDOW as WINDOW_LIMIT
 from .._validate import ParameterTypeError, check_bool, check_int, check_n, check_real, check_real_array
 from ..engine.models import eq1_homogeneous, mode_initial_state
 from ..engine.modes import fundamental_period, mode_energies, mode_share
@@ -92,6 +93,8 @@ CLASSES = ("recurrence", "weak", "broken", "no exchange", "diverged")
 #: the estimate alone only where ``estimate / ESTIMATE_MARGIN`` is already past the limit (the test
 #: ``tests/test_recurrence.py`` checks the estimate against :func:`recurrence_time` within this factor).
 ESTIMATE_MARGIN = 1.25
+#: :func:`estimated_recurrence_time` covers the modes ``k <= n // MODE_ESTIMATE_SHARE`` (long waves).
+MODE_ESTIMATE_SHARE = 8
 #: T_R of the paper's chain (N = 64, alpha 0.25, mode 1, amplitude 1), the anchor of :func:`estimated_recurrence_time`.
 _T_R_64 = 55580.41
 #: The search's limit (in T_1) of :func:`recurrence_time`.
@@ -104,7 +107,10 @@ def smoothed_fraction(t: np.ndarray, fraction: np.ndarray, period: float) -> np.
     ``t`` must be evenly spaced (1-D, finite, increasing; not checked to rounding) and ``period``
     finite and > 0.  Near the ends the series is padded with its end values.
     """
-    t, f, period = _check_series(t, fraction, period)
+    return _smoothed(*_check_series(t, fraction, period))
+
+
+def _smoothed(t, f, period):
     if len(t) < 2:
         return f
     width = round(period / (t[1] - t[0]))
@@ -215,6 +221,11 @@ def recurrence_time(n: int, alpha: float = 0.25, *, mode: int = 1, amplitude: fl
     amplitude = check_real("amplitude", amplitude)
     if amplitude == 0.0:
         raise ValueError("amplitude must be non-zero (a chain at rest stays at rest)")
+    return checked_recurrence_time(n, alpha, mode, amplitude)
+
+
+def checked_recurrence_time(n: int, alpha: float, mode: int, amplitude: float) -> float:
+    """:func:`recurrence_time` of arguments checked already (a :class:`fpulib.ensembles.ensemble.Setting`'s)."""
     _check_searchable(n, alpha, mode, amplitude)
     return _recurrence_time(n, alpha, mode, amplitude)[0]
 
@@ -222,15 +233,19 @@ def recurrence_time(n: int, alpha: float = 0.25, *, mode: int = 1, amplitude: fl
 def estimated_recurrence_time(n: int, alpha: float = 0.25, *, mode: int = 1, amplitude: float = 1.0) -> float | None:
     """T_R of the homogeneous chain estimated without a simulation, or ``None`` where there is no estimate.
 
-    ``T_R(64) (n/64)**2.5 sqrt(0.25 / |alpha amplitude|)`` for mode 1 (the growth of T_R with N and
-    the amplitude of the nonlinearity in the Zabusky-Kruskal picture); ``None`` for another mode.  It
-    orders the cheap refusals before the simulation: :func:`recurrence_time` refuses at once a chain
-    whose estimate is past its search limit by :data:`ESTIMATE_MARGIN`, and
-    :func:`fpulib.ensembles.ensemble.plan_ensemble` a run whose memory is past the limit on the estimate.
+    ``T_R(64) (n / (64 mode))**2.5 sqrt(0.25 / |alpha amplitude|)``: the growth of T_R with N and the
+    amplitude of the nonlinearity in the Zabusky-Kruskal picture, where a long wave of mode ``k`` behaves as
+    mode 1 of a chain ``k`` times shorter.  Given for the long waves, ``mode <= max(1, n // MODE_ESTIMATE_SHARE)``
+    (``tests/test_recurrence.py`` checks it against :func:`recurrence_time` within :data:`ESTIMATE_MARGIN`);
+    ``None`` for a shorter wave.  It orders the cheap refusals before the simulation:
+    :func:`recurrence_time` refuses at once a chain whose estimate is past its search limit by
+    :data:`ESTIMATE_MARGIN`, and :func:`fpulib.ensembles.ensemble.plan_ensemble` (and a sweep's plan, and its
+    dry run) a run whose memory is past the limit on the estimate.
     """
-    if int(mode) != 1 or float(alpha) == 0.0 or float(amplitude) == 0.0:
+    mode = int(mode)
+    if mode > max(1, int(n) // MODE_ESTIMATE_SHARE) or float(alpha) == 0.0 or float(amplitude) == 0.0:
         return None
-    return _T_R_64 * (int(n) / 64) ** 2.5 * (0.25 / abs(float(alpha) * float(amplitude))) ** 0.5
+    return _T_R_64 * (int(n) / (64 * mode)) ** 2.5 * (0.25 / abs(float(alpha) * float(amplitude))) ** 0.5
 
 
 def _check_searchable(n: int, alpha: float, mode: int, amplitude: float) -> None:
@@ -325,17 +340,27 @@ def recurrence_metrics(
     """
     t, fraction, period = _check_series(t, fraction, period)
     t_recurrence = check_real("t_recurrence", t_recurrence, minimum=0.0, min_inclusive=False)
-    window = check_real("window", window, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False)
+    window = WINDOW_LIMIT.check(window)
     thresholds = dict(
         zip(("recurrence", "weak", "exchange"), _check_thresholds(recurrence, weak, exchange), strict=True)
     )
     diverged = check_bool("diverged", diverged)
-    lo, hi = (1.0 - window) * t_recurrence, (1.0 + window) * t_recurrence
     t_stop = float(t[-1]) if t_stop is None else check_real("t_stop", t_stop)
+    return measured_metrics(t, fraction, t_recurrence, period, window, t_stop, diverged, **thresholds)
+
+
+def measured_metrics(
+    t, fraction, t_recurrence, period, window, t_stop, diverged, *, recurrence=RECURRENCE_THRESHOLD, weak=None,
+    exchange=EXCHANGE_THRESHOLD,
+) -> RecurrenceMetrics:  # fmt: skip
+    """:func:`recurrence_metrics` of a run checked already (float64 series, a window of :data:`fpulib._limits.WINDOW`,
+    ``t_stop`` a float): what the ensembles' runners measure each draw with."""
+    weak = min(WEAK_THRESHOLD, recurrence) if weak is None else weak
+    lo, hi = (1.0 - window) * t_recurrence, (1.0 + window) * t_recurrence
     stopped_early = diverged and t_stop < hi
     if t[-1] < hi and not stopped_early:
         raise ValueError(f"the run ends at t={t[-1]:.6g}, before the end of the window (1+window)*T_R={hi:.6g}")
-    f = smoothed_fraction(t, fraction, period)
+    f = _smoothed(t, fraction, period)
     before = t <= t_recurrence
     depth = float(f[before].min()) if before.any() else float("nan")
     inside = (t >= lo) & (t <= hi)
@@ -343,7 +368,16 @@ def recurrence_metrics(
         return RecurrenceMetrics(float("nan"), float("nan"), depth, True, t_stop, "diverged")
     i = np.flatnonzero(inside)[np.argmax(f[inside])]
     R = float(f[i])
-    return RecurrenceMetrics(R, float(t[i]), depth, False, t_stop, classify(R, depth, **thresholds))
+    for name, value in (("R", R), ("depth", depth)):
+        if np.isinf(value):
+            raise ValueError(f"{name} must be finite or NaN, got {value}")
+    if np.isnan(R):
+        label = "diverged"
+    elif depth > exchange:
+        label = "no exchange"
+    else:
+        label = "recurrence" if R >= recurrence else "weak" if R >= weak else "broken"
+    return RecurrenceMetrics(R, float(t[i]), depth, False, t_stop, label)
 
 
 def class_fractions(labels, confidence: float = 0.95) -> dict[str, tuple[float, float, float]]:

@@ -20,25 +20,21 @@ as an integer attribute); larger seeds are refused before any work.
 
 from __future__ import annotations
 
-import importlib.util
-import inspect
 import math
 import os
 import uuid
 from contextlib import contextmanager
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from .._interrupt import StopToken
-from .._validate import ParameterTypeError, check_bool, check_choice, check_int, check_real, check_seed
-from ..engine.simulate import DEFAULT_METHOD, METHODS
+from ..engine.simulate import DEFAULT_METHOD
 from ..ensembles.ensemble import (
     DEFAULT_SPAN,
-    MAX_DRAWS,
+    RunOptions,
     Setting,
-    check_ensemble_arguments,
     check_memory_on_estimate,
     draw_batches,
     plan_ensemble,
@@ -46,16 +42,15 @@ from ..ensembles.ensemble import (
 )
 from ..ensembles.numerics import ATTRIBUTE as NUMERICS_ATTR
 from ..ensembles.numerics import Numerics
-from ..ensembles.recurrence import CLASSES, WINDOW
-from .cluster import check_scheduler, check_timeout, connect, parse_address, workers_numerics
+from ..ensembles.recurrence import CLASSES, WINDOW, estimated_recurrence_time
+from .cluster import check_scheduler, connect, workers_numerics
 from .datasets import MAX_SEED as _MAX_SEED
 from .datasets import DatasetError, writable_folder
 from .exports import open_sweep
-from .grid import SERIES_MODES, SERIES_POINTS, SweepGrid, default_batch, draw_seconds, plan_seconds, plan_tasks
+from .grid import SERIES_MODES, SERIES_POINTS, default_batch, draw_seconds, plan_seconds, plan_tasks
+from .spec import SweepSpec
 from .stores import (
     StoreMismatchError,
-    check_store_path,
-    check_store_type,
     create_store,
     is_path,
     pending_tasks,
@@ -65,7 +60,7 @@ from .stores import (
     write_region,
 )
 
-__all__ = ["MAX_SEED", "check_arguments", "check_sweep", "estimate", "sweep"]
+__all__ = ["MAX_SEED", "SweepSpec", "check_arguments", "check_sweep", "estimate", "sweep"]
 
 #: Largest master seed (the export keeps it as a netCDF 3 integer attribute, 32 bits — :data:`fpulib.scale.datasets.MAX_SEED`).
 MAX_SEED = _MAX_SEED
@@ -102,68 +97,13 @@ def _run_task(plan, start: int, stop: int, series):
     return out
 
 
-def _checked(grid, draws, seed, batch, span, t_end, sample_every, window, method, dt, keep_series, series_points):
-    if not isinstance(grid, SweepGrid):
-        grid = SweepGrid(grid)
-    args = {
-        "grid": grid.as_dict(),
-        "draws": check_int("draws", draws, minimum=1, maximum=MAX_DRAWS),
-        "seed": check_seed(seed),
-        "batch": None if batch is None else check_int("batch", batch, minimum=1, maximum=MAX_DRAWS),
-        "span": None if span is None else check_real("span", span, minimum=1.0, maximum=1e3, min_inclusive=False),
-        "t_end": None if t_end is None else check_real("t_end", t_end, minimum=0.0, maximum=1e9, min_inclusive=False),
-        "sample_every": None
-        if sample_every is None
-        else check_real("sample_every", sample_every, minimum=0.0, min_inclusive=False),
-        "window": check_real("window", window, minimum=0.0, maximum=1.0, min_inclusive=False, max_inclusive=False),
-        "method": str(check_choice("method", method, METHODS)),
-        "dt": None if dt is None else check_real("dt", dt, minimum=0.0, min_inclusive=False),
-        "keep_series": check_bool("keep_series", keep_series),
-        "series_points": check_int("series_points", series_points, minimum=2, maximum=100_000),
-    }
-    if args["span"] is not None and args["t_end"] is not None:
-        raise ValueError("give span (t_end as a multiple of T_R) or t_end, not both")
-    if args["span"] is None and args["t_end"] is None:
-        args["span"] = DEFAULT_SPAN
-    if args["span"] is not None and min(grid.values["n"]) < 3:
-        raise ValueError(
-            "grid['n']: n = 2 has no T_R for span to refer to (fpulib.ensembles.recurrence.recurrence_time samples at "
-            "T_1/16 = 0.39, below the step dt = 0.5); use n >= 3, or give t_end"
-        )
-    return grid, args
-
-
-def _bound_arguments(grid, draws, seed, options: dict) -> dict:
-    """:func:`sweep`'s arguments by name, defaults filled in; an unknown option raises ``TypeError`` naming it."""
-    allowed = [p for p in inspect.signature(sweep).parameters if p not in ("grid", "draws", "seed")]
-    unknown = [k for k in options if k not in allowed]
-    if unknown:
-        raise ParameterTypeError(f"{unknown[0]!r} is not an option of sweep; allowed: {', '.join(allowed)}")
-    bound = inspect.signature(sweep).bind(grid, draws, seed, **options)
-    bound.apply_defaults()
-    return bound.arguments
-
-
-def check_arguments(grid, draws, seed=0, **options) -> dict:
-    """The arguments of :func:`sweep` checked and normalised (as ``sweep`` checks them before any work).
+def check_arguments(grid, draws=None, seed=0, **options) -> dict:
+    """The arguments of :func:`sweep` checked and normalised (as ``sweep`` checks them before any work): the values
+    its store is keyed on (:meth:`fpulib.scale.spec.SweepSpec.key_args`).
 
     An unknown option raises ``TypeError`` naming it; a bad value the error of :func:`sweep`.
     """
-    a = _bound_arguments(grid, draws, seed, options)
-    return _checked(
-        a["grid"],
-        a["draws"],
-        a["seed"],
-        a["batch"],
-        a["span"],
-        a["t_end"],
-        a["sample_every"],
-        a["window"],
-        a["method"],
-        a["dt"],
-        a["keep_series"],
-        a["series_points"],
-    )[1]
+    return SweepSpec.of(grid, draws, seed, **options).key_args()
 
 
 def estimate(
@@ -179,15 +119,30 @@ def estimate(
 ) -> dict:
     """Task count and cost (core-hours, from :func:`fpulib.scale.grid.draw_seconds`, with the run's ``t_end`` or ``span``,
     ``sample_every``, ``method`` and ``dt``) of a sweep, without running it (T_R is not computed:
-    :func:`fpulib.scale.grid.draw_seconds`' approximation; :func:`check_sweep` uses each setting's own)."""
-    grid, args = _checked(
-        grid, draws, 0, batch, span, t_end, sample_every, WINDOW, method, dt, False, SERIES_POINTS
-    )  # fmt: skip
-    settings = [s for _, s in grid.settings()]
-    the_span = DEFAULT_SPAN if args["span"] is None else args["span"]
-    batches = [args["batch"] or default_batch(s.n, the_span, args["draws"]) for s in settings]
-    run = {k: args[k] for k in ("t_end", "sample_every", "method", "dt")}
-    return _summary(batches, args["draws"], [draw_seconds(s.n, the_span, **run) for s in settings])
+    :func:`fpulib.scale.grid.draw_seconds`' approximation; :func:`check_sweep` uses each setting's own, or its
+    estimate)."""
+    spec = SweepSpec.of(
+        grid, draws, span=span, batch=batch, t_end=t_end, sample_every=sample_every, method=method, dt=dt
+    )
+    return spec_estimate(spec)
+
+
+def _batches(spec: SweepSpec, settings) -> list[int]:
+    """Draws per task of each setting: the spec's ``batch``, or the cost model's (:func:`fpulib.scale.grid.default_batch`)."""
+    return [min(spec.batch or default_batch(s.n, spec.span or DEFAULT_SPAN, spec.draws), spec.draws) for s in settings]
+
+
+def spec_estimate(spec: SweepSpec, plans=None) -> dict:
+    """:func:`_summary` of a checked spec: the cost model on each setting's plan (its T_R, computed or estimated)
+    where ``plans`` are given, else on the model's own T_R approximation.  The one estimate of :func:`estimate`
+    and :func:`check_sweep`."""
+    settings = [s for _, s in spec.grid.settings()]
+    if plans is not None:
+        seconds = [plan_seconds(plan) for plan in plans]
+    else:
+        run = {"t_end": spec.t_end, "sample_every": spec.sample_every, "method": spec.method, "dt": spec.dt}
+        seconds = [draw_seconds(s.n, spec.span or DEFAULT_SPAN, **run) for s in settings]
+    return _summary(_batches(spec, settings), spec.draws, seconds)
 
 
 def _summary(batches: list[int], draws: int, seconds: list[float]) -> dict:
@@ -203,7 +158,7 @@ def _summary(batches: list[int], draws: int, seconds: list[float]) -> dict:
 
 def sweep(
     grid,
-    draws: int,
+    draws: int | None = None,
     seed: int = 0,
     *,
     batch: int | None = None,
@@ -227,8 +182,9 @@ def sweep(
 
     Parameters
     ----------
-    grid : SweepGrid or dict
-        ``{"n": [64, 128], "percent": [0.5, 1, 2], ...}`` (keys :data:`fpulib.scale.grid.GRID_KEYS`).
+    grid : SweepGrid, dict or SweepSpec
+        ``{"n": [64, 128], "percent": [0.5, 1, 2], ...}`` (keys :data:`fpulib.scale.grid.GRID_KEYS`); or a
+        :class:`~fpulib.scale.spec.SweepSpec` holding every argument (then give nothing else).
     draws, seed
         As in :func:`fpulib.ensembles.ensemble.ensemble`: draw ``d`` of every setting is ``Setting.draw(seed, draws, d)``.
     batch : int, optional
@@ -254,22 +210,34 @@ def sweep(
     Everything is checked before a cluster starts or a store is touched (:func:`check_sweep` runs
     the same checks without running); a scheduler is checked before the store is created.
     """
-    p = _prepare(
-        grid, draws, seed, batch, client, scheduler, workers, connect_timeout, dashboard, store,
-        span, t_end, sample_every, window, method, dt, keep_series, series_points, progress,
-    )  # fmt: skip
-    if p["store"] is None:
+    given = {
+        "batch": batch, "client": client, "scheduler": scheduler, "workers": workers, "connect_timeout": connect_timeout,
+        "dashboard": dashboard, "store": store, "span": span, "t_end": t_end, "sample_every": sample_every,
+        "window": window, "method": method, "dt": dt, "keep_series": keep_series, "series_points": series_points,
+        "progress": progress,
+    }  # fmt: skip
+    if isinstance(grid, SweepSpec):
+        changed = [k for k, v in given.items() if v is not getattr(SweepSpec, k) and v != getattr(SweepSpec, k)]
+        if draws is not None or seed != 0 or changed:
+            raise ValueError("pass a SweepSpec alone, or a grid with keyword arguments")
+        spec = grid
+    else:
+        spec = SweepSpec(grid, draws, seed, **given)
+    p = _prepare(spec)
+    store = spec.store
+    if store is None:
         import zarr
 
-        p["store"] = zarr.storage.MemoryStore()
-    store = p["store"]
+        store = zarr.storage.MemoryStore()
     with store_lock(store) if is_path(store) else _nothing():
-        root, pending = pending_tasks(store, p["key"], p["args"], p["tasks"], repair=True)
+        root, pending = pending_tasks(store, p.key, p.args, p.tasks, repair=True)
         if pending:
-            with connect(client, p["scheduler"], p["workers"], dashboard=p["dashboard"], timeout=p["timeout"]) as c:
+            with connect(
+                spec.client, spec.scheduler, spec.workers, dashboard=spec.dashboard, timeout=spec.connect_timeout
+            ) as c:
                 made = workers_numerics(c)
                 if root is None:
-                    root = create_store(store, p["template"])
+                    root = create_store(store, p.template)
                     root.attrs[NUMERICS_ATTR] = made
                 elif root.attrs.get(NUMERICS_ATTR, made) != made:
                     raise ValueError(
@@ -278,7 +246,7 @@ def sweep(
                         "their draws would not be bit for bit the same (fpulib.ensembles.numerics); resume it on "
                         "workers of the same kind, or start a new store"
                     )
-                _run_pending(root, p["grid"].dims, pending, p["plans"], p["series"], c, p["progress"], p["total"])
+                _run_pending(root, spec.grid.dims, pending, p.plans, p.series, c, spec.progress, p.total)
     return open_sweep(store)
 
 
@@ -299,32 +267,30 @@ def _recurrence_time_of(s: Setting) -> float:
         ) from None
 
 
-def _prepare(
-    grid, draws, seed, batch, client, scheduler, workers, connect_timeout, dashboard, store,
-    span, t_end, sample_every, window, method, dt, keep_series, series_points, progress,
-) -> dict:  # fmt: skip
-    """Every check of :func:`sweep` that needs no cluster and writes nothing; the plans, tasks and template."""
-    grid, args = _checked(
-        grid, draws, seed, batch, span, t_end, sample_every, window, method, dt, keep_series, series_points
-    )
-    progress = check_bool("progress", progress)
-    dashboard = check_bool("dashboard", dashboard)
-    if dashboard and importlib.util.find_spec("bokeh") is None:
-        raise ValueError("dashboard=True needs bokeh, which Dask's dashboard draws with: pip install bokeh")
-    timeout = check_timeout(connect_timeout)
-    if workers is not None:
-        workers = check_int("workers", workers, minimum=1, maximum=256)
-    if client is not None:
-        from distributed import Client
+@dataclass(frozen=True, eq=False)
+class Prepared:
+    """What :func:`_prepare` resolves from a checked :class:`~fpulib.scale.spec.SweepSpec`: the plans and the store's layout."""
 
-        if not isinstance(client, Client):
-            raise ParameterTypeError(
-                f"client must be a distributed.Client (or None; an address goes to scheduler=), got {client!r}"
-            )
-    if scheduler is not None:
-        scheduler = parse_address(scheduler)[0]
-    store = check_store_type(store)
-    check_store_path(store)
+    args: dict  # the key's arguments (SweepSpec.key_args)
+    key: str
+    settings: tuple
+    batches: list
+    plans: list
+    series: list
+    tasks: list
+    ntask: int
+    template: object
+    total: int
+    estimated: tuple  # per setting: True where its T_R is the estimate, not computed
+
+
+def _prepare(spec: SweepSpec, *, estimate_t_r: bool = False) -> Prepared:
+    """Every check of :func:`sweep` that needs no cluster and writes nothing; the plans, tasks and template.
+
+    ``estimate_t_r`` (the dry run's :func:`check_sweep`): a setting whose T_R has an estimate
+    (:func:`fpulib.ensembles.recurrence.estimated_recurrence_time`) is planned on it, not simulated.
+    """
+    store = spec.store
     if is_path(store):
         path = Path(store)
         if not path.exists() or (path.is_dir() and not any(path.iterdir())):
@@ -332,105 +298,72 @@ def _prepare(
                 writable_folder(path.parent, f"store {path}")
             except DatasetError as exc:
                 raise StoreMismatchError(str(exc)) from None
-    draws = args["draws"]
-    index_list, settings = zip(*grid.settings(), strict=True)
-    the_span = DEFAULT_SPAN if args["span"] is None else args["span"]
-    batches = [args["batch"] or default_batch(s.n, the_span, draws) for s in settings]
-    batches = [min(b, draws) for b in batches]
-    plans = []
+    draws = spec.draws
+    index_list, settings = zip(*spec.grid.settings(), strict=True)
+    batches = _batches(spec, settings)
+    plans, estimated = [], []
     for s, b in zip(settings, batches, strict=True):
-        t_run = args["t_end"]
-        if t_run is None:
+        # one task's arrays are checked against memory (draws = its batch); the plan then gets the sweep's draws
+        opts = RunOptions(
+            s, b, spec.seed, spec.t_end, spec.sample_every, min(SERIES_MODES, s.n), spec.window, spec.method, spec.dt,
+            workers=1, progress=False,
+        )  # fmt: skip
+        t_rec = None
+        if spec.t_end is None:
             # a task too large for memory is refused on T_R's estimate, before T_R's simulation (hours at a large N)
-            check_memory_on_estimate(
-                check_ensemble_arguments(
-                    s, b, args["seed"], t_end=None, sample_every=args["sample_every"], keep_modes=min(SERIES_MODES, s.n),
-                    window=args["window"], method=args["method"], dt=args["dt"], workers=1, progress=False,
-                ),
-                args["span"],
-            )  # fmt: skip
-            t_run = args["span"] * _recurrence_time_of(s)
-        ens_args = check_ensemble_arguments(
-            s,
-            b,  # the memory check of one task's arrays; the plan then gets the sweep's draws (the seeds)
-            args["seed"],
-            t_end=t_run,
-            sample_every=args["sample_every"],
-            keep_modes=min(SERIES_MODES, s.n),
-            window=args["window"],
-            method=args["method"],
-            dt=args["dt"],
-            workers=1,
-            progress=False,
-        )
-        plans.append(replace(plan_ensemble(ens_args), draws=draws))
-    if args["keep_series"]:
+            check_memory_on_estimate(opts, spec.span)
+        guess = estimated_recurrence_time(s.n, s.alpha, mode=s.mode, amplitude=s.amplitude) if estimate_t_r else None
+        t_rec = guess if guess is not None else _recurrence_time_of(s)
+        estimated.append(guess is not None)
+        plans.append(replace(plan_ensemble(opts, span=spec.span, t_recurrence=t_rec), draws=draws))
+    if spec.keep_series:
         smallest = min(p.times.size for p in plans)
-        if args["series_points"] > smallest:
+        if spec.series_points > smallest:
             raise ValueError(
-                f"series_points must be <= {smallest} (the fewest samples of any setting's run), got {args['series_points']}"
+                f"series_points must be <= {smallest} (the fewest samples of any setting's run), got {spec.series_points}"
             )
     tasks, ntask = plan_tasks(batches, draws, list(index_list))
     from ..ensembles.store import source_fingerprint
 
     engine = source_fingerprint()
+    args = spec.key_args()
     key = store_key(args)
     series_modes = min(SERIES_MODES, *(s.n for s in settings))
     series = (
-        [
-            (np.round(np.linspace(0, p.times.size - 1, args["series_points"])).astype(np.int64), series_modes)
-            for p in plans
-        ]
-        if args["keep_series"]
+        [(np.round(np.linspace(0, p.times.size - 1, spec.series_points)).astype(np.int64), series_modes) for p in plans]
+        if spec.keep_series
         else [None] * len(plans)
     )
-    template = store_template(grid, args, plans, batches, ntask, series, key, engine)
-    return {
-        "grid": grid,
-        "args": args,
-        "plans": plans,
-        "series": series,
-        "tasks": tasks,
-        "ntask": ntask,
-        "key": key,
-        "template": template,
-        "store": store,
-        "scheduler": scheduler,
-        "workers": workers,
-        "timeout": timeout,
-        "dashboard": dashboard,
-        "progress": progress,
-        "total": draws * len(plans),
-        "settings": settings,
-        "batches": batches,
-    }
+    template = store_template(spec.grid, args, plans, batches, ntask, series, key, engine)
+    return Prepared(
+        args, key, settings, batches, plans, series, tasks, ntask, template, draws * len(plans), tuple(estimated)
+    )
 
 
-def check_sweep(grid, draws: int, seed: int = 0, **options) -> dict:
-    """Every check :func:`sweep` makes, without running: arguments, plans (T_R of each N, cached), the store, the scheduler.
+def check_sweep(grid, draws: int | None = None, seed: int = 0, **options) -> dict:
+    """Every check :func:`sweep` makes, without running: arguments, plans, the store, the scheduler.
 
-    Takes :func:`sweep`'s arguments.  The store is only read: a store of another sweep, a foreign,
-    half-made or busy one, or an unwritable path is refused as ``sweep`` refuses it.  A
-    ``scheduler`` (or ``$FPULIB_SCHEDULER`` unless ``client`` or ``workers`` is given) is contacted
-    and must have a worker within ``connect_timeout``.  Returns ``{"settings", "tasks", "draws",
-    "core_hours", "pending"}`` (``pending``: tasks a run would compute now).
+    Takes :func:`sweep`'s arguments (or a :class:`~fpulib.scale.spec.SweepSpec`).  T_R is not simulated where
+    it has an estimate (:func:`fpulib.ensembles.recurrence.estimated_recurrence_time`, a large N takes hours):
+    the plans and the cost then rest on the estimate, and ``t_recurrence`` says so.  The store is only read: a
+    store of another sweep, a foreign, half-made or busy one, or an unwritable path is refused as ``sweep``
+    refuses it.  A ``scheduler`` (or ``$FPULIB_SCHEDULER`` unless ``client`` or ``workers`` is given) is
+    contacted and must have a worker within ``connect_timeout``.  Returns ``{"settings", "tasks", "draws",
+    "core_hours", "pending", "t_recurrence"}`` (``pending``: tasks a run would compute now; ``t_recurrence``:
+    ``[(setting, T_R, estimated)]``).
     """
-    a = _bound_arguments(grid, draws, seed, options)
-    p = _prepare(
-        a["grid"], a["draws"], a["seed"], a["batch"], a["client"], a["scheduler"], a["workers"],
-        a["connect_timeout"], a["dashboard"], a["store"], a["span"], a["t_end"], a["sample_every"],
-        a["window"], a["method"], a["dt"], a["keep_series"], a["series_points"], a["progress"],
-    )  # fmt: skip
-    pending = len(p["tasks"])
-    store = p["store"]
+    spec = SweepSpec.of(grid, draws, seed, **options)
+    p = _prepare(spec, estimate_t_r=True)
+    pending = len(p.tasks)
+    store = spec.store
     if store is not None:
         with store_lock(store) if is_path(store) else _nothing():
-            pending = len(pending_tasks(store, p["key"], p["args"], p["tasks"], repair=False)[1])
-    address = p["scheduler"] or (None if a["client"] is not None else os.environ.get("FPULIB_SCHEDULER") or None)
+            pending = len(pending_tasks(store, p.key, p.args, p.tasks, repair=False)[1])
+    address = spec.scheduler or (None if spec.client is not None else os.environ.get("FPULIB_SCHEDULER") or None)
     if address and pending:
-        check_scheduler(address, p["timeout"])
-    seconds = [plan_seconds(plan) for plan in p["plans"]]  # with each setting's own T_R
-    return {**_summary(p["batches"], p["args"]["draws"], seconds), "pending": pending}
+        check_scheduler(address, spec.connect_timeout)
+    t_rs = [(s, plan.t_recurrence, est) for s, plan, est in zip(p.settings, p.plans, p.estimated, strict=True)]
+    return {**spec_estimate(spec, p.plans), "pending": pending, "t_recurrence": t_rs}
 
 
 def _run_pending(root, dims, pending, plans, series, c, progress, total):
