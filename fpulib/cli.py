@@ -9,7 +9,8 @@ The sweep config is described in :mod:`fpulib.scale.config`.
 ``--dry-run`` runs every check of the real run (:func:`fpulib.scale.sweep.check_sweep`: the config, T_R of
 each N, the store, a ``--scheduler`` and its workers) and prints the task count and the estimated
 core-hours of the cost model :func:`fpulib.scale.grid.draw_seconds`, without starting a cluster or
-writing anything.
+writing anything.  Where T_R would take long to simulate (a large N) it plans on T_R's estimate and prints
+it as such.
 
 A user error (a bad config or option, a path that cannot be read or written, a refused scheduler,
 a store of another sweep, a full disk) is one ``error: ...`` line on stderr and exit status 2;
@@ -30,8 +31,10 @@ __all__ = ["CONFIG_KEYS", "ConfigError", "load_config", "main", "parser"]
 
 
 def _sweep_options(ns) -> dict:
-    if ns.workers is not None and not 1 <= ns.workers <= 256:
-        raise ConfigError(f"--workers must be 1..256, got {ns.workers}")
+    from ._limits import MAX_WORKERS
+
+    if ns.workers is not None and not 1 <= ns.workers <= MAX_WORKERS:
+        raise ConfigError(f"--workers must be 1..{MAX_WORKERS}, got {ns.workers}")
     if ns.connect_timeout is not None and not 0 < ns.connect_timeout <= 3600:
         raise ConfigError(f"--connect-timeout must be > 0 and <= 3600 s, got {ns.connect_timeout}")
     if ns.scheduler is not None and ns.workers is not None:
@@ -65,6 +68,13 @@ def _cmd_sweep(ns) -> int:
         f"({est['pending']} to run); estimated {est['core_hours']:.3g} core-hours (cost model fpulib.scale.grid.draw_seconds)",
         flush=True,
     )
+    for s, t_r, estimated in est["t_recurrence"]:
+        if estimated:
+            print(
+                f"T_R of n={s.n}, mode={s.mode}, alpha={s.alpha:g}, amplitude={s.amplitude:g}: {t_r:.4g}, an estimate "
+                "(fpulib.ensembles.recurrence.estimated_recurrence_time), not computed: the run computes it",
+                flush=True,
+            )
     if ns.dry_run:
         return 0
     ds = sweep(
@@ -144,8 +154,10 @@ def _cmd_recovery(ns) -> int:
         config["own_sizes"] = tuple(n for n in base["own_sizes"] if n in ns.sizes)
     if ns.bags is not None:
         config["bags"] = ns.bags
-    if ns.workers is not None and not 1 <= ns.workers <= 256:
-        raise ConfigError(f"--workers must be 1..256, got {ns.workers}")
+    from ._limits import MAX_WORKERS
+
+    if ns.workers is not None and not 1 <= ns.workers <= MAX_WORKERS:
+        raise ConfigError(f"--workers must be 1..{MAX_WORKERS}, got {ns.workers}")
     try:  # every check before any work: the config, and that --out can be written
         check_config(config)
     except (ValueError, TypeError) as exc:

@@ -1290,10 +1290,6 @@ def test_sigterm_during_a_sweep_is_one_line_and_leaves_no_lock(tmp_path, run_cli
 
 # --- round 2: estimates that mean something (issue 32) -----------------------------------------------
 
-_RUN_ORDER = [
-    "grid", "draws", "seed", "batch", "client", "scheduler", "workers", "connect_timeout", "dashboard", "store",
-    "span", "t_end", "sample_every", "window", "method", "dt", "keep_series", "series_points", "progress",
-]  # fmt: skip
 
 
 def _dry_run_hours(tmp_path, capsys, extra: str) -> float:
@@ -1332,8 +1328,7 @@ def test_the_estimate_is_within_2x_of_the_measured_time(n, options):
     on the same plan, in this process (one core): within 2x either way."""
     draws = 16
     est = S.check_sweep({"n": n}, draws, 0, progress=False, **options)
-    a = S._bound_arguments({"n": n}, draws, 0, {"progress": False, **options})
-    plan = S._prepare(*[a[k] for k in _RUN_ORDER])["plans"][0]
+    plan = S._prepare(S.SweepSpec({"n": n}, draws, 0, progress=False, **options)).plans[0]
     S._run_task(plan, 0, 1, None)  # compiled and warm
     start = time.process_time()
     S._run_task(plan, 0, draws, None)

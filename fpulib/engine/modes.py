@@ -65,6 +65,11 @@ def _mode_matrix(n: int) -> np.ndarray:
     return s
 
 
+def mode_matrix_of(n: int) -> np.ndarray:
+    """:func:`mode_matrix` of an N checked already (a chain's); read-only, cached."""
+    return _mode_matrix(n)
+
+
 def mode_matrix(n: int) -> np.ndarray:
     """The orthogonal, symmetric sine-transform matrix ``S_{ik} = sqrt(2/(N+1)) sin(π i k/(N+1))``."""
     return _mode_matrix(check_mode_count("n", check_int("n", n, minimum=2)))
@@ -72,13 +77,22 @@ def mode_matrix(n: int) -> np.ndarray:
 
 def mode_frequencies(n: int) -> np.ndarray:
     """``ω_k = 2 sin(π k / (2(N+1)))`` for ``k = 1..N``."""
-    n = check_n("n", n)
+    return frequencies_of(check_n("n", n))
+
+
+def frequencies_of(n: int) -> np.ndarray:
+    """:func:`mode_frequencies` of an N checked already (a chain's)."""
     return 2.0 * np.sin(np.pi * np.arange(1, n + 1) / (2 * (n + 1)))
 
 
 def fundamental_period(n: int) -> float:
     """``T_1 = 2π/ω_1``, the period of the lowest mode (the paper's time unit for recurrences)."""
-    return float(2.0 * np.pi / mode_frequencies(n)[0])
+    return period_of(check_n("n", n))
+
+
+def period_of(n: int) -> float:
+    """:func:`fundamental_period` of an N checked already (a chain's or a setting's)."""
+    return float(2.0 * np.pi / frequencies_of(n)[0])
 
 
 def _as_states(x, v):
@@ -105,10 +119,16 @@ def mode_energies(x, v, modes: int | None = None) -> np.ndarray:
     x, v = _as_states(x, v)
     n = x.shape[-1]
     modes = n if modes is None else check_int("modes", modes, minimum=1, maximum=n)
-    s = mode_matrix(n)[:, :modes]
+    return mode_energies_of(x, v, modes)
+
+
+def mode_energies_of(x: np.ndarray, v: np.ndarray, modes: int) -> np.ndarray:
+    """:func:`mode_energies` of float64 states of a chain (checked already) and ``1 <= modes <= N``."""
+    n = x.shape[-1]
+    s = _mode_matrix(n)[:, :modes]
     q = x @ s
     p = v @ s
-    w = mode_frequencies(n)[:modes]
+    w = frequencies_of(n)[:modes]
     return 0.5 * (p * p + (w * q) ** 2)
 
 

@@ -28,7 +28,7 @@ from .integrators.splitting import (
     integrate_splitting_batch,
 )
 from .models import FPUTChain
-from .modes import harmonic_energy, mode_energies
+from .modes import harmonic_energy, mode_energies, mode_energies_of
 from .status import MESSAGES, Status, diverged
 
 __all__ = [
@@ -441,7 +441,7 @@ def _mode_energy_run(run: RawRun, times: np.ndarray, reference: float) -> ModeEn
 def _reference(chain: FPUTChain) -> float:
     """``Σ_k E_k(0)`` of ``chain``, the :attr:`ModeEnergyRun.reference`."""
     with np.errstate(over="ignore", invalid="ignore"):
-        return float(mode_energies(chain.x0, chain.v0).sum())
+        return float(mode_energies_of(chain.x0, chain.v0, chain.n).sum())
 
 
 def simulate_mode_energies_batch(

@@ -341,7 +341,7 @@ def _metrics(setting, res, t_recurrence, window):
         res.t,
         res.energies[:, setting.mode - 1] / res.total,
         t_recurrence,
-        fundamental_period(setting.n),
+        setting.period(),
         window,
         float(res.t_stop),
         bool(res.diverged),

@@ -18,7 +18,7 @@ from .._limits import N as N_LIMIT
 from .._validate import check_bool, check_choice, check_int, check_real
 from ..engine.integrators.splitting import DEFAULT_DT, SCHEMES
 from ..engine.models import ALL_COUPLINGS, TERMS, FPUTChain, drawn_chain, mode_state
-from ..engine.modes import fundamental_period
+from ..engine.modes import period_of
 from ..engine.simulate import DEFAULT_METHOD, METHODS
 from ..engine.tolerances import as_generator
 from .recurrence import WINDOW, checked_recurrence_time
@@ -83,6 +83,10 @@ class Setting:
     def drawn(self, seed: int, draws: int, d: int) -> FPUTChain:
         """:meth:`draw` of a seed, draw count and draw checked already (a :class:`RunOptions`'s)."""
         return self.chain_of(np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(d,))))
+
+    def period(self) -> float:
+        """``T_1`` of this setting's N (:func:`fpulib.engine.modes.fundamental_period`)."""
+        return period_of(self.n)
 
     def recurrence_time(self) -> float:
         """``T_R`` of the homogeneous chain with this setting's N, α and initial state."""
@@ -162,7 +166,7 @@ class RunOptions:
     @staticmethod
     def resolved_sample_every(setting: Setting, sample_every: float | None) -> float:
         """The sample interval a run takes: ``sample_every``, or ``T_1/8`` of ``setting``."""
-        return fundamental_period(setting.n) / 8 if sample_every is None else sample_every
+        return setting.period() / 8 if sample_every is None else sample_every
 
     @property
     def every(self) -> float:

@@ -58,7 +58,7 @@ import numpy as np
 from .._limits import WINDOW as WINDOW_LIMIT
 from .._validate import ParameterTypeError, check_bool, check_int, check_n, check_real, check_real_array
 from ..engine.models import eq1_homogeneous, mode_initial_state
-from ..engine.modes import fundamental_period, mode_energies, mode_share
+from ..engine.modes import fundamental_period, mode_energies, mode_share, period_of
 from ..engine.simulate import simulate
 from .stats import binomial_interval
 from .store import cached_arrays
@@ -251,7 +251,7 @@ def estimated_recurrence_time(n: int, alpha: float = 0.25, *, mode: int = 1, amp
 def _check_searchable(n: int, alpha: float, mode: int, amplitude: float) -> None:
     """Refuse at once a chain whose estimated T_R lies past the search's limit (it would search for days)."""
     estimate = estimated_recurrence_time(n, alpha, mode=mode, amplitude=amplitude)
-    t1 = fundamental_period(n)
+    t1 = period_of(n)
     if estimate is not None and estimate / ESTIMATE_MARGIN > _SEARCH_T1 * t1:
         raise ValueError(
             f"no recurrence of mode {mode} within {_SEARCH_T1:.0e} T_1 (the search's limit) for n={n}, alpha={alpha}, "

@@ -65,6 +65,11 @@ __all__ = ["MAX_SEED", "SweepSpec", "check_arguments", "check_sweep", "estimate"
 #: Largest master seed (the export keeps it as a netCDF 3 integer attribute, 32 bits — :data:`fpulib.scale.datasets.MAX_SEED`).
 MAX_SEED = _MAX_SEED
 
+#: A dry run (:func:`check_sweep`) plans a setting on T_R's estimate where simulating T_R would cost more than
+#: this many seconds of one core by the cost model (:func:`fpulib.scale.grid.draw_seconds`): a refusal or a plan
+#: arrives at once, and the run itself computes T_R.
+DRY_RUN_T_R_SECONDS = 2.0
+
 _LABEL_CODES = {label: i for i, label in enumerate(CLASSES)}
 
 
@@ -287,8 +292,9 @@ class Prepared:
 def _prepare(spec: SweepSpec, *, estimate_t_r: bool = False) -> Prepared:
     """Every check of :func:`sweep` that needs no cluster and writes nothing; the plans, tasks and template.
 
-    ``estimate_t_r`` (the dry run's :func:`check_sweep`): a setting whose T_R has an estimate
-    (:func:`fpulib.ensembles.recurrence.estimated_recurrence_time`) is planned on it, not simulated.
+    ``estimate_t_r`` (the dry run's :func:`check_sweep`): a setting whose T_R would take more than
+    :data:`DRY_RUN_T_R_SECONDS` to simulate (the cost model) and has an estimate
+    (:func:`fpulib.ensembles.recurrence.estimated_recurrence_time`) is planned on the estimate.
     """
     store = spec.store
     if is_path(store):
@@ -312,7 +318,9 @@ def _prepare(spec: SweepSpec, *, estimate_t_r: bool = False) -> Prepared:
         if spec.t_end is None:
             # a task too large for memory is refused on T_R's estimate, before T_R's simulation (hours at a large N)
             check_memory_on_estimate(opts, spec.span)
-        guess = estimated_recurrence_time(s.n, s.alpha, mode=s.mode, amplitude=s.amplitude) if estimate_t_r else None
+        guess = None
+        if estimate_t_r and 2 * draw_seconds(s.n, 1.0) > DRY_RUN_T_R_SECONDS:  # T_R's search: about two runs of T_R
+            guess = estimated_recurrence_time(s.n, s.alpha, mode=s.mode, amplitude=s.amplitude)
         t_rec = guess if guess is not None else _recurrence_time_of(s)
         estimated.append(guess is not None)
         plans.append(replace(plan_ensemble(opts, span=spec.span, t_recurrence=t_rec), draws=draws))
@@ -344,8 +352,9 @@ def check_sweep(grid, draws: int | None = None, seed: int = 0, **options) -> dic
     """Every check :func:`sweep` makes, without running: arguments, plans, the store, the scheduler.
 
     Takes :func:`sweep`'s arguments (or a :class:`~fpulib.scale.spec.SweepSpec`).  T_R is not simulated where
-    it has an estimate (:func:`fpulib.ensembles.recurrence.estimated_recurrence_time`, a large N takes hours):
-    the plans and the cost then rest on the estimate, and ``t_recurrence`` says so.  The store is only read: a
+    that would take more than :data:`DRY_RUN_T_R_SECONDS` and it has an estimate
+    (:func:`fpulib.ensembles.recurrence.estimated_recurrence_time`; a large N takes hours): the plans and the cost
+    then rest on the estimate, and ``t_recurrence`` says so.  The store is only read: a
     store of another sweep, a foreign, half-made or busy one, or an unwritable path is refused as ``sweep``
     refuses it.  A ``scheduler`` (or ``$FPULIB_SCHEDULER`` unless ``client`` or ``workers`` is given) is
     contacted and must have a worker within ``connect_timeout``.  Returns ``{"settings", "tasks", "draws",

@@ -78,8 +78,16 @@ from .._validate import (
 )
 from ..engine.models import FPUTChain, mode_initial_state
 from ..engine.modes import check_mode_count, fundamental_period, mode_frequencies, mode_matrix
-from ..engine.simulate import DEFAULT_METHOD, METHODS, simulate_mode_energies, simulate_mode_energies_batch
-from ..ensembles.recurrence import WINDOW, recurrence_metrics
+from ..engine.simulate import (
+    DEFAULT_METHOD,
+    METHODS,
+    RunSpec,
+    resolve_run,
+    run_mode_energies,
+    simulate_mode_energies,
+    simulate_mode_energies_batch,
+)
+from ..ensembles.recurrence import WINDOW, measured_metrics, recurrence_metrics
 
 __all__ = [
     "MAX_SPAN",
@@ -190,10 +198,15 @@ def own_mode(linear, mode: int = 1) -> tuple[float, np.ndarray]:
 
     Same normalisation and sign as :func:`solve_own_modes`.
     """
-    from scipy.linalg import eigh_tridiagonal
 
     t = _linear_values(linear)
-    mode = check_int("mode", mode, minimum=1, maximum=t.shape[0])
+    return own_mode_of(t, check_int("mode", mode, minimum=1, maximum=t.shape[0]))
+
+
+def own_mode_of(t: np.ndarray, mode: int) -> tuple[float, np.ndarray]:
+    """:func:`own_mode` of float64 linear values and a mode checked already (a placement's)."""
+    from scipy.linalg import eigh_tridiagonal
+
     w2, psi = eigh_tridiagonal(*_symmetric_tridiagonal(t), select="i", select_range=(mode - 1, mode - 1))
     phi = psi[:, 0] / np.sqrt(t)
     sine = np.sin(np.pi * np.arange(1, t.shape[0] + 1) * mode / (t.shape[0] + 1))
@@ -249,6 +262,11 @@ def quadratic_energy(linear, x, v) -> np.ndarray:
     v = check_real_array("v", v, ndim=(1, 2))
     if x.shape != v.shape or x.shape[-1] != t.shape[0]:
         raise ValueError(f"x and v must have the same shape (..., N) with N = {t.shape[0]}, got {x.shape}")
+    return quadratic_energy_of(t, x, v)
+
+
+def quadratic_energy_of(t: np.ndarray, x: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """:func:`quadratic_energy` of float64 arrays of matching shapes (checked already)."""
     u = t * x
     pad = np.zeros((*u.shape[:-1], 1))
     r = np.diff(np.concatenate([pad, u, pad], axis=-1), axis=-1)
@@ -398,6 +416,35 @@ def measure_chain(
         chain, run_length(setting, spans), every, setting.mode, method=method, stop=stop, keep_states="own" in measures
     )
     return _measurement(setting, chain, res, start, spans, measures)
+
+
+def sine_run(setting, spans=(1,)) -> tuple[tuple[int, ...], RunSpec]:
+    """``(spans, run)``: the checked spans and the resolved run (:func:`fpulib.engine.simulate.resolve_run`) of
+    :func:`measure_chains` in sine modes, once for all the chains of a Monte Carlo."""
+    spans = recurrence_spans(spans)
+    every = setting.period() / 8
+    length = (max(spans) + WINDOW + SPAN_MARGIN) * setting.recurrence_time()
+    run = resolve_run(length, every, DEFAULT_METHOD, None, width=setting.mode + 1, modes=setting.mode)
+    return spans, run
+
+
+def measure_sine(setting, chains, spans, run: RunSpec, stop=None) -> list[DrawMeasurement]:
+    """:func:`measure_chains` (sine start and measure) of chains built from ``setting`` (checked already) and
+    :func:`sine_run`'s ``spans`` and ``run``: the batch kernel and the metrics, without checking again."""
+    runs = run_mode_energies(chains, run, stop)
+    t_rec = setting.recurrence_time()
+    t1 = setting.period()
+    k = setting.mode
+    out = []
+    for res in runs:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            share = res.energies[:, k - 1] / res.total
+        metrics = tuple(
+            measured_metrics(res.t, share, j * t_rec, t1, WINDOW / j, float(res.t_stop), bool(res.diverged))
+            for j in spans
+        )
+        out.append(DrawMeasurement("sine", spans, {"sine": metrics}))
+    return out
 
 
 def measure_chains(setting, chains, *, start: str = "sine", spans=(1,), stop=None) -> list[DrawMeasurement]:

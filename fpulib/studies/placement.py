@@ -82,12 +82,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import ParameterTypeError, check_array, check_choice, check_int, check_real_array, check_seed
-from ..engine.models import eq2_symmetric, eq5_asymmetric, mode_initial_state
+from .._limits import BAGS, SEED, WORKERS, check_setting_type
+from .._validate import check_array, check_choice, check_int, check_real_array
+from ..engine.models import FPUTChain, eq2_symmetric, eq5_asymmetric, mode_initial_state, mode_state
 from ..engine.tolerances import as_generator
 from ..ensembles.ensemble import Setting, draw_seed
 from ..ensembles.recurrence import EXCHANGE_THRESHOLD
-from .own_modes import MEASURES, STARTS, measure_chain, measure_chains, own_mode, quadratic_energy
+from .own_modes import (
+    MEASURES,
+    STARTS,
+    measure_chain,
+    measure_sine,
+    own_mode_of,
+    quadratic_energy_of,
+    sine_run,
+)
 
 __all__ = [
     "BAGS_PER_JOB",
@@ -130,14 +139,15 @@ MAX_ITERATIONS = 100_000
 
 # ----------------------------------------------------------------------------- bags and chains
 def _check_setting(setting) -> Setting:
-    if not isinstance(setting, Setting):
-        raise ParameterTypeError(f"setting must be an fpulib.ensembles.ensemble.Setting, got {type(setting).__name__}")
-    return setting
+    return check_setting_type(setting, Setting)
 
 
 def bag_sizes(setting: Setting) -> dict[str, int]:
     """The bags of a setting and their sizes: ``{"sites": N}``, ``{"bonds": N+1}`` or both (module docstring)."""
-    s = _check_setting(setting)
+    return _sizes(_check_setting(setting))
+
+
+def _sizes(s: Setting) -> dict[str, int]:
     if s.coupling == "symmetric":
         return {"sites": s.n}
     return {"linear": {"sites": s.n}, "nonlinear": {"bonds": s.n + 1}, "both": {"sites": s.n, "bonds": s.n + 1}}[
@@ -179,11 +189,34 @@ def chain_from_parts(setting: Setting, sites=None, bonds=None):
     return eq5_asymmetric(s.n, s.alpha, linear=sites, bonds=bonds, x0=x0, v0=v0)
 
 
+def _parts_chain(s: Setting, sites, bonds):
+    """:func:`chain_from_parts` of parts placed from a checked setting's draw: the same chain, built without checks."""
+    x0, v0 = mode_state(s.n, s.mode, s.amplitude)
+    ones = np.ones(s.n)
+    given = {(True, True): "both terms", (True, False): "linear terms", (False, True): "nonlinear terms"}
+    if s.coupling == "symmetric":
+        lin = sites if s.terms in ("both", "linear") else None
+        nl = sites if s.terms in ("both", "nonlinear") else None
+        label = f"Eq. 2, tolerance in {given.get((lin is not None, nl is not None), 'no tolerance')}"
+        return FPUTChain.trusted(
+            s.n, s.alpha, ones if lin is None else lin, ones if nl is None else nl, np.ones(s.n + 1), x0, v0, label
+        )
+    label = f"Eq. 5, tolerance in {given.get((sites is not None, bonds is not None), 'no tolerance')}"
+    lin = ones if sites is None else sites
+    return FPUTChain.trusted(s.n, s.alpha, lin, ones, np.ones(s.n + 1) if bonds is None else bonds, x0, v0, label)
+
+
 def draw_bag(setting: Setting, seed: int, draws: int, d: int) -> tuple[np.ndarray | None, np.ndarray | None]:
     """``(sites, bonds)`` of draw ``d`` of the ensemble ``(setting, draws, seed)``, in the drawn (random) order."""
     s = _check_setting(setting)
-    chain = s.draw(seed, draws, d)
-    sizes = bag_sizes(s)
+    draw_seed(seed, draws, d)  # the checks of the seed, the draw count and the draw
+    return _drawn_bag(s, seed, draws, d)
+
+
+def _drawn_bag(s: Setting, seed: int, draws: int, d: int) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """:func:`draw_bag` of checked arguments."""
+    chain = s.drawn(seed, draws, d)
+    sizes = _sizes(s)
     sites = None
     if "sites" in sizes:
         sites = np.array(chain.nonlinear if s.terms == "nonlinear" else chain.linear)
@@ -217,7 +250,11 @@ def nearest_pairing(values) -> tuple[list[tuple[int, int]], int | None]:
     Pairs are ``(i, j)`` with ``values[i] <= values[j]``, listed in increasing order of value;
     ``leftover`` is the unpaired index (odd count) or None.
     """
-    v = _values("values", values)
+    return _nearest(_values("values", values))
+
+
+def _nearest(v: np.ndarray) -> tuple[list[tuple[int, int]], int | None]:
+    """:func:`nearest_pairing` of float64 values checked already."""
     order = np.argsort(v, kind="stable")
     s = v[order]
     m = s.size
@@ -268,17 +305,23 @@ def _check_order(order, seed):
 
 def centrosymmetric_pairing(values, *, order: str = "ascending", seed=None) -> np.ndarray:
     """Nearest pairs at mirror positions, the unpaired value (odd count) in the middle (module docstring)."""
-    v = _values("values", values)
-    order = _check_order(order, seed)
-    pairs, left = nearest_pairing(v)
+    return _pairing(_values("values", values), _check_order(order, seed), seed)
+
+
+def _pairing(v: np.ndarray, order: str, seed) -> np.ndarray:
+    """:func:`centrosymmetric_pairing` of arguments checked already."""
+    pairs, left = _nearest(v)
     return _place_pairs([(v[a], v[b]) for a, b in pairs], None if left is None else v[left], v.size, order, seed)
 
 
 def matched_pairs(values, *, order: str = "ascending", seed=None) -> np.ndarray:
     """Exact centrosymmetry: the nearest pairs, each replaced by its mean, at mirror positions (module docstring)."""
-    v = _values("values", values)
-    order = _check_order(order, seed)
-    pairs, left = nearest_pairing(v)
+    return _matched(_values("values", values), _check_order(order, seed), seed)
+
+
+def _matched(v: np.ndarray, order: str, seed) -> np.ndarray:
+    """:func:`matched_pairs` of arguments checked already."""
+    pairs, left = _nearest(v)
     means = [0.5 * (v[a] + v[b]) for a, b in pairs]
     return _place_pairs([(c, c) for c in means], None if left is None else v[left], v.size, order, seed)
 
@@ -314,11 +357,15 @@ def linear_leak(sites, mode: int = 1) -> float:
     t = _values("sites", sites)
     if t.size < 2:
         raise ValueError(f"sites must have at least 2 values, got {t.size}")
-    mode = check_int("mode", mode, minimum=1, maximum=t.size)
-    x0, v0 = mode_initial_state(t.size, mode, 1.0)
-    w, phi = own_mode(t, mode)
+    return _leak(t, check_int("mode", mode, minimum=1, maximum=t.size))
+
+
+def _leak(t: np.ndarray, mode: int) -> float:
+    """:func:`linear_leak` of float64 values and a mode checked already."""
+    x0, v0 = mode_state(t.size, mode, 1.0)
+    w, phi = own_mode_of(t, mode)
     q = float(np.sum(phi * t * x0))
-    return float(1.0 - 0.5 * (w * q) ** 2 / float(quadratic_energy(t, x0, v0)))
+    return float(1.0 - 0.5 * (w * q) ** 2 / float(quadratic_energy_of(t, x0, v0)))
 
 
 def _proxy_sites(setting: Setting) -> None:
@@ -512,14 +559,15 @@ def _placed(name, setting, sites, bonds, rng, steps):
 
     if name == "random":
         return sites, bonds  # the drawn order: the ensemble's draw itself
+    # the bag's values are float64 arrays of a checked setting's draw: placed without checking them again
     if name == "sorted":
-        return each(sorted_placement)
+        return each(lambda v: np.sort(v, kind="stable"))
     if name == "pairing":
-        return each(centrosymmetric_pairing)
+        return each(lambda v: _pairing(v, "ascending", None))
     if name == "pairing, random slots":
-        return each(lambda v: centrosymmetric_pairing(v, order="random", seed=rng))
+        return each(lambda v: _pairing(v, "random", rng))
     if name == "matched":
-        return each(matched_pairs)
+        return each(lambda v: _matched(v, "ascending", None))
     if name == "search (proxy)":
         si, _ = _search_best(setting, sites, bonds, rng, "proxy", steps["proxy"])
         return si, None if bonds is None else centrosymmetric_pairing(bonds)
@@ -584,11 +632,10 @@ def compare_placements(
     import os
 
     from .._interrupt import StopToken, run_jobs
-    from ..ensembles.ensemble import MAX_DRAWS
 
     s = _check_setting(setting)
-    bags = check_int("bags", bags, minimum=1, maximum=MAX_DRAWS)
-    seed = check_seed(seed)
+    bags = BAGS.check(bags)
+    seed = SEED.check(seed)
     if isinstance(placements, str):
         placements = (placements,)
     placements = tuple(check_choice("placements", p, PLACEMENTS) for p in placements)
@@ -600,7 +647,8 @@ def compare_placements(
         "proxy": check_int("proxy_steps", proxy_steps, minimum=1, maximum=MAX_ITERATIONS),
         "R": check_int("R_steps", R_steps, minimum=1, maximum=MAX_ITERATIONS),
     }
-    workers = check_int("workers", (os.cpu_count() or 1) if workers is None else workers, minimum=1, maximum=256)
+    workers = WORKERS.check((os.cpu_count() or 1) if workers is None else workers)
+    run = sine_run(s)  # T_R and the run, resolved once for every bag
     stop = StopToken()
     R = {p: np.full(bags, np.nan) for p in placements}
     labels = {p: np.empty(bags, dtype=object) for p in placements}
@@ -612,7 +660,7 @@ def compare_placements(
     groups = [range(a, min(a + BAGS_PER_JOB, bags)) for a in range(0, bags, BAGS_PER_JOB)]
 
     def job(j):
-        return _placement_bags(s, bags, seed, groups[j], placements, steps, stop)
+        return _placement_bags(s, bags, seed, groups[j], placements, steps, stop, run)
 
     def on_result(j, outs):
         for d, out in zip(groups[j], outs, strict=True):
@@ -637,7 +685,8 @@ def placement_bag(
     checks them.
     """
     s = _check_setting(setting)
-    return _placement_bags(s, bags, seed, [d], placements, {"proxy": proxy_steps, "R": R_steps}, stop)[0]
+    steps = {"proxy": proxy_steps, "R": R_steps}
+    return _placement_bags(s, bags, seed, [d], placements, steps, stop, sine_run(s))[0]
 
 
 def placed_chain(setting: Setting, bags: int, seed: int, d: int, placement: str, steps=None):
@@ -649,12 +698,18 @@ def placed_chain(setting: Setting, bags: int, seed: int, d: int, placement: str,
     """
     s = _check_setting(setting)
     steps = {"proxy": 200, "R": 10} if steps is None else steps
-    sites, bonds = draw_bag(s, seed, bags, d)
-    children = draw_seed(seed, bags, d).spawn(len(PLACEMENTS))
-    rng = np.random.default_rng(children[PLACEMENTS.index(check_choice("placements", placement, PLACEMENTS))])
+    draw_seed(seed, bags, d)  # the checks of the seed, the bag count and the bag
+    return _placed_chain(s, bags, seed, d, check_choice("placements", placement, PLACEMENTS), steps)
+
+
+def _placed_chain(s: Setting, bags: int, seed: int, d: int, placement: str, steps):
+    """:func:`placed_chain` of checked arguments: the same seeds and chain, without checking them again."""
+    sites, bonds = _drawn_bag(s, seed, bags, d)
+    children = np.random.SeedSequence(seed, spawn_key=(d,)).spawn(len(PLACEMENTS))  # draw_seed(seed, bags, d)'s
+    rng = np.random.default_rng(children[PLACEMENTS.index(placement)])
     si, bo = _placed(placement, s, sites, bonds, rng, steps)
-    lk = linear_leak(si, s.mode) if (si is not None and s.terms != "nonlinear") else np.nan
-    return chain_from_parts(s, si, bo), lk
+    lk = _leak(si, s.mode) if (si is not None and s.terms != "nonlinear") else np.nan
+    return _parts_chain(s, si, bo), lk
 
 
 #: Bags whose placed chains one job of :func:`compare_placements` runs together in the batch kernel
@@ -662,16 +717,17 @@ def placed_chain(setting: Setting, bags: int, seed: int, d: int, placement: str,
 BAGS_PER_JOB = 4
 
 
-def _placement_bags(s: Setting, bags: int, seed: int, which, placements, steps, stop) -> list[dict]:
-    """``[{name: (metrics, leak)}]`` for bags ``which``: every placement placed, then all run in the batch kernel."""
+def _placement_bags(s: Setting, bags: int, seed: int, which, placements, steps, stop, run) -> list[dict]:
+    """``[{name: (metrics, leak)}]`` for bags ``which``: every placement placed, then all run in the batch kernel
+    (``run``: :func:`fpulib.studies.own_modes.sine_run`'s spans and run); the arguments are checked already."""
     chains, leaks, names = [], [], []
     for d in which:
         for p in placements:
-            chain, lk = placed_chain(s, bags, seed, d, p, steps)
+            chain, lk = _placed_chain(s, bags, seed, d, p, steps)
             chains.append(chain)
             leaks.append(lk)
             names.append((d, p))
-    runs = measure_chains(s, chains, stop=stop)
+    runs = measure_sine(s, chains, *run, stop=stop)
     out = {d: {} for d in which}
     for (d, p), run, lk in zip(names, runs, leaks, strict=True):
         out[d][p] = (run.metrics["sine"][0], lk)

@@ -863,12 +863,12 @@ _NO_STOP = np.zeros(1, dtype=np.uint8)  # the flag of a run nobody can stop
 
 def _projection(n: int, modes: int) -> np.ndarray:
     """The kernels' ``proj``: rows ``:N`` the sine vectors of modes ``1..modes``, row ``N`` their ``ω²``."""
-    from ..modes import mode_frequencies, mode_matrix
+    from ..modes import frequencies_of, mode_matrix_of
 
     proj = np.empty((n + 1, modes))
-    if modes:
-        proj[:n] = mode_matrix(n)[:, :modes]
-        proj[n] = mode_frequencies(n)[:modes] ** 2  # last row: ω_k²
+    if modes:  # n is a chain's (checked when it was built)
+        proj[:n] = mode_matrix_of(n)[:, :modes]
+        proj[n] = frequencies_of(n)[:modes] ** 2  # last row: ω_k²
     return proj
 
 
@@ -890,12 +890,13 @@ def _kernel_inputs(chain) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
 
 
 def _initial_energies(chain, modes: int, out_e: np.ndarray, out_total: np.ndarray) -> None:
-    """Sample 0 of a run that keeps ``modes`` mode energies (computed here, not by the kernel)."""
-    from ..modes import harmonic_energy, mode_energies
+    """Sample 0 of a run that keeps ``modes`` mode energies (computed here, not by the kernel; the chain and
+    ``modes`` are checked already)."""
+    from ..modes import mode_energies_of
 
     with np.errstate(over="ignore", invalid="ignore"):
-        out_e[0] = mode_energies(chain.x0, chain.v0, modes=modes)
-        out_total[0] = harmonic_energy(chain.x0, chain.v0)
+        out_e[0] = mode_energies_of(chain.x0, chain.v0, modes)
+        out_total[0] = mode_energies_of(chain.x0, chain.v0, chain.n).sum(axis=-1)
 
 
 def _raw_run(status, written, nfev, times, modes, out_e, out_total, out_x=None, out_v=None) -> RawRun:
