@@ -23,9 +23,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .._limits import WINDOW as WINDOW_LIMIT
 from .._validate import check_real
 from ..ensembles.analysis import check_ensemble
-from ..ensembles.ensemble import EnsembleResult
+from ..ensembles.ensemble import DEFAULT_SPAN, EnsembleResult
 from ..ensembles.recurrence import RECURRENCE_THRESHOLD, WEAK_THRESHOLD, WINDOW, classify
 
 __all__ = [
@@ -81,7 +82,11 @@ class Thresholds:
         weak = check_real("weak", self.weak, minimum=0.0, maximum=1.0, min_inclusive=False)
         if weak >= rec:
             raise ValueError(f"weak must be < recurrence ({rec}), got {weak}")
-        window = check_real("window", self.window, minimum=0.0, maximum=0.5, min_inclusive=False)
+        window = WINDOW_LIMIT.check(self.window)
+        if window > DEFAULT_SPAN - 1.0:
+            raise ValueError(
+                f"window must be <= {DEFAULT_SPAN - 1.0:g} (the book's runs end at {DEFAULT_SPAN:g} T_R), got {window}"
+            )
         object.__setattr__(self, "recurrence", rec)
         object.__setattr__(self, "weak", weak)
         object.__setattr__(self, "window", window)

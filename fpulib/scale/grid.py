@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._limits import N
 from .._validate import ParameterTypeError, check_choice, check_int, check_real
 from ..engine.simulate import DEFAULT_METHOD
 from ..ensembles.ensemble import DEFAULT_SPAN, MAX_N, Setting
@@ -117,7 +118,7 @@ def _check_value(key: str, value):
 
     name = f"grid[{key!r}]"
     if key == "n":
-        return check_int(name, value, minimum=2, maximum=MAX_N)
+        return N.check(value, name=name)
     if key == "mode":
         return check_int(name, value, minimum=1, maximum=MAX_N)
     if key in ("terms", "coupling"):

@@ -57,6 +57,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._limits import DT, SAMPLE_EVERY, T_END
 from .._validate import ParameterTypeError, check_choice, check_int, check_real
 from ..engine.integrators.scipy_ivp import SCIPY_METHODS
 from ..engine.integrators.splitting import SCHEMES
@@ -203,7 +204,7 @@ def _options(method: str, dt, rtol, atol) -> dict:
     if method in SCHEMES:
         if rtol is not None or atol is not None:
             raise ValueError(f"rtol and atol apply to the SciPy methods only, not to {method!r}")
-        return {"dt": None if dt is None else check_real("dt", dt, minimum=0.0, maximum=2.0, min_inclusive=False)}
+        return {"dt": DT.check_optional(dt)}
     if dt is not None:
         raise ValueError(f"dt applies to the splitting schemes only, not to {method!r}")
     rtol = (
@@ -241,8 +242,8 @@ def run_solver(
     if not isinstance(chain, FPUTChain):
         raise ParameterTypeError(f"chain must be an fpulib.engine.models.FPUTChain, got {type(chain).__name__}")
     chain.hamiltonian(chain.x0, chain.v0)  # ValueError now, not after the runs, for a non-conservative chain
-    t_end = check_real("t_end", t_end, minimum=0.0, min_inclusive=False)
-    sample_every = check_real("sample_every", sample_every, minimum=0.0, maximum=t_end, min_inclusive=False)
+    t_end = T_END.check(t_end)
+    sample_every = SAMPLE_EVERY.check(sample_every, maximum=t_end)
     options = _options(method, dt, rtol, atol)
     repeats = check_int("repeats", repeats, minimum=1, maximum=10)
     if method in SCHEMES:  # compile the kernel before the clock starts

@@ -67,6 +67,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._limits import DRAWS, SEED, WORKERS
 from .._validate import (
     ParameterTypeError,
     check_array,
@@ -74,7 +75,6 @@ from .._validate import (
     check_int,
     check_real,
     check_real_array,
-    check_seed,
 )
 from ..engine.models import FPUTChain, mode_initial_state
 from ..engine.modes import check_mode_count, fundamental_period, mode_frequencies, mode_matrix
@@ -497,13 +497,13 @@ def compare_own_modes(setting, draws: int = 100, seed: int = 0, *, workers: int 
     import os
 
     from .._interrupt import StopToken, run_jobs
-    from ..ensembles.ensemble import MAX_DRAWS, Setting
+    from ..ensembles.ensemble import Setting
 
     if not isinstance(setting, Setting):
         raise ParameterTypeError(f"setting must be an fpulib.ensembles.ensemble.Setting, got {type(setting).__name__}")
-    draws = check_int("draws", draws, minimum=1, maximum=MAX_DRAWS)
-    seed = check_seed(seed)
-    workers = check_int("workers", (os.cpu_count() or 1) if workers is None else workers, minimum=1, maximum=256)
+    draws = DRAWS.check(draws)
+    seed = SEED.check(seed)
+    workers = WORKERS.check((os.cpu_count() or 1) if workers is None else workers)
     stop = StopToken()
     keys = [(s, m) for s in STARTS for m in MEASURES]
     R = {k: np.full(draws, np.nan) for k in keys}

@@ -70,6 +70,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._limits import BAGS, SEED
 from .._validate import ParameterTypeError, check_int, check_seed
 from ..engine.simulate import DEFAULT_METHOD
 from ..ensembles.ensemble import Setting
@@ -240,8 +241,8 @@ def check_config(config: dict) -> dict:
         extra = set(c[key]) - set(c["sizes"])
         if extra:
             raise ValueError(f"config key {key!r} must be among 'sizes' {c['sizes']}, got {sorted(extra)}")
-    c["bags"] = check_int("bags", c["bags"], minimum=1, maximum=100_000)
-    c["seed"] = check_seed(c["seed"])  # a netCDF 3 attribute: 32 bits
+    c["bags"] = BAGS.check(c["bags"])
+    c["seed"] = SEED.check(c["seed"])  # a netCDF 3 attribute: 32 bits
     c["proxy_steps"] = check_int("proxy_steps", c["proxy_steps"], minimum=1, maximum=100_000)
     c["R_steps"] = check_int("R_steps", c["R_steps"], minimum=1, maximum=100_000)
     return c
