@@ -211,7 +211,9 @@ def test_a_setting_of_the_wrong_type_is_the_same_type_error_everywhere(value, tr
     assert issubclass(want[0], TypeError)
 
 
-@pytest.mark.parametrize(("key", "value", "quantity"), [("draws", 0, "draws"), ("window", 1.5, "window"), ("dt", -1, "dt")])
+@pytest.mark.parametrize(
+    ("key", "value", "quantity"), [("draws", 0, "draws"), ("window", 1.5, "window"), ("dt", -1, "dt")]
+)
 def test_the_command_line_gives_the_same_message(tmp_path, capsys, key, value, quantity):
     cfg = tmp_path / "c.yaml"
     values = {"draws": 4, key: value}
@@ -241,7 +243,7 @@ _CHECKERS = ("check_int", "check_real", "check_seed", "check_n", "check_choice",
 def _count_checks(monkeypatch, fn) -> collections.Counter:
     """Calls of :mod:`fpulib._validate`'s checkers during ``fn()``, by the parameter they check."""
     counts = collections.Counter()
-    original = {name: getattr(V, name) for name in _CHECKERS + ("check_real_array",)}
+    original = {name: getattr(V, name) for name in (*_CHECKERS, "check_real_array")}
 
     def counting(name, check):
         def wrapper(*args, **kwargs):

@@ -1291,7 +1291,6 @@ def test_sigterm_during_a_sweep_is_one_line_and_leaves_no_lock(tmp_path, run_cli
 # --- round 2: estimates that mean something (issue 32) -----------------------------------------------
 
 
-
 def _dry_run_hours(tmp_path, capsys, extra: str) -> float:
     cfg = tmp_path / "c.yaml"
     cfg.write_text(f"grid:\n  n: 32\ndraws: 10\n{extra}")

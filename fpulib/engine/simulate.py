@@ -14,8 +14,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import _limits
 from .._interrupt import StopToken, check_stop, run_interruptible
-from .._limits import DT, MAX_T_END, T_END
+from .._limits import DT, T_END
 from .._validate import ParameterTypeError, check_bool, check_choice, check_int, check_real
 from .integrators.raw import RawRun
 from .integrators.scipy_ivp import DEFAULT_MAX_NFEV, SCIPY_METHODS, integrate_scipy
@@ -57,6 +58,8 @@ __all__ = [
 METHODS = (*SCHEMES, *SCIPY_METHODS)
 #: The method used when none is named.
 DEFAULT_METHOD = DEFAULT_SCHEME
+#: Largest ``t_end`` accepted (defined once, in ``fpulib._limits``).
+MAX_T_END = _limits.MAX_T_END
 #: Largest number of steps ``(t_end / sample_every) · ceil(sample_every / dt)`` of a splitting run —
 #: a thousand times the book's longest runs (some 1e6 steps).  Refused before any work, naming ``dt``
 #: and ``t_end``.
@@ -193,7 +196,7 @@ def resolve_run(
     atol: float = 1e-12,
     max_nfev: int = DEFAULT_MAX_NFEV,
 ) -> RunSpec:
-    """The :class:`RunSpec` of a run whose values are each in range already (checked by :mod:`fpulib._limits`):
+    """The :class:`RunSpec` of a run whose values are each in range already (checked by :mod:`!fpulib._limits`):
     only the checks that tie them together (the memory of ``width`` values a sample, ``dt`` against
     ``sample_every``, the step counts)."""
     count = _sample_count(t_end, sample_every)

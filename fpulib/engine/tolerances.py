@@ -22,10 +22,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._limits import MAX_PERCENT, PERCENT
+from .. import _limits
+from .._limits import PERCENT
 from .._validate import MAX_N, check_int, check_seed
 
 __all__ = ["MAX_PERCENT", "as_generator", "draw_tolerances", "tolerance_sigma"]
+
+#: Tolerances must satisfy ``0 <= percent < MAX_PERCENT`` (100 % would allow zero stiffness); defined once, in
+#: ``fpulib._limits``.
+MAX_PERCENT = _limits.MAX_PERCENT
 
 
 def tolerance_sigma(percent: float) -> float:
@@ -73,7 +78,7 @@ def draw_tolerances(n: int, percent: float, rng) -> np.ndarray:
 
 
 def draw_values(n: int, percent: float, gen: np.random.Generator) -> np.ndarray:
-    """:func:`draw_tolerances` of arguments already checked (``percent`` by :data:`fpulib._limits.PERCENT`)."""
+    """:func:`draw_tolerances` of arguments already checked (``percent`` by :data:`!fpulib._limits.PERCENT`)."""
     sigma = percent / 300.0
     if sigma == 0.0:
         return np.ones(n)

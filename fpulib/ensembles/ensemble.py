@@ -31,8 +31,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _limits
 from .._interrupt import StopToken, run_jobs
-from .._limits import DRAWS, MAX_DRAWS, MAX_DT, MODES, SAMPLE_EVERY, SEED, SPAN, check_setting_type
+from .._limits import DRAWS, MAX_DT, MODES, SAMPLE_EVERY, SEED, SPAN, check_setting_type
 from .._limits import DT as DT_LIMIT
 from .._limits import WINDOW as WINDOW_LIMIT
 from .._validate import check_choice, check_int
@@ -47,7 +48,7 @@ from ..engine.simulate import (
     simulate_mode_energies,
 )
 from ..engine.simulate import METHODS as METHODS_ALL
-from .options import MAX_N, RunOptions, Setting, draw_seed
+from .options import RunOptions, Setting, draw_seed
 from .recurrence import (
     CLASSES,
     ESTIMATE_MARGIN,
@@ -80,6 +81,12 @@ __all__ = [
     "simulate_draw",
 ]
 
+#: Largest chain of a :class:`Setting`.  ``T_R`` is searched up to 1e5 ``T_1``, which must stay within
+#: :func:`~fpulib.engine.simulate.simulate`'s ``t_end <= MAX_T_END``; 4096 keeps a wide margin and is far beyond
+#: what an ensemble of such chains could run (defined once, in ``fpulib._limits``).
+MAX_N = _limits.MAX_SETTING_N
+#: Largest ``draws`` of one ensemble (defined once, in ``fpulib._limits``).
+MAX_DRAWS = _limits.MAX_DRAWS
 #: Default length of each run as a multiple of ``T_R`` — ``t_end = DEFAULT_SPAN * T_R``.
 DEFAULT_SPAN = 1.5
 #: Largest estimated memory of one ensemble (its arrays plus one run per worker), in bytes — 2 GiB.

@@ -1,6 +1,6 @@
 """The checked objects of an ensemble: :class:`Setting` (one paper setting) and :class:`RunOptions` (how it runs).
 
-Each is checked once, in its constructor, with the limits of :mod:`fpulib._limits`; the functions below the
+Each is checked once, in its constructor, with the limits of :mod:`!fpulib._limits`; the functions below the
 entry points (:func:`fpulib.ensembles.ensemble.plan_ensemble`, the runners, the kernels) take them as
 they are and do not check again.
 """
@@ -25,7 +25,7 @@ from .recurrence import WINDOW, checked_recurrence_time
 
 __all__ = ["MAX_N", "RunOptions", "Setting", "draw_seed"]
 
-#: Largest chain of a :class:`Setting` (:data:`fpulib._limits.MAX_SETTING_N`).
+#: Largest chain of a :class:`Setting` (:data:`!fpulib._limits.MAX_SETTING_N`).
 MAX_N = MAX_SETTING_N
 
 

@@ -353,7 +353,7 @@ def measured_metrics(
     t, fraction, t_recurrence, period, window, t_stop, diverged, *, recurrence=RECURRENCE_THRESHOLD, weak=None,
     exchange=EXCHANGE_THRESHOLD,
 ) -> RecurrenceMetrics:  # fmt: skip
-    """:func:`recurrence_metrics` of a run checked already (float64 series, a window of :data:`fpulib._limits.WINDOW`,
+    """:func:`recurrence_metrics` of a run checked already (float64 series, a window of :data:`!fpulib._limits.WINDOW`,
     ``t_stop`` a float): what the ensembles' runners measure each draw with."""
     weak = min(WEAK_THRESHOLD, recurrence) if weak is None else weak
     lo, hi = (1.0 - window) * t_recurrence, (1.0 + window) * t_recurrence

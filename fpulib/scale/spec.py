@@ -2,7 +2,7 @@
 
 :func:`fpulib.scale.sweep.sweep`, :func:`fpulib.scale.sweep.check_sweep`, :func:`fpulib.scale.sweep.check_arguments`
 and :func:`fpulib.scale.sweep.estimate` build one from their keyword arguments (or take one), checked once, in its
-constructor, with the limits of :mod:`fpulib._limits`; the plans, the store and the runners take it as it is.
+constructor, with the limits of :mod:`!fpulib._limits`; the plans, the store and the runners take it as it is.
 :meth:`SweepSpec.key_args` is what a sweep's store and its export are keyed on.
 """
 
@@ -37,7 +37,7 @@ class SweepSpec:
     """Every argument of :func:`fpulib.scale.sweep.sweep`, checked and normalised (module docstring).
 
     ``grid`` becomes a :class:`~fpulib.scale.grid.SweepGrid`; ``span`` defaults to
-    :data:`fpulib.ensembles.ensemble.DEFAULT_SPAN` when ``t_end`` is not given; ``connect_timeout`` to
+    :data:`!fpulib.ensembles.ensemble.DEFAULT_SPAN` when ``t_end`` is not given; ``connect_timeout`` to
     :data:`fpulib.scale.cluster.CONNECT_SECONDS`; a ``scheduler`` address is parsed.
     """
 
@@ -120,5 +120,5 @@ class SweepSpec:
         return cls(grid, draws, seed, **options)
 
     def key_args(self) -> dict:
-        """The checked values a sweep's store and its export are keyed on (:data:`KEY_ARGS`; the grid as a dict)."""
+        """The checked values a sweep's store and its export are keyed on (``KEY_ARGS``; the grid as a dict)."""
         return {k: self.grid.as_dict() if k == "grid" else getattr(self, k) for k in KEY_ARGS}

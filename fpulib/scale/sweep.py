@@ -104,7 +104,7 @@ def _run_task(plan, start: int, stop: int, series):
 
 def check_arguments(grid, draws=None, seed=0, **options) -> dict:
     """The arguments of :func:`sweep` checked and normalised (as ``sweep`` checks them before any work): the values
-    its store is keyed on (:meth:`fpulib.scale.spec.SweepSpec.key_args`).
+    its store is keyed on (:meth:`fpulib.scale.sweep.SweepSpec.key_args`).
 
     An unknown option raises ``TypeError`` naming it; a bad value the error of :func:`sweep`.
     """
@@ -189,7 +189,7 @@ def sweep(
     ----------
     grid : SweepGrid, dict or SweepSpec
         ``{"n": [64, 128], "percent": [0.5, 1, 2], ...}`` (keys :data:`fpulib.scale.grid.GRID_KEYS`); or a
-        :class:`~fpulib.scale.spec.SweepSpec` holding every argument (then give nothing else).
+        :class:`~fpulib.scale.sweep.SweepSpec` holding every argument (then give nothing else).
     draws, seed
         As in :func:`fpulib.ensembles.ensemble.ensemble`: draw ``d`` of every setting is ``Setting.draw(seed, draws, d)``.
     batch : int, optional
@@ -274,7 +274,7 @@ def _recurrence_time_of(s: Setting) -> float:
 
 @dataclass(frozen=True, eq=False)
 class Prepared:
-    """What :func:`_prepare` resolves from a checked :class:`~fpulib.scale.spec.SweepSpec`: the plans and the store's layout."""
+    """What :func:`_prepare` resolves from a checked :class:`~fpulib.scale.sweep.SweepSpec`: the plans and the store's layout."""
 
     args: dict  # the key's arguments (SweepSpec.key_args)
     key: str
@@ -293,7 +293,7 @@ def _prepare(spec: SweepSpec, *, estimate_t_r: bool = False) -> Prepared:
     """Every check of :func:`sweep` that needs no cluster and writes nothing; the plans, tasks and template.
 
     ``estimate_t_r`` (the dry run's :func:`check_sweep`): a setting whose T_R would take more than
-    :data:`DRY_RUN_T_R_SECONDS` to simulate (the cost model) and has an estimate
+    ``DRY_RUN_T_R_SECONDS`` to simulate (the cost model) and has an estimate
     (:func:`fpulib.ensembles.recurrence.estimated_recurrence_time`) is planned on the estimate.
     """
     store = spec.store
@@ -351,8 +351,8 @@ def _prepare(spec: SweepSpec, *, estimate_t_r: bool = False) -> Prepared:
 def check_sweep(grid, draws: int | None = None, seed: int = 0, **options) -> dict:
     """Every check :func:`sweep` makes, without running: arguments, plans, the store, the scheduler.
 
-    Takes :func:`sweep`'s arguments (or a :class:`~fpulib.scale.spec.SweepSpec`).  T_R is not simulated where
-    that would take more than :data:`DRY_RUN_T_R_SECONDS` and it has an estimate
+    Takes :func:`sweep`'s arguments (or a :class:`~fpulib.scale.sweep.SweepSpec`).  T_R is not simulated where
+    that would take more than ``DRY_RUN_T_R_SECONDS`` and it has an estimate
     (:func:`fpulib.ensembles.recurrence.estimated_recurrence_time`; a large N takes hours): the plans and the cost
     then rest on the estimate, and ``t_recurrence`` says so.  The store is only read: a
     store of another sweep, a foreign, half-made or busy one, or an unwritable path is refused as ``sweep``
