@@ -248,6 +248,13 @@ def estimated_recurrence_time(n: int, alpha: float = 0.25, *, mode: int = 1, amp
     return _T_R_64 * (int(n) / (64 * mode)) ** 2.5 * (0.25 / abs(float(alpha) * float(amplitude))) ** 0.5
 
 
+def searchable_estimate(n: int, alpha: float, mode: int, amplitude: float) -> float | None:
+    """:func:`estimated_recurrence_time` of checked arguments, after the refusal :func:`recurrence_time` gives a chain
+    whose estimate lies past the search's limit: what a dry run plans on instead of simulating T_R."""
+    _check_searchable(n, alpha, mode, amplitude)
+    return estimated_recurrence_time(n, alpha, mode=mode, amplitude=amplitude)
+
+
 def _check_searchable(n: int, alpha: float, mode: int, amplitude: float) -> None:
     """Refuse at once a chain whose estimated T_R lies past the search's limit (it would search for days)."""
     estimate = estimated_recurrence_time(n, alpha, mode=mode, amplitude=amplitude)

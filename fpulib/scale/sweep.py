@@ -42,7 +42,7 @@ from ..ensembles.ensemble import (
 )
 from ..ensembles.numerics import ATTRIBUTE as NUMERICS_ATTR
 from ..ensembles.numerics import Numerics
-from ..ensembles.recurrence import CLASSES, WINDOW, estimated_recurrence_time
+from ..ensembles.recurrence import CLASSES, WINDOW, searchable_estimate
 from .cluster import check_scheduler, connect, workers_numerics
 from .datasets import MAX_SEED as _MAX_SEED
 from .datasets import DatasetError, writable_folder
@@ -260,9 +260,12 @@ def _nothing():
     yield
 
 
-def _recurrence_time_of(s: Setting) -> float:
-    """``s.recurrence_time()``, or a ``ValueError`` naming the grid setting (its mode and amplitude) if it has none."""
+def _recurrence_time_of(s: Setting, *, estimate: bool = False) -> float | None:
+    """``s.recurrence_time()`` (with ``estimate``: its estimate, ``None`` where there is none), or a ``ValueError``
+    naming the grid setting (its mode and amplitude) if it has none."""
     try:
+        if estimate:
+            return searchable_estimate(s.n, s.alpha, s.mode, s.amplitude)
         return s.recurrence_time()
     except ValueError as exc:
         raise ValueError(
@@ -320,7 +323,7 @@ def _prepare(spec: SweepSpec, *, estimate_t_r: bool = False) -> Prepared:
             check_memory_on_estimate(opts, spec.span)
         guess = None
         if estimate_t_r and 2 * draw_seconds(s.n, 1.0) > DRY_RUN_T_R_SECONDS:  # T_R's search: about two runs of T_R
-            guess = estimated_recurrence_time(s.n, s.alpha, mode=s.mode, amplitude=s.amplitude)
+            guess = _recurrence_time_of(s, estimate=True)
         t_rec = guess if guess is not None else _recurrence_time_of(s)
         estimated.append(guess is not None)
         plans.append(replace(plan_ensemble(opts, span=spec.span, t_recurrence=t_rec), draws=draws))
