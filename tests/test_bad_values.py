@@ -395,3 +395,20 @@ def test_a_small_dry_run_still_computes_t_r(tmp_path, capsys):
     cfg.write_text("grid:\n  n: 16\ndraws: 4\n")
     assert main(["sweep", str(cfg), "--dry-run"]) == 0
     assert "T_R of" not in capsys.readouterr().out  # computed, so not printed as an estimate
+
+
+def test_a_sweep_checks_its_options_once_and_its_tasks_check_nothing(monkeypatch):
+    """SweepSpec checks the sweep's options once; _prepare builds each grid setting's plan from them
+    (RunOptions.of_checked: the options are not checked again per setting); a task (_run_task → run_batch →
+    the batch kernel → measured_metrics) enters no check at all."""
+    for p in (1.0, 5.0):
+        Setting(n=8, percent=p).recurrence_time()
+    spec = []
+    counts = _count_checks(monkeypatch, lambda: spec.append(S.SweepSpec({"n": 8, "percent": [1.0, 5.0]}, 4, 0)))
+    for name in ("draws", "seed", "window", "method", "series_points", "keep_series", "progress"):
+        assert counts[name] == 1, (name, counts)
+    prepared = []
+    counts = _count_checks(monkeypatch, lambda: prepared.append(S._prepare(spec[0])))
+    for name in ("draws", "seed", "window", "method", "dt", "t_end", "sample_every", "keep_modes", "workers"):
+        assert counts[name] == 0, (name, counts)
+    assert _count_checks(monkeypatch, lambda: S._run_task(prepared[0].plans[1], 0, 4, None)) == {}

@@ -163,6 +163,31 @@ class RunOptions:
         for name, value in values.items():
             object.__setattr__(self, name, value)
 
+    @classmethod
+    def of_checked(
+        cls, setting, draws, seed, t_end, sample_every, keep_modes, window, method, dt, workers=1, progress=False
+    ) -> RunOptions:
+        """:class:`RunOptions` of values each checked already (a sweep's :class:`~fpulib.scale.sweep.SweepSpec`, the
+        task's draws, a keep_modes within ``setting.n``): only the check that ties them to ``setting`` (the step
+        in its sample interval), not the values' own checks again."""
+        opts = object.__new__(cls)
+        values = {
+            "setting": setting, "draws": draws, "seed": seed, "t_end": t_end, "sample_every": sample_every,
+            "keep_modes": keep_modes, "window": window, "method": method, "dt": dt, "workers": workers,
+            "progress": progress,
+        }  # fmt: skip
+        for name, value in values.items():
+            object.__setattr__(opts, name, value)
+        every = opts.every
+        if dt is not None and dt > min(every, MAX_DT):
+            raise ValueError(f"dt must be <= {min(every, MAX_DT)}, got {dt}")  # DT.check's message for this bound
+        if dt is None and method in SCHEMES and every < DEFAULT_DT:
+            raise ValueError(
+                f"sample_every must be >= the default step dt = {DEFAULT_DT} of {method!r}, got "
+                f"{every:.6g}: raise sample_every or pass a smaller dt"
+            )
+        return opts
+
     @staticmethod
     def resolved_sample_every(setting: Setting, sample_every: float | None) -> float:
         """The sample interval a run takes: ``sample_every``, or ``T_1/8`` of ``setting``."""

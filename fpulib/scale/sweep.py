@@ -313,10 +313,9 @@ def _prepare(spec: SweepSpec, *, estimate_t_r: bool = False) -> Prepared:
     plans, estimated = [], []
     for s, b in zip(settings, batches, strict=True):
         # one task's arrays are checked against memory (draws = its batch); the plan then gets the sweep's draws
-        opts = RunOptions(
-            s, b, spec.seed, spec.t_end, spec.sample_every, min(SERIES_MODES, s.n), spec.window, spec.method, spec.dt,
-            workers=1, progress=False,
-        )  # fmt: skip
+        opts = RunOptions.of_checked(
+            s, b, spec.seed, spec.t_end, spec.sample_every, min(SERIES_MODES, s.n), spec.window, spec.method, spec.dt
+        )  # the spec's values are checked: only the step against this setting's sample interval
         t_rec = None
         if spec.t_end is None:
             # a task too large for memory is refused on T_R's estimate, before T_R's simulation (hours at a large N)
