@@ -33,6 +33,8 @@ ROLE = re.compile(r"\{glue(?::(?:text|any|figure|math)?)?\}`([^`]+)`")
 DIRECTIVE = re.compile(r"^[`:]{3,}\{glue(?::(?:figure|math|any))?\}\s+(\S+)", re.MULTILINE)
 #: MyST's code cells in a text notebook (the appendices).
 MD_CODE = re.compile(r"^```\{code-cell\}[^\n]*\n(.*?)^```", re.MULTILINE | re.DOTALL)
+#: A MyST code cell's options at its top (``:tags: [remove-input]``): not Python, dropped before parsing.
+MD_OPTIONS = re.compile(r"\A(?:[ \t]*:[\w-]+:[^\n]*\n)+")
 
 
 def page_cells(path: Path) -> tuple[list[str], list[str]]:
@@ -47,7 +49,7 @@ def page_cells(path: Path) -> tuple[list[str], list[str]]:
             prose.append(fig.get("caption", ""))
         return prose, code
     text = path.read_text(encoding="utf-8")
-    code = MD_CODE.findall(text)
+    code = [MD_OPTIONS.sub("", c) for c in MD_CODE.findall(text)]
     return [MD_CODE.sub("", text)], code
 
 

@@ -30,6 +30,7 @@ from fpulib.engine.models import mode_initial_state
 from fpulib.engine.modes import fundamental_period, harmonic_energy
 from fpulib.engine.simulate import simulate_mode_energies
 from fpulib.ensembles.ensemble import Setting
+from fpulib.viz.live_panel import LIVE_PAIRS
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
 from wasm_benchmark import c_kernel_input  # the one builder of the C kernel's inputs
@@ -138,38 +139,18 @@ C_T_END = 3000.0  # about 0.3 T_R at N = 64 (0.1 at N = 32): E_k(t) at 8 samples
 #: overflow during a run (NONFINITE) with the barrier far away (alpha = 1e-156).
 _OVERFLOW = math.sqrt(np.finfo(float).max) / math.sqrt(float(harmonic_energy(*mode_initial_state(8, 1, 1.0))))
 
-#: (label, setting, draw): Eq. 1, Eq. 2 and Eq. 5 with tolerance in each of the terms, the bond-disordered
-#: control, N from 8 to 64, tolerances from 0 to ±20 %; the ±10 % and ±20 % draws marked "diverges" leave the
-#: barrier (BARRIER) or overflow (NONFINITE) inside the window.
+#: (label, setting, draw): the live panels' table (:data:`fpulib.viz.live_panel.LIVE_PAIRS`: Eq. 1, Eq. 2 and
+#: Eq. 5 with tolerance in each of the terms, the bond-disordered control, N from 8 to 64, tolerances from 0 to
+#: ±20 %) and runs from other amplitudes; the ±10 % and ±20 % draws marked "diverges" leave the barrier (BARRIER)
+#: or overflow (NONFINITE) inside the window.
 C_PAIRS = [
-    ("eq1 N=32", Setting(n=32, percent=0.0), 0),
-    ("eq1 N=8", Setting(n=8, percent=0.0), 0),
-    ("eq2 both 1% N=64", Setting(n=64, percent=1.0), 0),
-    ("eq2 both 1% N=64 d7", Setting(n=64, percent=1.0), 7),
-    ("eq2 linear 1% N=64", Setting(n=64, percent=1.0, terms="linear"), 3),
-    ("eq2 nonlinear 1% N=64", Setting(n=64, percent=1.0, terms="nonlinear"), 3),
-    ("eq2 both 5% N=16", Setting(n=16, percent=5.0), 11),
-    ("eq2 linear 5% N=48", Setting(n=48, percent=5.0, terms="linear"), 2),
-    ("eq2 nonlinear 10% N=8", Setting(n=8, percent=10.0, terms="nonlinear"), 5),
-    ("eq2 both 10% N=32", Setting(n=32, percent=10.0), 1),
-    ("eq2 linear 10% N=64", Setting(n=64, percent=10.0, terms="linear"), 4),
-    ("eq5 both 1% N=64", Setting(n=64, percent=1.0, coupling="asymmetric"), 0),
-    ("eq5 linear 1% N=32", Setting(n=32, percent=1.0, terms="linear", coupling="asymmetric"), 9),
-    ("eq5 nonlinear 5% N=64", Setting(n=64, percent=5.0, terms="nonlinear", coupling="asymmetric"), 6),
-    ("eq5 both 10% N=16", Setting(n=16, percent=10.0, coupling="asymmetric"), 8),
-    ("eq5 nonlinear 10% N=48", Setting(n=48, percent=10.0, terms="nonlinear", coupling="asymmetric"), 2),
-    ("control both 1% N=64", Setting(n=64, percent=1.0, coupling="bond"), 0),
-    ("control linear 5% N=32", Setting(n=32, percent=5.0, terms="linear", coupling="bond"), 1),
-    ("control nonlinear 10% N=16", Setting(n=16, percent=10.0, terms="nonlinear", coupling="bond"), 3),
-    ("control both 10% N=8", Setting(n=8, percent=10.0, coupling="bond"), 12),
-    ("eq2 both 1% N=64 alpha=-0.5", Setting(n=64, alpha=-0.5, percent=1.0), 0),
+    *LIVE_PAIRS,
     ("eq5 both 10% N=64 A=3 diverges", Setting(n=64, percent=10.0, coupling="asymmetric", amplitude=3.0), 10),
     (
         "eq5 linear 10% N=64 A=3 diverges",
         Setting(n=64, percent=10.0, terms="linear", coupling="asymmetric", amplitude=3.0),
         10,
     ),
-    ("eq5 linear 20% N=64 diverges", Setting(n=64, percent=20.0, terms="linear", coupling="asymmetric"), 2),
     ("eq5 both 20% N=32 A=2 diverges", Setting(n=32, percent=20.0, coupling="asymmetric", amplitude=2.0), 3),
     ("eq2 both 1% N=16 A=400 past the barrier at t=0", Setting(n=16, percent=1.0, amplitude=400.0), 0),
     (

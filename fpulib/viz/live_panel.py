@@ -15,7 +15,9 @@ import html
 import json
 
 from .._validate import ParameterTypeError, check_int
-from ..ensembles.ensemble import Setting
+from ..ensembles import recurrence
+from ..ensembles.ensemble import DEFAULT_SPAN, Setting
+from ..ensembles.paper import BOOK_DRAWS
 from .plot import CLASS_COLOURS, MODE_COLOURS
 
 __all__ = [
@@ -23,30 +25,99 @@ __all__ = [
     "ENSEMBLE_LIMITS",
     "LIVE_ALPHA_MIN",
     "LIVE_LIMITS",
+    "LIVE_PAIRS",
+    "LIVE_RUN",
+    "LIVE_R_BOUND",
     "chart_classes",
     "ensemble_panel",
+    "live_numbers",
     "live_panel",
 ]
 
-#: Ranges of the panel's controls (the page clamps a typed value into them, with a note).
-LIVE_LIMITS = {"percent": (0.0, 20.0), "draw": (0, 99), "n": (8, 128), "alpha": (-1.0, 1.0)}
+#: Ranges of the panel's controls (the page clamps a typed value into them, with a note); the draws are the
+#: book's, ``0..BOOK_DRAWS - 1``.
+LIVE_LIMITS = {"percent": (0.0, 20.0), "draw": (0, BOOK_DRAWS - 1), "n": (8, 128), "alpha": (-1.0, 1.0)}
 #: Smallest ``|α|`` of the panel: T_R grows as α falls (the chain at α = 0 has no recurrence), and so does its search.
 LIVE_ALPHA_MIN = 0.05
-
-_NOTE = (
-    "Live panel: tolerance (0-20 %), draw (0-99), model and terms, N (8-128) and α, computed in your browser "
-    "by the C kernel compiled to WebAssembly, with the engine's numbers. It needs JavaScript and a page served "
-    "over http(s): any static file server will do (e.g. <code>python -m http.server</code> in "
-    "<code>_build/html</code>). Opened as a file (<code>file://</code>), browsers refuse to start its Web Worker "
-    "and to fetch its files, and the panel says so; the static slider above works everywhere."
+#: How the page runs a draw and searches T_R, as :mod:`fpulib.ensembles` does: a draw runs ``span`` T_R sampled
+#: every T_1 / ``draw_samples_per_t1`` (``fpulib.ensembles.ensemble.DEFAULT_SPAN``, the ensembles' default
+#: sampling); the T_R search runs the ideal chain over windows doubled from ``search_start_t1`` T_1 while
+#: they are at most ``search_limit_t1`` T_1, sampled every T_1 / ``search_samples_per_t1`` (the search of
+#: :func:`fpulib.ensembles.recurrence.recurrence_time`; ``tests/test_live_core.py`` checks each against it).
+LIVE_RUN = {
+    "span": DEFAULT_SPAN,
+    "draw_samples_per_t1": 8,
+    "search_start_t1": 400.0,
+    "search_limit_t1": recurrence._SEARCH_T1,
+    "search_samples_per_t1": 16,
+}
+#: The table of ``(label, setting, draw)`` on which the page's numbers are checked against the engine's, in Node
+#: (``tests/test_live_core.py``) and in Chromium (``tests/browser/test_live_panels.py``); the C kernel's own
+#: table (``tests/test_kernel_bits.py``) adds runs from other amplitudes.  Eq. 1, 2 and 5 with tolerance in
+#: each of the terms, the bond-disordered control, N from 8 to 64, tolerances from 0 to ±20 %, α of both
+#: signs, and a draw that leaves the barrier inside the window ("diverges").
+LIVE_PAIRS = (
+    ("eq1 N=32", Setting(n=32, percent=0.0), 0),
+    ("eq1 N=8", Setting(n=8, percent=0.0), 0),
+    ("eq2 both 1% N=64", Setting(n=64, percent=1.0), 0),
+    ("eq2 both 1% N=64 d7", Setting(n=64, percent=1.0), 7),
+    ("eq2 linear 1% N=64", Setting(n=64, percent=1.0, terms="linear"), 3),
+    ("eq2 nonlinear 1% N=64", Setting(n=64, percent=1.0, terms="nonlinear"), 3),
+    ("eq2 both 5% N=16", Setting(n=16, percent=5.0), 11),
+    ("eq2 linear 5% N=48", Setting(n=48, percent=5.0, terms="linear"), 2),
+    ("eq2 nonlinear 10% N=8", Setting(n=8, percent=10.0, terms="nonlinear"), 5),
+    ("eq2 both 10% N=32", Setting(n=32, percent=10.0), 1),
+    ("eq2 linear 10% N=64", Setting(n=64, percent=10.0, terms="linear"), 4),
+    ("eq5 both 1% N=64", Setting(n=64, percent=1.0, coupling="asymmetric"), 0),
+    ("eq5 linear 1% N=32", Setting(n=32, percent=1.0, terms="linear", coupling="asymmetric"), 9),
+    ("eq5 nonlinear 5% N=64", Setting(n=64, percent=5.0, terms="nonlinear", coupling="asymmetric"), 6),
+    ("eq5 both 10% N=16", Setting(n=16, percent=10.0, coupling="asymmetric"), 8),
+    ("eq5 nonlinear 10% N=48", Setting(n=48, percent=10.0, terms="nonlinear", coupling="asymmetric"), 2),
+    ("control both 1% N=64", Setting(n=64, percent=1.0, coupling="bond"), 0),
+    ("control linear 5% N=32", Setting(n=32, percent=5.0, terms="linear", coupling="bond"), 1),
+    ("control nonlinear 10% N=16", Setting(n=16, percent=10.0, terms="nonlinear", coupling="bond"), 3),
+    ("control both 10% N=8", Setting(n=8, percent=10.0, coupling="bond"), 12),
+    ("eq2 both 1% N=64 alpha=-0.5", Setting(n=64, alpha=-0.5, percent=1.0), 0),
+    ("eq5 linear 20% N=64 diverges", Setting(n=64, percent=20.0, terms="linear", coupling="asymmetric"), 2),
 )
+#: Bound on ``|R_page - R_engine|`` and the same for the depth: the running mean over w = 8 samples of values in [0, 1],
+#: summed in another order (NumPy's ``convolve`` in fpulib), differs by at most about w eps.
+LIVE_R_BOUND = 1e-14
+
+
+def _span(lo, hi) -> str:
+    return f"{lo:g}-{hi:g}"
+
+
+def live_numbers() -> dict:
+    """What the page reads from ``scheme.json`` (``tools/live_assets.py``): the controls' ranges of both panels,
+    :data:`LIVE_ALPHA_MIN`, the window of R and :data:`LIVE_RUN`, from the constants here."""
+    return {
+        "limits": {k: list(v) for k, v in LIVE_LIMITS.items()},
+        "alpha_min": LIVE_ALPHA_MIN,
+        "ensemble_limits": {k: list(v) for k, v in ENSEMBLE_LIMITS.items()},
+        "window": recurrence.WINDOW,
+        **LIVE_RUN,
+    }
+
+
+def _note() -> str:
+    lim = LIVE_LIMITS
+    return (
+        f"Live panel: tolerance ({_span(*lim['percent'])} %), draw ({_span(*lim['draw'])}), model and terms, "
+        f"N ({_span(*lim['n'])}) and α, computed in your browser "
+        "by the C kernel compiled to WebAssembly, with the engine's numbers. It needs JavaScript and a page served "
+        "over http(s): any static file server will do (e.g. <code>python -m http.server</code> in "
+        "<code>_build/html</code>). Opened as a file (<code>file://</code>), browsers refuse to start its Web Worker "
+        "and to fetch its files, and the panel says so; the static slider above works everywhere."
+    )
 
 
 def live_panel(setting: Setting | None = None, draw: int = 0) -> str:
     """The HTML of one live panel starting at ``setting`` (default: Eq. 2, both terms, ±1 %, N = 64) and ``draw``.
 
     ``setting`` must be a :class:`~fpulib.ensembles.ensemble.Setting` within :data:`LIVE_LIMITS` with the
-    paper's initial state (mode 1, amplitude 1); ``0 <= draw <= 99``.  Display it with
+    paper's initial state (mode 1, amplitude 1), and ``draw`` within ``LIVE_LIMITS["draw"]``.  Display it with
     ``IPython.display.HTML``.
     """
     setting = Setting() if setting is None else setting
@@ -76,20 +147,24 @@ def live_panel(setting: Setting | None = None, draw: int = 0) -> str:
         "class-colours": json.dumps(CLASS_COLOURS),
     }
     data = " ".join(f'data-{k}="{html.escape(str(v))}"' for k, v in attrs.items())
-    return f'<div class="fpu-live" {data}><p class="fpu-live-fallback"><em>{_NOTE}</em></p></div>'
+    return f'<div class="fpu-live" {data}><p class="fpu-live-fallback"><em>{_note()}</em></p></div>'
 
 
 #: Ranges of the controls of chapter 09's ensemble panel, tolerance in %, N and the number of draws 0..k-1.
-ENSEMBLE_LIMITS = {"percent": (0.0, 20.0), "n": (8, 32), "draws": (20, 100)}
+ENSEMBLE_LIMITS = {"percent": (0.0, 20.0), "n": (8, 32), "draws": (20, BOOK_DRAWS)}
 #: One letter per class (``fpulib.ensembles.recurrence.CLASSES``) in the chart's per-draw strings.
 CLASS_LETTERS = {"recurrence": "r", "weak": "w", "broken": "b", "no exchange": "x", "diverged": "d"}
 
-_ENSEMBLE_NOTE = (
-    "Live ensemble: one cell of the design chart (tolerance 0-20 %, N 8-32, Eq. 2 or Eq. 5 and its terms, "
-    "20-100 draws) run in your browser by the C kernel compiled to WebAssembly, split over Web Workers. It needs "
-    "JavaScript and a page served over http(s) (e.g. <code>python -m http.server</code> in <code>_build/html</code>); "
-    "opened as a file (<code>file://</code>) browsers refuse its workers and fetches, and the panel says so."
-)
+
+def _ensemble_note() -> str:
+    lim = ENSEMBLE_LIMITS
+    return (
+        f"Live ensemble: one cell of the design chart (tolerance {_span(*lim['percent'])} %, N {_span(*lim['n'])}, "
+        f"Eq. 2 or Eq. 5 and its terms, {_span(*lim['draws'])} draws) run in your browser by the C kernel compiled "
+        "to WebAssembly, split over Web Workers. It needs JavaScript and a page served over http(s) (e.g. "
+        "<code>python -m http.server</code> in <code>_build/html</code>); opened as a file (<code>file://</code>) "
+        "browsers refuse its workers and fetches, and the panel says so."
+    )
 
 
 def chart_classes(grids, max_n: int = ENSEMBLE_LIMITS["n"][1]) -> dict:
@@ -127,7 +202,7 @@ def ensemble_panel(setting: Setting | None = None, draws: int = 20, chart: dict 
     the class fractions and the recurrence fraction with its 95 % Clopper–Pearson interval.  ``chart``
     (:func:`chart_classes`) gives the chart's classes of its cells, shown beside a live cell that is one of
     them.  ``setting`` must lie in :data:`ENSEMBLE_LIMITS` (Eq. 2 or Eq. 5, α = 0.25 as the chart, the paper's
-    initial state); ``20 <= draws <= 100``.
+    initial state); ``draws`` within ``ENSEMBLE_LIMITS["draws"]``.
     """
     setting = Setting(n=32) if setting is None else setting
     if not isinstance(setting, Setting):
@@ -160,4 +235,4 @@ def ensemble_panel(setting: Setting | None = None, draws: int = 20, chart: dict 
         "chart": json.dumps(chart or {}, separators=(",", ":")),
     }
     data = " ".join(f'data-{k}="{html.escape(str(v))}"' for k, v in attrs.items())
-    return f'<div class="fpu-live-ens" {data}><p class="fpu-live-fallback"><em>{_ENSEMBLE_NOTE}</em></p></div>'
+    return f'<div class="fpu-live-ens" {data}><p class="fpu-live-fallback"><em>{_ensemble_note()}</em></p></div>'

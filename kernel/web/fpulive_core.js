@@ -182,19 +182,20 @@
     return [t[best], f[best]];
   }
 
-  // T_R of the homogeneous chain (Eq. 1) from mode 1, amplitude 1: recurrence._search
+  // T_R of the homogeneous chain (Eq. 1) from mode 1, amplitude 1: recurrence._search, its windows and sampling
+  // from scheme.json (fpulib.viz.live_panel.LIVE_RUN)
   function recurrenceTime(k, scheme, geom, alpha) {
     const t1 = geom.t1, n = geom.n;
     const c = { linear: ones(n), nonlinear: ones(n), bonds: ones(n + 1), springs: ones(n + 1) };
-    let tEnd = 400.0 * t1;
-    while (tEnd <= 1e5 * t1) {
-      const r = run(k, scheme, geom, alpha, c, tEnd, t1 / 16);
+    let tEnd = scheme.search_start_t1 * t1;
+    while (tEnd <= scheme.search_limit_t1 * t1) {
+      const r = run(k, scheme, geom, alpha, c, tEnd, t1 / scheme.search_samples_per_t1);
       if (r.status !== OK) throw new Error(`the homogeneous chain (n=${n}, alpha=${alpha}) diverged`);
       const peak = firstReturnPeak(r.t, smoothed(r.t, share(r, 1), t1));
       if (peak !== null) return { tR: peak[0], peak: peak[1] };
       tEnd *= 2.0;
     }
-    throw new Error(`no recurrence of mode 1 found within 1e5 T_1 for n=${n}, alpha=${alpha}`);
+    throw new Error(`no recurrence of mode 1 found within ${scheme.search_limit_t1} T_1 for n=${n}, alpha=${alpha}`);
   }
 
   function classify(R, depth, diverged, th) {
@@ -222,10 +223,11 @@
     return { R, tPeak: r.t[best], depth, diverged: false, tStop: r.tStop, label: classify(R, depth, false, th), f };
   }
 
-  // One draw of a setting as fpulib.ensembles.ensemble.simulate_draw computes it (span 1.5, T_1/8 samples).
+  // One draw of a setting as fpulib.ensembles.ensemble.simulate_draw computes it (scheme.span T_R, sampled every
+  // T_1 / scheme.draw_samples_per_t1: fpulib.viz.live_panel.LIVE_RUN).
   function simulateDraw(k, scheme, geom, z, s, tR) {
     const c = chainArrays(geom.n, s.percent, s.terms, s.coupling, z);
-    const r = run(k, scheme, geom, s.alpha, c, 1.5 * tR, geom.t1 / 8);
+    const r = run(k, scheme, geom, s.alpha, c, scheme.span * tR, geom.t1 / scheme.draw_samples_per_t1);
     return { run: r, metrics: metrics(r, tR, geom.t1, scheme), chain: c };
   }
 
