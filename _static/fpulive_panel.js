@@ -12,9 +12,14 @@
     eq5: { label: "Eq. 5 (asymmetric)", coupling: "asymmetric" },
     bond: { label: "control (bond-disordered)", coupling: "bond" },
   };
-  const LIMITS = { percent: [0, 20], draw: [0, 99], n: [8, 128], alpha: [-1, 1] };
-  const ALPHA_MIN = 0.05; // |alpha| below it: T_R grows without bound (no recurrence at alpha = 0)
-  const SPAN = 1.5, WINDOW = 0.25;
+  // The controls' ranges, the smallest |alpha|, the run's span and the window of R come from scheme.json
+  // (tools/live_assets.py, from fpulib.viz.live_panel): the page holds none of them itself.
+  // A run without an answer for this long is abandoned with a message (its worker dropped); a panel's
+  // data-timeout (seconds), read at each run, overrides it, for the tests.
+  const RUN_TIMEOUT = 60000; // ms
+  const runTimeout = (div) => (Number(div && div.dataset.timeout) > 0 ? 1000 * Number(div.dataset.timeout) : RUN_TIMEOUT);
+  const FILE_HINT = " (this page was opened as a file: browsers refuse a Web Worker and its fetches under file://; serve the book's folder over http, e.g. python -m http.server in _build/html)";
+  const hint = () => (typeof location !== "undefined" && location.protocol === "file:" ? FILE_HINT : "");
 
   function el(tag, attrs, ...children) {
     const e = document.createElement(tag);
@@ -48,39 +53,54 @@
     });
     return URL.createObjectURL(new Blob([core, "\n", await r.text()], { type: "text/javascript" }));
   });
+  // A worker that failed (its script did not load or threw) may come from a bad fetch: the next run fetches
+  // the worker's code again instead of starting a new worker from the same Blob.
+  function forgetWorkerURL() {
+    const p = files.get("fpulive_worker.js");
+    files.delete("fpulive_worker.js");
+    if (p) p.then((u) => URL.revokeObjectURL(u), () => {});
+  }
 
   // A worker that runs one setting at a time; a new run while one is in flight terminates it (the kernel call
   // is synchronous, so a stale run is cancelled by dropping its worker) and starts a fresh one.
+  // A worker that fails (its script did not load, or it threw outside a run's try) is terminated and dropped,
+  // and the run rejected: the next run starts a new one.  A run with no answer within `timeout` ms is
+  // rejected with a message and its worker dropped the same way.
   class Runner {
-    constructor() { this.worker = null; this.pending = null; this.seq = 0; }
+    constructor(timeout = RUN_TIMEOUT) { this.worker = null; this.pending = null; this.seq = 0; this.timeout = timeout; }
     start(url) {
-      this.worker = new Worker(url);
-      this.worker.onmessage = (ev) => {
+      const w = new Worker(url);
+      this.worker = w;
+      w.onmessage = (ev) => {
         const p = this.pending;
         if (!p || ev.data.id !== p.id) return; // a stale answer
-        this.pending = null;
+        this.settle(p);
         ev.data.ok ? p.resolve(ev.data.result) : p.reject(new Error(ev.data.message));
       };
-      this.worker.onerror = (ev) => {
+      w.onerror = (ev) => {
         ev.preventDefault();
+        this.drop(w);
+        forgetWorkerURL();
         const p = this.pending;
-        this.pending = null;
-        if (p) p.reject(new Error(ev.message || "the worker failed"));
+        if (p) { this.settle(p); p.reject(new Error(`the worker failed: ${ev.message || "its script did not load"}`)); }
       };
     }
+    drop(w) { // terminate a worker and forget it, if it is the current one
+      w.terminate();
+      if (this.worker === w) this.worker = null;
+    }
+    settle(p) { clearTimeout(p.timer); if (this.pending === p) this.pending = null; }
     cancel() {
-      if (!this.pending) return;
-      if (this.worker && this.pending.posted) { // the worker is computing the stale run: drop it
-        this.worker.terminate();
-        this.worker = null;
-      }
-      this.pending.reject(Object.assign(new Error("cancelled"), { cancelled: true }));
-      this.pending = null;
+      const p = this.pending;
+      if (!p) return;
+      if (this.worker && p.posted) this.drop(this.worker); // the worker is computing the stale run: drop it
+      this.settle(p);
+      p.reject(Object.assign(new Error("cancelled"), { cancelled: true }));
     }
     async run(setting) {
       this.cancel();
       const id = ++this.seq;
-      this.pending = { id, resolve: null, reject: null };
+      this.pending = { id, resolve: null, reject: null, timer: null };
       const answer = new Promise((resolve, reject) => Object.assign(this.pending, { resolve, reject }));
       try {
         const [url, module, scheme, geom, draw] = await Promise.all([
@@ -89,12 +109,19 @@
         ]);
         if (!this.pending || this.pending.id !== id) return answer; // superseded while fetching
         if (!this.worker) this.start(url);
+        const p = this.pending;
+        p.timer = setTimeout(() => {
+          if (this.pending !== p) return;
+          if (this.worker) { this.drop(this.worker); forgetWorkerURL(); }
+          this.settle(p);
+          p.reject(new Error(`no answer from the worker within ${this.timeout / 1000} s: it was stopped, and the next move starts a new one`));
+        }, this.timeout);
         this.worker.postMessage({ id, module, scheme, geom, z: draw.z, setting });
-        this.pending.posted = true;
+        p.posted = true;
       } catch (err) {
         if (this.pending && this.pending.id === id) {
           const p = this.pending;
-          this.pending = null;
+          this.settle(p);
           p.reject(err);
         }
       }
@@ -102,11 +129,18 @@
     }
   }
 
-  function clampNumber(name, raw, notes) {
-    const [lo, hi] = LIMITS[name];
-    let v = Number(raw);
-    if (!Number.isFinite(v)) { notes.push(`${name}: "${raw}" is not a number, set to ${lo}`); return lo; }
-    if (name === "draw" || name === "n") {
+  // A typed value of control `name` within limits[name] = [lo, hi]: a blank or non-number keeps `previous`,
+  // an integer control (opts.integer) rounds, a value outside is clamped, and |alpha| is raised to
+  // opts.alphaMin; each change is told in `notes`.  (Number("") and Number(" ") are 0, hence the blank test.)
+  function clampIn(limits, name, raw, previous, notes, opts = {}) {
+    const [lo, hi] = limits[name];
+    const text = String(raw);
+    let v = Number(text);
+    if (text.trim() === "" || !Number.isFinite(v)) {
+      notes.push(`${name}: "${text}" is not a number, kept ${previous}`);
+      return previous;
+    }
+    if (opts.integer) {
       const r = Math.round(v);
       if (r !== v) notes.push(`${name} ${v} rounded to ${r}`);
       v = r;
@@ -116,20 +150,50 @@
       notes.push(`${name} ${v} is outside ${lo}..${hi}: clamped to ${c}`);
       v = c;
     }
-    if (name === "alpha" && Math.abs(v) < ALPHA_MIN) {
-      const c = v < 0 ? -ALPHA_MIN : ALPHA_MIN;
-      notes.push(`alpha ${v} is below ${ALPHA_MIN} in size (no recurrence without the nonlinearity): set to ${c}`);
+    const amin = opts.alphaMin;
+    if (amin !== undefined && Math.abs(v) < amin) {
+      const c = v < 0 ? -amin : amin;
+      notes.push(`${name} ${v} is below ${amin} in size (no recurrence without the nonlinearity): set to ${c}`);
       v = c;
     }
     return v;
   }
+  function clampNumber(scheme, name, raw, previous, notes) {
+    return clampIn(scheme.limits, name, raw, previous, notes,
+      { integer: name === "draw" || name === "n", alphaMin: name === "alpha" ? scheme.alpha_min : undefined });
+  }
+
+  // The panel's error line (the file:// hint when the page is a file) and state "error".
+  function showError(div, error, readout, err) {
+    error.textContent = `The live computation failed: ${err.message}${hint()}`;
+    if (readout) readout.textContent = "";
+    div.dataset.state = "error";
+  }
+  // scheme.json before a panel is built (its controls' ranges); a failure is shown in the panel.
+  async function withScheme(div, build) {
+    let scheme;
+    try {
+      scheme = await json("scheme.json");
+    } catch (err) {
+      const error = el("div", { class: "fpu-live-error", role: "alert" });
+      div.append(error);
+      showError(div, error, null, err);
+      delete div.dataset.ready; // a later call may try again
+      return;
+    }
+    build(scheme);
+  }
 
   function setupPanel(div) {
-    if (div.dataset.ready) return;
+    if (div.dataset.ready) return Promise.resolve();
     div.dataset.ready = "1";
+    return withScheme(div, (scheme) => buildPanel(div, scheme));
+  }
+  function buildPanel(div, scheme) {
+    const LIMITS = scheme.limits, SPAN = scheme.span, WINDOW = scheme.window;
     const colours = JSON.parse(div.dataset.modeColours || '["#0072B2","#E69F00","#009E73","#CC79A7"]');
     const classColours = JSON.parse(div.dataset.classColours || "{}");
-    const runner = new Runner();
+    const runner = new Runner(runTimeout(div));
     const trKnown = new Map();
     const controls = {};
     div.replaceChildren();
@@ -143,7 +207,7 @@
       controls[name] = { range, box, value: Number(value) };
       const set = (raw) => {
         const notes = [];
-        const v = clampNumber(name, raw, notes);
+        const v = clampNumber(scheme, name, raw, controls[name].value, notes);
         controls[name].value = v;
         range.value = v;
         box.value = v;
@@ -201,6 +265,7 @@
       div.dataset.state = "running";
       readout.textContent = trKnown.has(key) ? "computing…" : `computing T_R of the ideal chain (N = ${s.n}) and the draw…`;
       try {
+        runner.timeout = runTimeout(div);
         const r = await runner.run(s);
         trKnown.set(key, r.tR);
         error.textContent = "";
@@ -210,12 +275,7 @@
         div.dataset.state = "done";
       } catch (err) {
         if (err.cancelled) return;
-        const hint = location.protocol === "file:"
-          ? " (this page was opened as a file: browsers refuse a Web Worker and its fetches under file://; serve the book's folder over http, e.g. python -m http.server in _build/html)"
-          : "";
-        error.textContent = `The live computation failed: ${err.message}${hint}`;
-        readout.textContent = "";
-        div.dataset.state = "error";
+        showError(div, error, readout, err);
       }
     }
 
@@ -280,7 +340,6 @@
   // pool of Web Workers (the same worker and kernel as the panels above), one draw per message, each worker
   // taking the next draw when it answers; the class fractions and the recurrence fraction with its 95 %
   // Clopper-Pearson interval, beside the chart's own classes of that cell when it is one.
-  const ENS_LIMITS = { percent: [0, 20], n: [8, 32], draws: [20, 100] };
   const ENS_MODELS = { eq2: { label: "Eq. 2 (symmetric)", coupling: "symmetric" }, eq5: { label: "Eq. 5 (asymmetric)", coupling: "asymmetric" } };
   const CLASS_ORDER = ["recurrence", "weak", "broken", "no exchange", "diverged"]; // fpulib.ensembles.recurrence.CLASSES
   const POOL_CAP = 4; // workers at most: one per logical core the browser reports, from 1 to 4
@@ -322,9 +381,35 @@
     return [lo, hi];
   }
 
+  // A worker of the pool that fails (its script did not load, or it threw outside a draw's try) is terminated
+  // and dropped from the pool, and the run it serves rejected; a run with no answer from any worker within
+  // `timeout` ms is rejected with a message, its workers dropped.
   class EnsembleRunner {
-    constructor() { this.pool = []; this.job = null; this.seq = 0; this.trKnown = new Map(); }
+    constructor(timeout = RUN_TIMEOUT) { this.pool = []; this.job = null; this.seq = 0; this.trKnown = new Map(); this.timeout = timeout; }
+    spawn(url) {
+      const w = new Worker(url);
+      w.onerror = (ev) => { // from its creation: a script that fails to load fires before any message
+        ev.preventDefault();
+        this.restart();
+        const job = this.job;
+        if (job) this.fail(job, new Error(`a worker failed: ${ev.message || "its script did not load"}`));
+      };
+      this.pool.push(w);
+    }
+    restart() { // every worker of the pool came from the same code: drop them all, and fetch the code again
+      for (const w of this.pool) w.terminate();
+      this.pool = [];
+      forgetWorkerURL();
+    }
+    watch(job) { // (re)arm the run's timeout: at every answer
+      clearTimeout(job.timer);
+      job.timer = setTimeout(() => {
+        this.restart();
+        this.fail(job, new Error(`no answer from the workers within ${this.timeout / 1000} s: they were stopped, and the next move starts new ones`));
+      }, this.timeout);
+    }
     drop(job) { // terminate the workers computing a stale or failed run (the kernel call is synchronous)
+      clearTimeout(job.timer);
       for (const w of job.busy) w.terminate();
       this.pool = this.pool.filter((w) => !job.busy.has(w));
       job.busy.clear();
@@ -345,7 +430,7 @@
     close() { this.cancel(); for (const w of this.pool) w.terminate(); this.pool = []; }
     async run(s, count, onDraw) {
       this.cancel();
-      const job = { id: ++this.seq, busy: new Set(), results: new Array(count), done: 0, next: 0 };
+      const job = { id: ++this.seq, busy: new Set(), results: new Array(count), done: 0, next: 0, timer: null };
       this.job = job;
       const answer = new Promise((resolve, reject) => Object.assign(job, { resolve, reject }));
       try {
@@ -358,7 +443,7 @@
           throw new Error(`ensemble_deviates.f64 holds ${z.length} deviates, ${count} draws at N = ${s.n} need ${per} each`);
         }
         const size = Math.min(poolSize(), count);
-        while (this.pool.length < size) this.pool.push(new Worker(url));
+        while (this.pool.length < size) this.spawn(url);
         const workers = this.pool.slice(0, size);
         const key = `${s.n}|${s.alpha}`, t0 = performance.now();
         if (typeof s.tR === "number") this.trKnown.set(key, s.tR); // known to the caller (the benchmark)
@@ -369,23 +454,25 @@
             if (this.job !== job || !ev.data.id || ev.data.id.job !== job.id) return; // a stale answer
             job.busy.delete(w);
             if (!ev.data.ok) { this.fail(job, new Error(ev.data.message)); return; }
+            this.watch(job);
             const r = ev.data.result;
             job.results[ev.data.id.draw] = r;
             job.done++;
             this.trKnown.set(key, r.tR);
             if (onDraw) onDraw(job.done, count, ev.data.id.draw, r);
             if (job.done === count) {
+              clearTimeout(job.timer);
               this.job = null;
               job.resolve({ results: job.results, tR: r.tR, t1: r.t1, workers: size, seconds: (performance.now() - t0) / 1000 });
               return;
             }
             for (const v of workers) if (!job.busy.has(v) && job.next < count) send(v); // T_R is known from now on
           };
-          w.onerror = (ev) => { ev.preventDefault(); this.fail(job, new Error(ev.message || "a worker failed")); };
           const tR = this.trKnown.get(key);
           w.postMessage({ id: { job: job.id, draw: d }, module, scheme, geom, z: z.slice(d * per, (d + 1) * per),
             setting: { ...s, draw: d, tR, brief: true } });
         };
+        this.watch(job);
         if (this.trKnown.has(key)) workers.forEach((w) => job.next < count && send(w));
         else send(workers[0]); // T_R of the ideal chain first, in one worker with draw 0; then every worker
       } catch (err) {
@@ -395,28 +482,15 @@
     }
   }
 
-  function clampIn(limits, name, raw, notes) {
-    const [lo, hi] = limits[name];
-    let v = Number(raw);
-    if (raw === "" || !Number.isFinite(v)) { notes.push(`${name}: "${raw}" is not a number, set to ${lo}`); return lo; }
-    if (name !== "percent") {
-      const r = Math.round(v);
-      if (r !== v) notes.push(`${name} ${v} rounded to ${r}`);
-      v = r;
-    }
-    if (v < lo || v > hi) {
-      const c = Math.min(Math.max(v, lo), hi);
-      notes.push(`${name} ${v} is outside ${lo}..${hi}: clamped to ${c}`);
-      v = c;
-    }
-    return v;
-  }
-
   const pct = (x) => `${(100 * x).toFixed(0)} %`;
 
   function setupEnsemble(div) {
-    if (div.dataset.ready) return;
+    if (div.dataset.ready) return Promise.resolve();
     div.dataset.ready = "1";
+    return withScheme(div, (scheme) => buildEnsemble(div, scheme));
+  }
+  function buildEnsemble(div, scheme) {
+    const ENS_LIMITS = scheme.ensemble_limits;
     const colours = JSON.parse(div.dataset.classColours || "{}");
     const letters = JSON.parse(div.dataset.classLetters || "{}");
     const chart = JSON.parse(div.dataset.chart || "{}");
@@ -426,7 +500,7 @@
     for (const [coupling, m] of Object.entries(chart)) {
       cells[coupling] = Object.entries(m).map(([k, v]) => { const [n, p] = k.split("|"); return [Number(n), Number(p), v]; });
     }
-    const runner = new EnsembleRunner();
+    const runner = new EnsembleRunner(runTimeout(div));
     const controls = {};
     div.replaceChildren();
     const form = el("div", { class: "fpu-live-controls" });
@@ -437,7 +511,7 @@
       controls[name] = { value: Number(value) };
       const set = (raw) => {
         const notes = [];
-        const v = clampIn(ENS_LIMITS, name, raw, notes);
+        const v = clampIn(ENS_LIMITS, name, raw, controls[name].value, notes, { integer: name !== "percent" });
         controls[name].value = v;
         range.value = v;
         box.value = v;
@@ -492,6 +566,7 @@
       readout.textContent = runner.trKnown.has(`${s.n}|${s.alpha}`) ? "computing…" : `computing T_R of the ideal chain (N = ${s.n}), then the draws…`;
       const partial = new Array(count);
       try {
+        runner.timeout = runTimeout(div);
         const out = await runner.run(s, count, (done, total, d, r) => {
           partial[d] = r;
           bar.value = done;
@@ -507,12 +582,7 @@
         div.dataset.state = "done";
       } catch (err) {
         if (err.cancelled) return;
-        const hint = location.protocol === "file:"
-          ? " (this page was opened as a file: browsers refuse a Web Worker and its fetches under file://; serve the book's folder over http, e.g. python -m http.server in _build/html)"
-          : "";
-        error.textContent = `The live computation failed: ${err.message}${hint}`;
-        readout.textContent = "";
-        div.dataset.state = "error";
+        showError(div, error, readout, err);
       }
     }
 
@@ -634,16 +704,12 @@
     if (document.querySelector(".fpu-live, .fpu-live-ens") && !document.getElementById("fpu-live-style")) {
       document.head.append(el("style", { id: "fpu-live-style", text: STYLE }));
     }
-    document.querySelectorAll(".fpu-live").forEach((div) => {
-      try { setupPanel(div); } catch (err) {
-        div.append(el("div", { class: "fpu-live-error", role: "alert", text: `The live panel could not start: ${err.message}` }));
-      }
-    });
-    document.querySelectorAll(".fpu-live-ens").forEach((div) => {
-      try { setupEnsemble(div); } catch (err) {
-        div.append(el("div", { class: "fpu-live-error", role: "alert", text: `The live ensemble could not start: ${err.message}` }));
-      }
-    });
+    const start = (setup, what) => (div) => {
+      const failed = (err) => div.append(el("div", { class: "fpu-live-error", role: "alert", text: `The live ${what} could not start: ${err.message}` }));
+      try { setup(div).catch(failed); } catch (err) { failed(err); }
+    };
+    document.querySelectorAll(".fpu-live").forEach(start(setupPanel, "panel"));
+    document.querySelectorAll(".fpu-live-ens").forEach(start(setupEnsemble, "ensemble"));
   }
   // For the browser tests: one setting through a fresh worker, every sample ({full: true}).
   window.FpuLivePanels = {
@@ -660,6 +726,8 @@
     },
     interval: clopperPearson,
     poolSize,
+    clampIn,
+    clampNumber,
   };
   if (document.readyState === "loading") document.addEventListener("DOMContentLoaded", all); else all();
 })();

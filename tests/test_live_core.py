@@ -9,8 +9,14 @@ JavaScript does the rest with ``+ - * /`` and comparisons.  Node runs it (``test
 * for a table of (setting, draw) pairs, T_R equals :func:`fpulib.ensembles.recurrence.recurrence_time`, and
   E_k(t) at every sample s >= 1, the harmonic total, the status, the samples, the force evaluations and
   ``t_stop`` equal :func:`fpulib.ensembles.ensemble.simulate_draw`'s bit for bit; sample 0 within 8 N eps
-  (NumPy projects it); R and the depth within :data:`SMOOTHING_BOUND` (the running mean is ``np.convolve`` in
-  fpulib, whose sums NumPy may order otherwise), the class the same.
+  (NumPy projects it); R and the depth within :data:`fpulib.viz.live_panel.LIVE_R_BOUND` (the running mean is
+  ``np.convolve`` in fpulib, whose sums NumPy may order otherwise), the class the same;
+* the page's numbers come from fpulib: ``scheme.json`` carries the controls' ranges and the run's lengths of
+  :mod:`fpulib.viz.live_panel`, and they are the engine's own (the T_R search's windows and sampling, the
+  draw's span and sampling); a range changed in Python is what the shipped scheme, the note and the page's
+  clamping follow;
+* the page's clamping of a typed value (``_static/fpulive_panel.js``, ``tests/live_panel.mjs``): a blank box
+  keeps the previous value with a note, never 0.
 
 Skipped without clang/wasm-ld/node, failed under ``CI=true``.
 """
@@ -29,19 +35,15 @@ from test_wasm_kernel import TOOLS, _need_tools, build_wasm
 from fpulib.ensembles.ensemble import Setting, draw_seed, simulate_draw
 from fpulib.ensembles.paper import BOOK_DRAWS, BOOK_SEED
 from fpulib.ensembles.recurrence import recurrence_time
+from fpulib.viz import live_panel as LP
+from fpulib.viz.live_panel import LIVE_PAIRS, LIVE_R_BOUND
 
 ROOT = Path(__file__).resolve().parent.parent
 DRIVER = Path(__file__).resolve().parent / "live_core.mjs"
+PANEL_DRIVER = Path(__file__).resolve().parent / "live_panel.mjs"
+PANEL_JS = ROOT / "_static" / "fpulive_panel.js"
 sys.path.insert(0, str(ROOT / "tools"))
 import live_assets  # noqa: E402
-
-#: |R_js - R_fpulib| and the same for the depth: the running mean over w = 8 samples of values in [0, 1],
-#: summed in another order, differs by at most about w eps.
-SMOOTHING_BOUND = 1e-14
-
-#: The pairs of tests/test_kernel_bits.py with the paper's initial state (amplitude 1): Eq. 1, 2, 5 and the
-#: control, every terms, N = 8..64, 0..±20 %, α = ±, one that diverges.
-LIVE_PAIRS = [(label, s, d) for label, s, d in C_PAIRS if s.amplitude == 1.0]
 
 
 @pytest.fixture(scope="module")
@@ -138,11 +140,11 @@ def compare(label, s, run, m, g) -> list[str]:
     R = np.nan if g["R"] is None else g["R"]
     if g["label"] != m.label:
         bad.append(f"{label}: class {g['label']} != {m.label}")
-    if np.isnan(m.R) != np.isnan(R) or (not np.isnan(R) and abs(R - m.R) > SMOOTHING_BOUND):
+    if np.isnan(m.R) != np.isnan(R) or (not np.isnan(R) and abs(R - m.R) > LIVE_R_BOUND):
         bad.append(f"{label}: R {R!r} != {m.R!r}")
     if not np.isnan(m.R) and g["tPeak"] != m.t_peak:
         bad.append(f"{label}: t_peak {g['tPeak']} != {m.t_peak}")
-    if not np.isnan(m.depth) and abs(g["depth"] - m.depth) > SMOOTHING_BOUND:
+    if not np.isnan(m.depth) and abs(g["depth"] - m.depth) > LIVE_R_BOUND:
         bad.append(f"{label}: depth {g['depth']!r} != {m.depth!r}")
     return bad
 
@@ -190,3 +192,127 @@ def test_the_live_panel_refuses_what_the_page_cannot_run(kwargs, error, match):
 
     with pytest.raises(error, match=match):
         live_panel(**kwargs)
+
+
+def test_the_live_pairs_are_the_c_kernels_pairs_of_the_papers_state():
+    """The live table is the C kernel's table at amplitude 1, and holds every variant the page offers."""
+    assert [p for p in C_PAIRS if p[1].amplitude == 1.0] == list(LIVE_PAIRS)
+    assert len(LIVE_PAIRS) >= 20
+    assert {s.coupling for _, s, _ in LIVE_PAIRS} == {"symmetric", "asymmetric", "bond"}
+    assert {s.terms for _, s, _ in LIVE_PAIRS} == {"both", "linear", "nonlinear"}
+    assert all(
+        lo <= getattr(s, k) <= hi for _, s, _ in LIVE_PAIRS for k, (lo, hi) in LP.LIVE_LIMITS.items() if k != "draw"
+    )
+
+
+def test_the_scheme_carries_the_engines_search_and_run(monkeypatch):
+    """scheme.json's T_R search (first window, limit, sampling) and draw (span, sampling) are the engine's: the
+    engine's own search and simulate_draw are spied on, and what they ask of ``simulate`` is compared."""
+    from fpulib.engine.modes import fundamental_period
+    from fpulib.ensembles import ensemble as E
+    from fpulib.ensembles import recurrence as R
+
+    sch = live_assets.scheme()
+    n, t1 = 16, fundamental_period(16)
+    calls = []
+
+    class Stop(Exception):
+        pass
+
+    def spy(chain, t_end, every, *args, **kwargs):
+        calls.append((t_end, every))
+        raise Stop
+
+    monkeypatch.setattr(R, "simulate", spy)
+    with pytest.raises(Stop):
+        R._search(n, 0.25, 1, 1.0)
+    assert calls == [(sch["search_start_t1"] * t1, t1 / sch["search_samples_per_t1"])]
+    assert sch["search_limit_t1"] == R._SEARCH_T1
+    assert sch["span"] == E.DEFAULT_SPAN and sch["window"] == R.WINDOW
+    monkeypatch.undo()  # the engine's own search again, for the draw's T_R
+    seen = []
+
+    def measure(setting, chain, t_end, sample_every, modes, t_rec, *args):
+        seen.append((t_end, sample_every, t_rec))
+        raise Stop
+
+    monkeypatch.setattr(E, "measure_draw", measure)
+    with pytest.raises(Stop):
+        E.simulate_draw(Setting(n=n), 0)
+    ((t_end, every, t_rec),) = seen
+    assert (t_end, every) == (sch["span"] * t_rec, t1 / sch["draw_samples_per_t1"])
+
+
+def test_a_range_changed_in_python_is_what_the_scheme_the_note_and_the_page_follow(monkeypatch, tmp_path):
+    _need_tools()
+    monkeypatch.setitem(LP.LIVE_LIMITS, "n", (8, 96))
+    monkeypatch.setitem(LP.ENSEMBLE_LIMITS, "draws", (20, 60))
+    monkeypatch.setattr(LP, "LIVE_ALPHA_MIN", 0.1)
+    sch = live_assets.scheme()
+    assert sch["limits"]["n"] == [8, 96] and sch["max_n"] == 96 and sch["alpha_min"] == 0.1
+    assert sch["ensemble_limits"]["draws"] == [20, 60]
+    assert "N (8-96)" in LP.live_panel() and "20-60 draws" in LP.ensemble_panel()
+    with pytest.raises(ValueError, match=r"setting.n must be in \[8, 96\]"):
+        LP.live_panel(Setting(n=100))
+    got = clamp(tmp_path, [(sch, "live", "n", "500", 64), (sch, "live", "alpha", "0.07", 0.25),
+                           (sch, "ensemble", "draws", "100", 40)])  # fmt: skip
+    assert [g["value"] for g in got] == [96, 0.1, 60]
+    assert "clamped to 96" in got[0]["notes"][0] and "clamped to 60" in got[2]["notes"][0]
+
+
+def clamp(tmp: Path, cases) -> list[dict]:
+    """The page's clamping (fpulive_panel.js) of each (scheme, panel, name, raw, previous), in Node."""
+    path = tmp / "clamp.json"
+    path.write_text(
+        json.dumps([dict(zip(("scheme", "panel", "name", "raw", "previous"), c, strict=True)) for c in cases])
+    )
+    out = subprocess.run(
+        [TOOLS["node"], str(PANEL_DRIVER), str(PANEL_JS), str(path)], capture_output=True, text=True, timeout=120,
+        check=False,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-3000:]
+    return json.loads(out.stdout)
+
+
+def test_a_blank_or_bad_box_keeps_the_previous_value_with_a_note(tmp_path):
+    """Number("") and Number(" ") are 0: a blank box must not become percent 0, draw 0 or the smallest N."""
+    _need_tools()
+    sch = live_assets.scheme()
+    cases = [
+        (sch, "live", "percent", "", 1.5),
+        (sch, "live", "percent", " ", 1.5),
+        (sch, "live", "draw", "", 57),
+        (sch, "live", "n", "  ", 48),
+        (sch, "live", "alpha", "", -0.25),
+        (sch, "live", "percent", "abc", 3.0),
+        (sch, "ensemble", "draws", " ", 40),
+        (sch, "ensemble", "n", "", 16),
+    ]
+    got = clamp(tmp_path, cases)
+    for (_, _, name, raw, previous), g in zip(cases, got, strict=True):
+        assert g["value"] == previous, (name, raw, g)
+        assert g["notes"] == [f'{name}: "{raw}" is not a number, kept {previous:g}'], (name, raw, g)
+
+
+def test_typed_values_are_rounded_clamped_and_kept_off_zero_alpha_as_python_would(tmp_path):
+    """The clamping the brief's panel promises, against the same rule written here with the Python limits."""
+    _need_tools()
+    sch = live_assets.scheme()
+    lim, amin = LP.LIVE_LIMITS, LP.LIVE_ALPHA_MIN
+
+    def want(name, raw):
+        v = float(raw)
+        if name in ("draw", "n"):
+            v = float(np.round(v))  # half to even; the cases below avoid .5
+        lo, hi = lim[name]
+        v = min(max(v, lo), hi)
+        if name == "alpha" and abs(v) < amin:
+            v = np.copysign(amin, v)
+        return v
+
+    cases = [("n", "500"), ("n", "3"), ("draw", "3.6"), ("draw", "-3"), ("percent", "35"), ("percent", "7.3"),
+             ("alpha", "0.01"), ("alpha", "-0.02"), ("alpha", "2"), ("n", "24")]  # fmt: skip
+    got = clamp(tmp_path, [(sch, "live", name, raw, 0) for name, raw in cases])
+    for (name, raw), g in zip(cases, got, strict=True):
+        assert g["value"] == want(name, raw), (name, raw, g)
+        assert bool(g["notes"]) == (float(raw) != want(name, raw)), (name, raw, g)

@@ -3,7 +3,7 @@
 * The page's ensemble (``FpuLivePanels.ensemble``: the panel's own pool of workers) equals
   :func:`fpulib.ensembles.ensemble.ensemble` draw by draw on three settings at N = 16 and 32 with 20+ draws
   that reach every class: the class, the status, the samples, the force evaluations and ``t_stop`` bit for
-  bit, R and the depth within ``SMOOTHING_BOUND`` (the bound of the 22-pair table, ``tests/test_live_core.py``).
+  bit, R and the depth within ``LIVE_R_BOUND`` (:mod:`fpulib.viz.live_panel`, the bound of the pairs table).
 * Its Clopper–Pearson interval equals :func:`fpulib.ensembles.stats.binomial_interval` (SciPy's beta quantiles)
   within ``INTERVAL_BOUND`` on a table of (k, n).
 * Every control moved changes the figure (the canvas's pixels) and the numbers; a move cancels the stale run;
@@ -24,12 +24,12 @@ import pytest
 from browser_support import HTML, require_built
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from test_live_core import SMOOTHING_BOUND
 from test_live_panels import PAGE_LIMIT
 
 from fpulib.ensembles.ensemble import Setting, ensemble, simulate_draw
 from fpulib.ensembles.paper import BOOK_DRAWS, BOOK_SEED
 from fpulib.ensembles.stats import binomial_interval
+from fpulib.viz.live_panel import LIVE_R_BOUND
 
 pytestmark = pytest.mark.browser
 
@@ -107,10 +107,10 @@ def test_the_pages_ensemble_equals_the_engines_draw_by_draw(page, book_url):
             ):
                 bad.append(f"{where}: status/samples/nfev/t_stop {g} != {int(run.status)}/{ens.n_valid[d]}/{run.nfev}")
             R = np.nan if g["R"] is None else g["R"]
-            if np.isnan(R) != np.isnan(ens.R[d]) or (not np.isnan(R) and abs(R - ens.R[d]) > SMOOTHING_BOUND):
+            if np.isnan(R) != np.isnan(ens.R[d]) or (not np.isnan(R) and abs(R - ens.R[d]) > LIVE_R_BOUND):
                 bad.append(f"{where}: R {R!r} != {ens.R[d]!r}")
             depth = np.nan if g["depth"] is None else g["depth"]
-            if not np.isnan(ens.depth[d]) and abs(depth - ens.depth[d]) > SMOOTHING_BOUND:
+            if not np.isnan(ens.depth[d]) and abs(depth - ens.depth[d]) > LIVE_R_BOUND:
                 bad.append(f"{where}: depth {depth!r} != {ens.depth[d]!r}")
     assert not bad, "\n".join(bad)
     assert labels == {"recurrence", "weak", "broken", "no exchange", "diverged"}, labels
@@ -278,3 +278,51 @@ def test_the_page_computes_with_every_other_host_blocked_and_weighs_at_most_the_
     total = sum(own.values())
     assert total <= PAGE_LIMIT, f"{CHAPTER} weighs {total / 1e6:.2f} MB: {sorted(own.items(), key=lambda x: -x[1])[:5]}"
     assert sum(n for u, n in own.items() if "/fpulive" in u) < 150e3  # worker, kernel, geometry, 100 draws' deviates
+
+
+def _serve_worker(page, body: str):
+    page.route(
+        "**/fpulive/fpulive_worker.js", lambda r: r.fulfill(status=200, content_type="text/javascript", body=body)
+    )
+
+
+def _state(page, state: str, timeout: int):
+    page.wait_for_function(f"() => document.querySelector('{PANEL}').dataset.state === '{state}'", timeout=timeout)
+
+
+def test_a_pool_worker_whose_script_fails_is_dropped_and_the_next_run_computes(page, book_url):
+    """Every worker of the pool whose script failed is terminated and dropped, not kept for the next run."""
+    require_built(HTML / "fpulive" / "ensemble_deviates.f64", "the live panels' files (make live-assets)")
+    _serve_worker(page, "this is not JavaScript (")
+    page.goto(f"{book_url}/{CHAPTER}.html")
+    _state(page, "error", 60_000)
+    assert "worker failed" in page.inner_text(f"{PANEL} .fpu-live-error")
+    page.unroute("**/fpulive/fpulive_worker.js")
+    runs = _runs(page)
+    _move(page, ("fill", "input[name=percent-value]", "2"))
+    _state(page, "done", 180_000)
+    assert _runs(page) == runs + 1 and page.inner_text(f"{PANEL} .fpu-live-error") == ""
+
+
+def test_a_run_with_no_answer_times_out_with_a_message_and_the_next_run_computes(page, book_url):
+    require_built(HTML / "fpulive" / "ensemble_deviates.f64", "the live panels' files (make live-assets)")
+    _serve_worker(page, "self.onmessage = () => {};")  # workers that never answer
+    page.goto(f"{book_url}/{CHAPTER}.html")
+    _state(page, "running", 60_000)
+    page.eval_on_selector(PANEL, "d => { d.dataset.timeout = '2'; }")  # seconds, for this test
+    _move(page, ("fill", "input[name=percent-value]", "3"))
+    _state(page, "error", 30_000)
+    assert "no answer from the workers within 2 s" in page.inner_text(f"{PANEL} .fpu-live-error")
+    page.unroute("**/fpulive/fpulive_worker.js")
+    page.eval_on_selector(PANEL, "d => { delete d.dataset.timeout; }")
+    _move(page, ("fill", "input[name=percent-value]", "2"))
+    _state(page, "done", 180_000)
+    assert page.evaluate(f"() => document.querySelector('{PANEL}').fpuLast.setting.percent") == 2
+
+
+def test_a_blank_box_keeps_the_value_and_says_so(page, book_url):
+    _open(page, book_url)
+    before = page.input_value(f"{PANEL} input[name=draws-value]")
+    _move(page, ("fill", "input[name=draws-value]", ""))
+    assert page.input_value(f"{PANEL} input[name=draws-value]") == before
+    assert f'draws: "" is not a number, kept {before}' in page.inner_text(f"{PANEL} .fpu-live-note")

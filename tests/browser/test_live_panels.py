@@ -3,7 +3,7 @@
 * The table of (setting, draw) pairs of ``tests/test_live_core.py`` computed in the page's Web Worker
   (``FpuLivePanels.compute``, the panel's own worker and kernel) equals the engine: T_R, E_k(t) at every
   sample s >= 1, the harmonic total, status, samples, force evaluations and ``t_stop`` bit for bit, sample 0
-  within 8 N eps, R and the depth within ``SMOOTHING_BOUND``, the class the same.
+  within 8 N eps, R and the depth within ``LIVE_R_BOUND`` (fpulib.viz.live_panel), the class the same.
 * Every control moved changes the figure (the canvas's pixels) and the numbers (the readout).
 * Out-of-range input is clamped with a note; a failing worker shows its message; a diverged run is
   labelled and drawn up to its stop.
@@ -259,3 +259,82 @@ def test_under_file_urls_the_panel_says_why_it_cannot_run(page):
     page.wait_for_selector(".fpu-live[data-state=error]", timeout=60_000)
     text = page.inner_text(".fpu-live-error")
     assert "file://" in text and "http.server" in text, text
+
+
+BROKEN_WORKER = "this is not JavaScript ("  # the worker's script fails to load
+SILENT_WORKER = "self.onmessage = () => {};"  # a worker that never answers
+
+
+def _serve_worker(page, body: str):
+    """Serve ``body`` as the panel's worker script (fpulive/fpulive_worker.js) until _unroute_worker."""
+    page.route(
+        "**/fpulive/fpulive_worker.js", lambda r: r.fulfill(status=200, content_type="text/javascript", body=body)
+    )
+
+
+def _unroute_worker(page):
+    page.unroute("**/fpulive/fpulive_worker.js")
+
+
+def test_a_worker_whose_script_fails_is_dropped_and_the_next_run_gets_a_new_one(page, book_url):
+    """The failed worker is not kept: a later move does not sit in 'running' with it, and computes again."""
+    require_built(HTML / "fpulive" / "fput_kernel.wasm", "the live panels' files (make live-assets)")
+    _serve_worker(page, BROKEN_WORKER)
+    page.goto(f"{book_url}/{CHAPTER}.html")
+    page.wait_for_selector(".fpu-live[data-state=error]", timeout=60_000)
+    assert "worker failed" in page.inner_text(".fpu-live-error")
+    _unroute_worker(page)
+    runs = _runs(page)
+    page.fill("input[name=draw-value]", "5")
+    page.press("input[name=draw-value]", "Enter")
+    page.wait_for_function(
+        "() => { const d = document.querySelector('.fpu-live'); return d.dataset.state === 'done'; }", timeout=60_000
+    )
+    assert _runs(page) == runs + 1 and page.inner_text(".fpu-live-error") == ""
+    assert page.evaluate("() => document.querySelector('.fpu-live').fpuLast.setting.draw") == 5
+
+
+def test_a_run_with_no_answer_times_out_with_a_message_and_the_next_run_computes(page, book_url):
+    require_built(HTML / "fpulive" / "fput_kernel.wasm", "the live panels' files (make live-assets)")
+    _serve_worker(page, SILENT_WORKER)
+    page.goto(f"{book_url}/{CHAPTER}.html")
+    page.wait_for_selector(".fpu-live[data-state=running]", timeout=60_000)
+    page.eval_on_selector(".fpu-live", "d => { d.dataset.timeout = '2'; }")  # seconds, for this test
+    page.fill("input[name=draw-value]", "4")
+    page.press("input[name=draw-value]", "Enter")
+    page.wait_for_selector(".fpu-live[data-state=error]", timeout=30_000)
+    assert "no answer from the worker within 2 s" in page.inner_text(".fpu-live-error")
+    _unroute_worker(page)
+    page.eval_on_selector(".fpu-live", "d => { delete d.dataset.timeout; }")
+    page.fill("input[name=draw-value]", "6")
+    page.press("input[name=draw-value]", "Enter")
+    page.wait_for_selector(DONE, timeout=60_000)
+    assert page.evaluate("() => document.querySelector('.fpu-live').fpuLast.setting.draw") == 6
+
+
+def test_a_blank_box_keeps_the_value_and_says_so(page, book_url):
+    """Number('') is 0: an emptied box must not run percent 0 (an Eq. 1 chain under the Eq. 2 label) or draw 0."""
+    _open(page, book_url)
+    for selector, name in (("input[name=percent-value]", "percent"), ("input[name=draw-value]", "draw")):
+        before = page.input_value(selector)
+        page.fill(selector, "")
+        page.press(selector, "Enter")
+        assert float(page.input_value(selector)) == float(before), name
+        assert f'{name}: "" is not a number, kept {float(before):g}' in page.inner_text(".fpu-live-note")
+    page.wait_for_selector(DONE, timeout=120_000)
+    last = page.evaluate("() => document.querySelector('.fpu-live').fpuLast.setting")
+    assert last["percent"] == 1.0 and last["draw"] == 0
+
+
+def test_the_controls_ranges_are_the_shipped_schemes(page, book_url):
+    """The sliders' ends are scheme.json's (fpulib.viz.live_panel), not numbers of the script's own."""
+    import json
+
+    from fpulib.viz.live_panel import LIVE_LIMITS
+
+    _open(page, book_url)
+    scheme = json.loads((HTML / "fpulive" / "scheme.json").read_text())
+    for name, (lo, hi) in LIVE_LIMITS.items():
+        assert scheme["limits"][name] == [lo, hi]
+        got = page.eval_on_selector(f"input[name={name}]", "e => [Number(e.min), Number(e.max)]")
+        assert got == [lo, hi], name
