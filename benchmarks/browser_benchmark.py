@@ -11,8 +11,9 @@ Debian's Chromium through Playwright, and times, in turns with the engine (``--r
 * **one N = 64 draw** (Eq. 2, ±1 %, draw 0, 1.5 T_R) computed by ``FpuLivePanels.compute`` with T_R known (a
   fresh worker: fetch, wasm instantiation and the run), against :func:`fpulib.ensembles.ensemble.simulate_draw`
   (T_R from the results cache, the engine's whole call);
-* the same with the **T_R search** (a fresh worker, nothing cached), against the engine's work of the same
-  search (:func:`engine_search`: the ideal chain over the same windows, projected and smoothed);
+* the same with the **T_R search** (a fresh worker, nothing cached), against the engine's own search
+  (:func:`engine_search`: the uncached search of :func:`fpulib.ensembles.recurrence.recurrence_time`, the ideal
+  chain over windows doubled up to the first that holds the return, bounded by the search's limit);
 * **a slider move at N = 32** in the panel: from the input event to the redrawn figure (the page's own
   scheduling included), against ``simulate_draw`` of the moved setting;
 * **the 100-draw ensemble at N = 32** (chapter 09's panel: ±1 %, Eq. 2, draws 0..99) by
@@ -21,6 +22,8 @@ Debian's Chromium through Playwright, and times, in turns with the engine (``--r
   from the results cache); every draw's class is checked against the engine's.
 
 Prints one markdown table with the times, the ratios, the CPU, ``uptime`` and the load average before and after.
+Every wait on the page ends: a panel in state ``error`` raises with the page's message, and a wait longer than
+:data:`PAGE_DEADLINE` seconds raises too.
 """
 
 from __future__ import annotations
@@ -37,19 +40,19 @@ import threading
 import time
 from pathlib import Path
 
-from fpulib.engine.models import eq1_homogeneous, mode_initial_state
-from fpulib.engine.modes import fundamental_period, mode_energies, mode_share
-from fpulib.engine.simulate import simulate
+from fpulib.ensembles import recurrence
 from fpulib.ensembles.ensemble import Setting, ensemble, simulate_draw
-from fpulib.ensembles.recurrence import recurrence_time, smoothed_fraction
+from fpulib.ensembles.recurrence import recurrence_time
 from fpulib.studies.fidelity import machine
-from fpulib.viz.live_panel import ensemble_panel, live_panel
+from fpulib.viz.live_panel import LIVE_R_BOUND, ensemble_panel, live_panel
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tools"))
 from live import CHROMIUM, CHROMIUM_ARGS  # noqa: E402
 
 ASSETS = ROOT / "_build" / "live" / "fpulive"
+#: Seconds any wait on the page may last before the benchmark gives up with an error.
+PAGE_DEADLINE = 120
 
 
 class _Quiet(http.server.SimpleHTTPRequestHandler):
@@ -74,12 +77,27 @@ def _site(tmp: Path, start: Setting) -> Path:
 COMPUTE = """async (s) => { const t0 = performance.now(); const r = await FpuLivePanels.compute(s);
   return {seconds: (performance.now() - t0) / 1000, R: r.R, label: r.label, tR: r.tR}; }"""
 
-MOVE = """async (v) => {
+#: [value, deadline in ms]: the draw slider moved, the seconds to the redrawn figure; a panel in state 'error'
+#: rejects with its message, a wait past the deadline rejects too.
+MOVE = """async ([v, deadline]) => {
   const d = document.querySelector('.fpu-live'), runs = Number(d.dataset.runs), box = d.querySelector('input[name=draw]');
   const t0 = performance.now();
   box.value = v; box.dispatchEvent(new Event('input', {bubbles: true}));
-  while (!(Number(d.dataset.runs) > runs && d.dataset.state === 'done')) await new Promise(r => setTimeout(r, 2));
+  while (!(Number(d.dataset.runs) > runs && d.dataset.state === 'done')) {
+    if (d.dataset.state === 'error') {
+      const e = d.querySelector('.fpu-live-error');
+      throw new Error('the panel failed: ' + (e ? e.textContent : 'no message'));
+    }
+    if (performance.now() - t0 > deadline) throw new Error('no figure within ' + deadline / 1000 + ' s');
+    await new Promise(r => setTimeout(r, 2));
+  }
   return (performance.now() - t0) / 1000; }"""
+
+#: A panel (selector) done or failed: {error: null} when it is done, {error: the page's message} when it failed.
+FIRST_FIGURE = """(sel) => { const d = document.querySelector(sel);
+  if (!d || (d.dataset.state !== 'done' && d.dataset.state !== 'error')) return false;
+  const e = d.querySelector('.fpu-live-error');
+  return {error: d.dataset.state === 'done' ? null : (e && e.textContent) || 'no message'}; }"""
 
 
 ENSEMBLE = """async ([s, count]) => { const t0 = performance.now(); const out = await FpuLivePanels.ensemble(s, count);
@@ -94,24 +112,33 @@ def _uptime() -> str:
         return "uptime not available"
 
 
-def engine_search(n: int, t_r: float) -> None:
-    """The engine's work of the T_R search (fpulib.ensembles.recurrence): the ideal chain over the windows
-    400 T_1, 800 T_1, ... up to the first that holds the return (ends after 1.1 T_R), sampled every T_1/16."""
-    t1 = fundamental_period(n)
-    x0, v0 = mode_initial_state(n, 1, 1.0)
-    chain = eq1_homogeneous(n, 0.25, x0=x0, v0=v0)
-    t_end = 400.0 * t1
-    while True:
-        res = simulate(chain, t_end, t1 / 16)
-        smoothed_fraction(res.t, mode_share(mode_energies(res.x, res.v), 1), t1)
-        if t_end >= 1.1 * t_r:
-            return
-        t_end *= 2.0
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer (1 or more), got {value}")
+    return value
+
+
+def engine_search(n: int, alpha: float = 0.25) -> float:
+    """The engine's T_R search, uncached: :func:`fpulib.ensembles.recurrence.recurrence_time`'s own search
+    (the ideal chain over windows doubled from its first, stopping at the first return peak, refused past the
+    search's limit).  Returns T_R."""
+    return recurrence._search(n, alpha, 1, 1.0)[0]
+
+
+def wait_for_figure(page, selector: str, deadline: float = PAGE_DEADLINE) -> None:
+    """Wait until the panel ``selector`` is done; a panel in state 'error' raises with the page's message."""
+    message = page.wait_for_function(FIRST_FIGURE, arg=selector, timeout=deadline * 1000).json_value()["error"]
+    if message:
+        raise RuntimeError(f"{selector}: the panel failed: {message}")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--rounds", type=_positive_int, default=3, help="rounds in turns, best of each (>= 1)")
     args = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright
 
@@ -132,7 +159,7 @@ def main(argv=None) -> int:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
             page = browser.new_page()
             page.goto(url)
-            page.wait_for_selector(".fpu-live[data-state=done]", timeout=300_000)
+            wait_for_figure(page, ".fpu-live")
             version = browser.version
             s64 = {"n": 64, "alpha": 0.25, "percent": 1.0, "terms": "both", "coupling": "symmetric", "draw": 0}
             for i in range(args.rounds):  # in turns, so that a change of load hits both alike
@@ -141,15 +168,16 @@ def main(argv=None) -> int:
                 start = time.perf_counter()
                 _, m = simulate_draw(big, 0)
                 times["draw64_numba"].append(time.perf_counter() - start)
-                assert r["label"] == m.label and abs(r["R"] - m.R) <= 1e-14, (r, m)
+                assert r["label"] == m.label and abs(r["R"] - m.R) <= LIVE_R_BOUND, (r, m)
                 r = page.evaluate(COMPUTE, s64)
                 times["tr64_web"].append(r["seconds"])
                 start = time.perf_counter()
-                engine_search(64, t_r64)
+                searched = engine_search(64)
                 times["tr64_numba"].append(time.perf_counter() - start)
+                assert searched == t_r64, (searched, t_r64)
                 assert r["tR"] == t_r64
                 d = 1 + i % 50
-                times["move32_web"].append(page.evaluate(MOVE, str(d)))
+                times["move32_web"].append(page.evaluate(MOVE, [str(d), PAGE_DEADLINE * 1000]))
                 start = time.perf_counter()
                 simulate_draw(small, d)
                 times["move32_numba"].append(time.perf_counter() - start)
