@@ -296,7 +296,7 @@ def test_a_pool_worker_whose_script_fails_is_dropped_and_the_next_run_computes(p
     _serve_worker(page, "this is not JavaScript (")
     page.goto(f"{book_url}/{CHAPTER}.html")
     _state(page, "error", 60_000)
-    assert "worker failed" in page.inner_text(f"{PANEL} .fpu-live-error")
+    assert "SyntaxError" in page.inner_text(f"{PANEL} .fpu-live-error")  # the worker's own message
     page.unroute("**/fpulive/fpulive_worker.js")
     runs = _runs(page)
     _move(page, ("fill", "input[name=percent-value]", "2"))
@@ -322,7 +322,12 @@ def test_a_run_with_no_answer_times_out_with_a_message_and_the_next_run_computes
 
 def test_a_blank_box_keeps_the_value_and_says_so(page, book_url):
     _open(page, book_url)
-    before = page.input_value(f"{PANEL} input[name=draws-value]")
+    _move(page, ("fill", "input[name=draws-value]", "30"))  # not the smallest: a blank must not fall back to it
     _move(page, ("fill", "input[name=draws-value]", ""))
-    assert page.input_value(f"{PANEL} input[name=draws-value]") == before
-    assert f'draws: "" is not a number, kept {before}' in page.inner_text(f"{PANEL} .fpu-live-note")
+    assert page.input_value(f"{PANEL} input[name=draws-value]") == "30"
+    assert 'draws: "" is not a number, kept 30' in page.inner_text(f"{PANEL} .fpu-live-note")
+    page.wait_for_function(  # the run of the kept value: 30 draws
+        f"() => {{ const d = document.querySelector('{PANEL}'); return d.dataset.state === 'done' && d.fpuLast.count === 30; }}",
+        timeout=180_000,
+    )
+    assert "is not a number" in page.inner_text(f"{PANEL} .fpu-live-note")

@@ -282,7 +282,7 @@ def test_a_worker_whose_script_fails_is_dropped_and_the_next_run_gets_a_new_one(
     _serve_worker(page, BROKEN_WORKER)
     page.goto(f"{book_url}/{CHAPTER}.html")
     page.wait_for_selector(".fpu-live[data-state=error]", timeout=60_000)
-    assert "worker failed" in page.inner_text(".fpu-live-error")
+    assert "SyntaxError" in page.inner_text(".fpu-live-error")  # the worker's own message
     _unroute_worker(page)
     runs = _runs(page)
     page.fill("input[name=draw-value]", "5")
