@@ -40,11 +40,15 @@ import threading
 import time
 from pathlib import Path
 
-from fpulib.ensembles import recurrence
+import numpy as np
+
+from fpulib.engine.models import eq1_homogeneous, mode_initial_state
+from fpulib.engine.modes import fundamental_period, mode_energies, mode_share
+from fpulib.engine.simulate import simulate
 from fpulib.ensembles.ensemble import Setting, ensemble, simulate_draw
-from fpulib.ensembles.recurrence import recurrence_time
+from fpulib.ensembles.recurrence import recurrence_time, smoothed_fraction
 from fpulib.studies.fidelity import machine
-from fpulib.viz.live_panel import LIVE_R_BOUND, ensemble_panel, live_panel
+from fpulib.viz.live_panel import LIVE_R_BOUND, LIVE_RUN, ensemble_panel, live_panel
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tools"))
@@ -122,11 +126,39 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def first_return_peak(t: np.ndarray, f: np.ndarray) -> float | None:
+    """The time of the max of f's first excursion back above half its depth, None while it is unfinished."""
+    level = 0.5 * (1.0 + f.min())
+    below = np.flatnonzero(f < level)
+    if below.size == 0:
+        return None
+    up = below[0] + np.flatnonzero(f[below[0] :] >= level)
+    if up.size == 0:
+        return None
+    down = up[0] + np.flatnonzero(f[up[0] :] < level)
+    if down.size == 0:
+        return None
+    return float(t[up[0] + int(np.argmax(f[up[0] : down[0]]))])
+
+
 def engine_search(n: int, alpha: float = 0.25) -> float:
-    """The engine's T_R search, uncached: :func:`fpulib.ensembles.recurrence.recurrence_time`'s own search
-    (the ideal chain over windows doubled from its first, stopping at the first return peak, refused past the
-    search's limit).  Returns T_R."""
-    return recurrence._search(n, alpha, 1, 1.0)[0]
+    """The engine's work of the T_R search, uncached: the ideal chain (mode 1, A = 1) over the page's windows
+    (:data:`fpulib.viz.live_panel.LIVE_RUN`: doubled from ``search_start_t1`` T_1), projected and smoothed as
+    :func:`fpulib.ensembles.recurrence.recurrence_time` does, stopping at the first window that holds the first
+    return peak and refused past ``search_limit_t1`` T_1.  Returns T_R (the run checks it is the engine's)."""
+    t1 = fundamental_period(n)
+    x0, v0 = mode_initial_state(n, 1, 1.0)
+    chain = eq1_homogeneous(n, alpha, x0=x0, v0=v0)
+    t_end = LIVE_RUN["search_start_t1"] * t1
+    while t_end <= LIVE_RUN["search_limit_t1"] * t1:
+        res = simulate(chain, t_end, t1 / LIVE_RUN["search_samples_per_t1"])
+        if not res.success:
+            raise RuntimeError(f"the ideal chain (n={n}, alpha={alpha}) diverged: {res.message}")
+        peak = first_return_peak(res.t, smoothed_fraction(res.t, mode_share(mode_energies(res.x, res.v), 1), t1))
+        if peak is not None:
+            return peak
+        t_end *= 2.0
+    raise RuntimeError(f"no recurrence of mode 1 within {LIVE_RUN['search_limit_t1']:g} T_1 (n={n}, alpha={alpha})")
 
 
 def wait_for_figure(page, selector: str, deadline: float = PAGE_DEADLINE) -> None:

@@ -5,7 +5,8 @@
 * the page's wait for a moved slider (``MOVE``, run in Node on a stand-in panel): a panel that ends in
   ``error`` rejects with the page's message, one that never finishes rejects at the deadline, a finished one
   gives its time;
-* :func:`engine_search` is the engine's own T_R search: it gives ``recurrence_time``'s T_R.
+* :func:`engine_search` does the engine's T_R search (the same windows, stopping where it stops) and gives
+  ``recurrence_time``'s T_R; it stops at its limit when no return is found.
 """
 
 import json
@@ -16,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+from fpulib.engine.modes import fundamental_period
 from fpulib.ensembles import recurrence
 from fpulib.ensembles.recurrence import recurrence_time
 
@@ -73,15 +75,35 @@ def test_the_moved_slider_wait_ends_on_an_error_and_at_its_deadline():
     assert 0.02 <= done["seconds"] < 30
 
 
-def test_the_engine_search_is_the_engines_own(monkeypatch):
+@pytest.mark.parametrize("n", [8, 16])
+def test_the_engine_search_is_the_engines_and_stops_at_the_first_peak(n, monkeypatch):
+    """Its windows are the engine's search's (spied on), it stops where that stops, and gives its T_R."""
+
+    def spy(into, real):
+        def counted(chain, t_end, every, *args, **kwargs):
+            into.append((t_end, every))
+            return real(chain, t_end, every, *args, **kwargs)
+
+        return counted
+
+    engine, bench = [], []
+    monkeypatch.setattr(recurrence, "simulate", spy(engine, recurrence.simulate))
+    monkeypatch.setattr(BB, "simulate", spy(bench, BB.simulate))
+    want = recurrence._search(n, 0.25, 1, 1.0)[0]
+    assert BB.engine_search(n) == want == recurrence_time(n)
+    assert bench == engine and len(bench) >= 1
+
+
+def test_the_engine_search_is_bounded(monkeypatch):
+    """A return never found: the search gives up at the limit instead of doubling for ever."""
     windows = []
-    real = recurrence.simulate
 
-    def counted(chain, t_end, every, *args, **kwargs):
+    def spy(chain, t_end, every, *args, **kwargs):
         windows.append(t_end)
-        return real(chain, t_end, every, *args, **kwargs)
+        assert len(windows) <= 20, "the search did not stop at its limit"
+        return recurrence.simulate(chain, min(t_end, 50.0), every)  # a short run: no return in it
 
-    monkeypatch.setattr(recurrence, "simulate", counted)
-    assert BB.engine_search(16) == recurrence_time(16)
-    # it stopped at the first window that holds the return: each window twice the last, the last past T_R
-    assert windows == [windows[0] * 2**k for k in range(len(windows))] and windows[-1] > recurrence_time(16)
+    monkeypatch.setattr(BB, "simulate", spy)
+    with pytest.raises(RuntimeError, match=f"no recurrence of mode 1 within {BB.LIVE_RUN['search_limit_t1']:g} T_1"):
+        BB.engine_search(8)
+    assert windows[-1] <= BB.LIVE_RUN["search_limit_t1"] * fundamental_period(8) < 2 * windows[-1]

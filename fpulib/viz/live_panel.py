@@ -48,7 +48,7 @@ LIVE_RUN = {
     "span": DEFAULT_SPAN,
     "draw_samples_per_t1": 8,
     "search_start_t1": 400.0,
-    "search_limit_t1": recurrence._SEARCH_T1,
+    "search_limit_t1": 1e5,
     "search_samples_per_t1": 16,
 }
 #: The table of ``(label, setting, draw)`` on which the page's numbers are checked against the engine's, in Node
