@@ -42,6 +42,8 @@ ROOT = Path(__file__).resolve().parent.parent
 DRIVER = Path(__file__).resolve().parent / "live_core.mjs"
 PANEL_DRIVER = Path(__file__).resolve().parent / "live_panel.mjs"
 PANEL_JS = ROOT / "_static" / "fpulive_panel.js"
+#: The bound of R and the depth, as the other live tests import it (fpulib.viz.live_panel.LIVE_R_BOUND).
+SMOOTHING_BOUND = LIVE_R_BOUND
 sys.path.insert(0, str(ROOT / "tools"))
 import live_assets  # noqa: E402
 
