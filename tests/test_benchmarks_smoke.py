@@ -255,3 +255,20 @@ def test_attach_report_stores_the_reports_runs_and_tables_beside_its_json(tmp_pa
     assert got["report_runs"] == ["date: today"]  # the history is not the report's runs
     assert got["report_tables"] == [{"caption": "(b) Kernel speed", "headers": ["N", "ns"], "rows": [["64", "1.97"]]}]
     assert not list(tmp_path.glob("*.tmp"))
+
+
+@pytest.mark.parametrize(
+    "printed, ok", [("0.5 0 10 20 0.25 1.0", True), ("0.5 0 10 20 0.25", True), ("0.5 0 10", False)]
+)
+def test_a_c_program_that_prints_the_wrong_fields_is_refused(tmp_path, printed, ok):
+    """run_c reads the twin's six fields or the batch twin's five; another count is a broken program."""
+    from suite.kernel import run_c
+
+    exe = tmp_path / "fake"
+    exe.write_text(f"#!/bin/sh\necho {printed}\n")
+    exe.chmod(0o755)
+    if ok:
+        assert run_c(exe, tmp_path / "in.txt") == (0.5, 0, 10, 20, 0.25)
+    else:
+        with pytest.raises(RuntimeError, match="printed 3 fields"):
+            run_c(exe, tmp_path / "in.txt")

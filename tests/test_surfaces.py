@@ -1420,6 +1420,8 @@ _TIMED = {
     "ensemble-2048": "ensemble(Setting(n=2048), draws=100000)",
     "ensemble-t_end": "ensemble(Setting(n=1024), draws=100000, t_end=1e8)",
     "sweep-api-4096": "sweep({'n': 4096}, 4, 0, store=None, progress=False)",
+    # the last setting's refusal before the first one's T_R (N = 512: minutes to search)
+    "sweep-api-512-4096": "sweep({'n': [512, 4096]}, 4, 0, store=None, progress=False)",
     "dry-run-4096": "main(['sweep', CFG, '--dry-run'])",
     "run-4096": "main(['sweep', CFG, '--out', OUT])",
     "dry-run-3500": "main(['sweep', CFG3500, '--dry-run'])",
@@ -1430,6 +1432,7 @@ _TIMED_NAMES = {
     "ensemble-2048": ["GB", "MAX_ENSEMBLE_BYTES", "estimate"],
     "ensemble-t_end": ["GB", "MAX_ENSEMBLE_BYTES"],
     "sweep-api-4096": ["n=4096", "1e+05 T_1", "smaller n"],
+    "sweep-api-512-4096": ["n=4096", "1e+05 T_1", "smaller n"],
     "dry-run-4096": ["error: ", "n=4096", "1e+05 T_1", "smaller n"],
     "run-4096": ["error: ", "n=4096", "1e+05 T_1", "smaller n"],
     "dry-run-3500": ["error: ", "n=3500", "1e+05 T_1", "smaller n"],

@@ -36,7 +36,7 @@ from .common import (
     table,
 )
 from .config import ENSEMBLE_REPEATS, Config
-from .kernel import kernel_call, kernel_input, run_batch, run_c, run_scalar, write_c_input
+from .kernel import C_RUN_TIMEOUT, kernel_call, kernel_input, run_batch, run_c, run_scalar, write_c_input
 
 #: gcc flags of the C twin of the batch kernel: numba's rounding, and 512-bit vectors as numba's
 #: batch kernel asks LLVM for (``_wide_vectors``).
@@ -102,8 +102,8 @@ def peak_addmul(tmp: Path) -> dict | None:
         return None
     exe = tmp / "peak_addmul"
     flags = ["-O2", "-march=native", "-ffp-contract=off", *C_EXTRA_FLAGS]
-    subprocess.run([gcc, *flags, "-o", str(exe), str(C_PEAK_SOURCE)], check=True)
-    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout
+    subprocess.run([gcc, *flags, "-o", str(exe), str(C_PEAK_SOURCE)], check=True, timeout=C_RUN_TIMEOUT)
+    out = subprocess.run([str(exe)], capture_output=True, text=True, check=True, timeout=C_RUN_TIMEOUT).stdout
     return parse_peaks(out)
 
 
@@ -156,7 +156,9 @@ def batch_speed(cfg: Config) -> tuple[str, dict]:
             for lanes in BATCH_LANES:
                 exe = tmp / f"fput_bm6_batch_{lanes}"
                 subprocess.run(
-                    [gcc, *C_BATCH_FLAGS, f"-DLANES={lanes}", "-o", str(exe), str(C_BATCH_SOURCE), "-lm"], check=True
+                    [gcc, *C_BATCH_FLAGS, f"-DLANES={lanes}", "-o", str(exe), str(C_BATCH_SOURCE), "-lm"],
+                    check=True,
+                    timeout=C_RUN_TIMEOUT,
                 )
                 runners[f"plain C twin, {lanes} lanes"] = (partial(run_c, exe, input_file), lanes)
         for run, _ in runners.values():

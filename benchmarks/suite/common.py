@@ -87,8 +87,8 @@ def fmt_x(ratio: float) -> str:
 
 def command_output(args: list[str]) -> str:
     try:
-        return subprocess.run(args, capture_output=True, text=True, check=True, cwd=ROOT).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
+        return subprocess.run(args, capture_output=True, text=True, check=True, cwd=ROOT, timeout=60).stdout.strip()
+    except (OSError, subprocess.CalledProcessError, subprocess.TimeoutExpired):
         return "unknown"
 
 
@@ -135,7 +135,13 @@ def fresh_probes(code: str, section: str, results_cache: bool = False) -> dict[s
         for label in ("empty cache", "filled cache"):
             log(f"({section}) fresh process, {label}")
             res = subprocess.run(
-                [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT, env=env
+                [sys.executable, "-c", code],
+                capture_output=True,
+                text=True,
+                check=True,
+                cwd=ROOT,
+                env=env,
+                timeout=1800,
             )
             out[label] = json.loads(res.stdout.strip().splitlines()[-1])
     return out

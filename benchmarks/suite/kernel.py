@@ -128,6 +128,10 @@ def run_batch(inp: KernelInput, lanes: int = LANES) -> Run:
     return seconds, int(status[0]), int(written[0]), int(pairs[0]), float(out_e[written[0] - 1, 0, 0])
 
 
+#: Seconds a C program's run or compile may take before the benchmark stops it (a hung program, not a slow one).
+C_RUN_TIMEOUT = 600
+
+
 def write_c_input(path: Path, inp: KernelInput) -> None:
     """The input file of the C programs (``benchmarks/c/fput_bm6_main.c``: format in its header comment)."""
     lead, kicks, drifts, check = inp.program
@@ -140,6 +144,13 @@ def write_c_input(path: Path, inp: KernelInput) -> None:
 
 def run_c(exe: Path, input_file: Path, *args: str) -> Run:
     """One run of a C program on ``input_file`` (one repeat; ``args`` follow, e.g. the loop structure)."""
-    out = subprocess.run([str(exe), str(input_file), "1", *args], capture_output=True, text=True, check=True)
-    sec, status, written, pairs, e1 = out.stdout.split()[:5]
+    out = subprocess.run(
+        [str(exe), str(input_file), "1", *args], capture_output=True, text=True, check=True, timeout=C_RUN_TIMEOUT
+    )
+    fields = out.stdout.split()
+    # the twin (fput_bm6_main.c) prints "seconds status written pairs E_1 total", the batch twin (fput_batch.c)
+    # the first five: any other count is a broken program, not a run
+    if len(fields) not in (5, 6):
+        raise RuntimeError(f"{exe.name} printed {len(fields)} fields, not 5 or 6: {out.stdout[:200]!r}")
+    sec, status, written, pairs, e1 = fields[:5]
     return float(sec), int(status), int(written), int(pairs), float(e1)

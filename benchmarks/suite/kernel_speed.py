@@ -18,7 +18,7 @@ from fpulib.studies.fidelity import ALPHA, MODES, N
 
 from .common import C_DRIVER, C_EXTRA_FLAGS, C_SOURCE, KERNEL_DIR, fmt_s, log, table
 from .config import Config
-from .kernel import KernelInput, kernel_input, run_c, run_scalar, write_c_input
+from .kernel import C_RUN_TIMEOUT, KernelInput, kernel_input, run_c, run_scalar, write_c_input
 
 SAME_ROUNDING, FMA = "same rounding as numba", "GCC default (FMA contraction)"
 C_FLAGS = {  # build label -> gcc flags
@@ -45,7 +45,7 @@ def compile_c(tmp: Path, input_file: Path) -> dict[tuple[str, str], object]:
     for k, (label, flags) in enumerate(C_FLAGS.items()):
         exes[label] = tmp / f"fput_bm6_{k}"
         cmd = [gcc, *flags, "-I", str(KERNEL_DIR), "-o", str(exes[label]), str(C_DRIVER), str(C_SOURCE), "-lm"]
-        subprocess.run(cmd, check=True)
+        subprocess.run(cmd, check=True, timeout=C_RUN_TIMEOUT)
     return {(loop, label): partial(run_c, exes[label], input_file, loop) for loop, label in C_RUNS}
 
 

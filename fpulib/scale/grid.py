@@ -20,6 +20,7 @@ from .._limits import N
 from .._validate import ParameterTypeError, check_choice, check_int, check_real
 from ..engine.simulate import DEFAULT_METHOD
 from ..ensembles.ensemble import DEFAULT_SPAN, MAX_N, Setting
+from ..ensembles.recurrence import estimated_recurrence_time
 
 __all__ = [
     "COST_C",
@@ -147,8 +148,6 @@ WORK_MODEL = {
 #: Seconds of one core per model time unit of SciPy's adaptive methods, which have no fixed step, at N = 16
 #: (default tolerances; measured as :data:`WORK_MODEL`), times ``(1 + N/64) / 1.25`` — rough, the step adapts.
 SCIPY_SECONDS = {"RK45": 3.0e-3, "LSODA": 1.1e-3, "DOP853": 7.1e-4}
-#: T_R of the paper's N = 64 chain, and the growth N**2.5 that :func:`draw_seconds` assumes without a T_R.
-_T_R_64 = 55580.41
 
 
 def _work(n: int, t_run: float, sample_every: float, method: str, dt: float | None) -> float:
@@ -181,13 +180,13 @@ def draw_seconds(
     ``method`` or ``dt`` — costs that times the ratio of :data:`WORK_MODEL` of the two runs, so that a
     ``dt`` ten times smaller, a higher-order scheme or a longer run cost what they do.  ``t_recurrence``
     (T_R of the setting) places a ``t_end`` against the default run; without it T_R is taken as
-    ``T_R(64) (n/64)**2.5`` (within 25 % for N = 8..128, mode 1).
+    :func:`fpulib.ensembles.recurrence.estimated_recurrence_time` of mode 1, ``T_R(64) (n/64)**2.5``.
     """
     from ..engine.modes import fundamental_period
 
     n = int(n)
     span = float(span)
-    t_rec = _T_R_64 * (n / 64) ** 2.5 if t_recurrence is None else float(t_recurrence)
+    t_rec = estimated_recurrence_time(n) if t_recurrence is None else float(t_recurrence)
     t_run = span * t_rec if t_end is None else float(t_end)
     t_1 = fundamental_period(n) / 8
     base = COST_C * float(n) ** 3.5 * (t_run / t_rec)

@@ -310,16 +310,20 @@ def _prepare(spec: SweepSpec, *, estimate_t_r: bool = False) -> Prepared:
     draws = spec.draws
     index_list, settings = zip(*spec.grid.settings(), strict=True)
     batches = _batches(spec, settings)
-    plans, estimated = [], []
+    # first every setting's cheap refusals (the step, memory on T_R's estimate, a T_R past the search's limit), then
+    # T_R's simulations: a grid's last setting is refused before its first one's T_R is searched (hours at a large N)
+    options = []
     for s, b in zip(settings, batches, strict=True):
         # one task's arrays are checked against memory (draws = its batch); the plan then gets the sweep's draws
         opts = RunOptions.of_checked(
             s, b, spec.seed, spec.t_end, spec.sample_every, min(SERIES_MODES, s.n), spec.window, spec.method, spec.dt
         )  # the spec's values are checked: only the step against this setting's sample interval
-        t_rec = None
         if spec.t_end is None:
-            # a task too large for memory is refused on T_R's estimate, before T_R's simulation (hours at a large N)
             check_memory_on_estimate(opts, spec.span)
+        _recurrence_time_of(s, estimate=True)  # refuses a chain whose estimated T_R is past the search's limit
+        options.append(opts)
+    plans, estimated = [], []
+    for s, opts in zip(settings, options, strict=True):
         guess = None
         if estimate_t_r and 2 * draw_seconds(s.n, 1.0) > DRY_RUN_T_R_SECONDS:  # T_R's search: about two runs of T_R
             guess = _recurrence_time_of(s, estimate=True)
