@@ -221,11 +221,11 @@ def test_the_engine_imports_in_an_interpreter_without_plotting_or_widget_librari
 
 def private_imports(paths) -> list[str]:
     """Where a module imports another fpulib module's private name (``from fpulib.x import _y``,
-    ``from .x import _y``, or ``x._y`` on a module imported from fpulib).  ``fpulib._validate`` and
+    ``from .x import _y``, or ``x._y`` on a module imported from fpulib).  ``fpulib._validate``, ``fpulib._limits`` and
     ``fpulib._interrupt`` are private modules of public helpers, shared by every layer."""
     import ast
 
-    shared = ("_validate", "_interrupt")
+    shared = ("_validate", "_limits", "_interrupt")
     found = []
     for path in paths:
         tree = ast.parse(path.read_text(encoding="utf-8"))
