@@ -214,8 +214,8 @@ def interval_program(scheme: SplittingScheme, steps: int) -> tuple[float, np.nda
 #: bytes, two cache lines.  The ensemble runs draws in threads of one process; without it a
 #: thread's state could share a cache line with another thread's data (NumPy hands small freed
 #: blocks from one thread to another), and every write would then evict the line from the other
-#: core ("false sharing"), which made the 100-draw ensemble of ``benchmarks/`` (section c, on 2
-#: threads) up to three times slower and erratic (``benchmarks/HISTORY.md``).
+#: core ("false sharing"), which slows the threaded ensemble and makes its time erratic (``benchmarks/``,
+#: section c, and ``benchmarks/HISTORY.md``).
 _PAD = 16
 
 
@@ -515,8 +515,8 @@ def integrate_kernel(state, chains, steps, outputs, control):
     force ``g_i`` of the bond to the left of site ``i`` (whose two ends are both
     drifted by then: the new ``y`` of the left neighbour is carried in
     ``left``).  Fusing the force pass into the drift loop, instead of a
-    second loop over the bonds, makes the kernel about 1.4 times faster
-    (``benchmarks/``); each ``g_i`` is computed with the same operations as in
+    second loop over the bonds, makes the kernel faster (the fused and two-pass
+    rows of ``benchmarks/results.md``); each ``g_i`` is computed with the same operations as in
     :mod:`fpulib.engine.forces`, so the numbers are bit-identical to the two-pass form.
     The products ``α b_j`` and ``b h m_i`` (one row per distinct kick
     coefficient ``b``) are tabled once, with the same roundings as in the loop.
