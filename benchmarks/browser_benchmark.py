@@ -2,6 +2,7 @@
 
     .venv/bin/python benchmarks/browser_benchmark.py             # N = 64 draw, a move at N = 32, ensembles, 3 rounds
     .venv/bin/python benchmarks/browser_benchmark.py --rounds 5
+    .venv/bin/python benchmarks/browser_benchmark.py --report benchmarks/browser_results.md   # the report
 
 Serves the panel's files (``make live-assets``: ``_build/live/fpulive/``, ``_static/fpulive_panel.js``) and a
 page holding one :func:`fpulib.viz.live_panel.live_panel` and one :func:`fpulib.viz.live_panel.ensemble_panel`
@@ -57,6 +58,18 @@ from live import CHROMIUM, CHROMIUM_ARGS  # noqa: E402
 ASSETS = ROOT / "_build" / "live" / "fpulive"
 #: Seconds any wait on the page may last before the benchmark gives up with an error.
 PAGE_DEADLINE = 120
+#: The issue's targets for the page (seconds), by row: one N = 64 draw, a move at N = 32, the 100-draw ensemble.
+TARGETS = {"draw64": 0.5, "move32": 0.3, "ens32": 10.0, "ens32tr": 10.0}
+#: What the report says of its rows, below the table (``--report``).
+REPORT_NOTES = """Each browser time starts a fresh worker (fetches, wasm instantiation, V8's baseline compiler first) except
+the slider move, which runs in the panel's own worker and includes the page's 30 ms debounce and the
+canvas drawing.  The ensembles (chapter 09's panel) start a fresh pool of workers, one per core that
+`navigator.hardwareConcurrency` reports (at most 4), each taking the next draw when it answers; in the row
+with the T_R search one worker finds T_R with draw 0 before the others start.  numba's `ensemble` runs on 2
+threads with T_R from the results cache.  Every browser R and class was checked against the engine's in the
+same run (for the ensembles, the class of each of the 100 draws).  The load average before and after is the
+script's own record: on a loaded machine the times are upper bounds, and the ratios are the comparable numbers.
+"""
 
 
 class _Quiet(http.server.SimpleHTTPRequestHandler):
@@ -171,6 +184,7 @@ def wait_for_figure(page, selector: str, deadline: float = PAGE_DEADLINE) -> Non
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rounds", type=_positive_int, default=3, help="rounds in turns, best of each (>= 1)")
+    ap.add_argument("--report", type=Path, help="also write the whole report (e.g. benchmarks/browser_results.md)")
     args = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright
 
@@ -227,21 +241,43 @@ def main(argv=None) -> int:
         server.shutdown()
     load_end, uptime_end = os.getloadavg(), _uptime()
     best = {k: min(v) for k, v in times.items()}
-    print(f"Chromium {version} (headless, Playwright) vs numba, best of {args.rounds} rounds in turns | {machine()} | "
-          f"load {load_start[0]:.2f} → {load_end[0]:.2f}\n")  # fmt: skip
-    print(f"`uptime` before: `{uptime_start}`; after: `{uptime_end}`\n")
-    print("| run | browser (wasm in a Web Worker) | numba engine | browser ÷ numba |")
-    print("|---|---|---|---|")
+    lines = [
+        f"Chromium {version} (headless, Playwright) vs numba, best of {args.rounds} rounds in turns | {machine()} | "
+        f"load {load_start[0]:.2f} → {load_end[0]:.2f}",
+        "",
+        f"`uptime` before: `{uptime_start}`; after: `{uptime_end}`",
+        "",
+        *report_table(best, workers),
+    ]
+    print("\n".join(lines))
+    if args.report is not None:
+        command = " ".join(["benchmarks/browser_benchmark.py", *(argv if argv is not None else sys.argv[1:])])
+        args.report.write_text(
+            "# The live panels in Chromium against the numba engine\n\n"
+            f"Command: `.venv/bin/python {command}` (after `make live-assets`), one run, the browser and the engine "
+            "in turns on the same settings.\n\n" + "\n".join(lines) + "\n\n" + REPORT_NOTES
+        )
+    return 0
+
+
+def report_table(best: dict, workers) -> list[str]:
+    """The table of best times (``best``: ``{row_web, row_numba}`` seconds), their ratio and the target."""
+    out = [
+        "| run | browser (wasm in a Web Worker) | numba engine | browser ÷ numba | target (browser) |",
+        "|---|---|---|---|---|",
+    ]
     for key, what in (
         ("draw64", "one N = 64 draw, ±1 %, 1.5 T_R (T_R known; a fresh worker)"),
         ("tr64", "T_R search at N = 64 (a fresh worker, nothing cached)"),
         ("move32", "a draw-slider move at N = 32, input to redrawn figure"),
         ("ens32", f"{ENSEMBLE_DRAWS}-draw ensemble, N = 32, ±1 %, T_R known ({workers} workers; numba: workers=2)"),
-        ("ens32tr", "the same with the T_R search in the page (target ≤ 10 s; numba: T_R cached)"),
+        ("ens32tr", "the same with the T_R search in the page (numba: T_R cached)"),
     ):
         web, nb = best[f"{key}_web"], best[f"{key}_numba"]
-        print(f"| {what} | {web:.3f} s | {nb:.3f} s | {web / nb:.2f}× |")
-    return 0
+        target = TARGETS.get(key)
+        met = "—" if target is None else f"≤ {target:g} s: {'yes' if web <= target else '**no**'}"
+        out.append(f"| {what} | {web:.3f} s | {nb:.3f} s | {web / nb:.2f}× | {met} |")
+    return out
 
 
 if __name__ == "__main__":

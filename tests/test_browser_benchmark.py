@@ -107,3 +107,12 @@ def test_the_engine_search_is_bounded(monkeypatch):
     with pytest.raises(RuntimeError, match=f"no recurrence of mode 1 within {BB.LIVE_RUN['search_limit_t1']:g} T_1"):
         BB.engine_search(8)
     assert windows[-1] <= BB.LIVE_RUN["search_limit_t1"] * fundamental_period(8) < 2 * windows[-1]
+
+
+def test_the_report_marks_each_target_met_or_missed():
+    """The table's last column compares each row's browser time with the issue's target (none for the search)."""
+    best = {f"{k}_{w}": 1.0 for k in ("draw64", "tr64", "move32", "ens32", "ens32tr") for w in ("web", "numba")}
+    best |= {"draw64_web": 0.49, "move32_web": 0.31, "ens32_web": 9.0, "ens32tr_web": 10.5}
+    rows = {line.split(" | ")[0][2:]: line.rsplit(" | ", 1)[1] for line in BB.report_table(best, 2)[2:]}
+    marks = list(rows.values())
+    assert marks == ["≤ 0.5 s: yes |", "— |", "≤ 0.3 s: **no** |", "≤ 10 s: yes |", "≤ 10 s: **no** |"], marks
