@@ -46,6 +46,8 @@ def run_cli():
 #: usual order.  Within a file the order stays as written.  test_nbexec*.py stay after test_live.py: they install
 #: tools/kernelwait.py's fix in the process, which test_live.py checks is not there before it serves.
 LONG_FIRST = (
+    "test_integrators.py",  # the DOP853 references over the recurrence: minutes each
+    "test_integrators_dop853.py",
     "test_surfaces.py",
     "test_fidelity_data.py",
     "test_design_data.py",
@@ -56,7 +58,6 @@ LONG_FIRST = (
     "test_figures.py",
     "test_api_docs.py",
     "test_soak.py",
-    "test_integrators.py",
     "test_recovery.py",
 )
 

@@ -40,3 +40,21 @@ def reference_run(chain, times, rtol=1e-12, atol=1e-14):
     )
     assert sol.success
     return sol.y[:n].T, sol.y[n:].T
+
+
+def energy_error(run_x, run_v, ref_x, ref_v, modes=4):
+    """Largest error of E_1..E_modes against the reference run, over the reference's total energy."""
+    import fpulib as F
+
+    e = F.mode_energies(run_x, run_v)[:, :modes]
+    er = F.mode_energies(ref_x, ref_v)[:, :modes]
+    total = F.mode_energies(ref_x[0], ref_v[0]).sum()
+    return np.abs(e - er).max() / total
+
+
+def n64_chain():
+    """``(n, T_1, T_R)`` of the paper's N = 64 chain."""
+    from fpulib.engine.modes import fundamental_period
+    from fpulib.ensembles.recurrence import recurrence_time
+
+    return 64, fundamental_period(64), recurrence_time(64)

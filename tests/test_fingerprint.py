@@ -113,7 +113,11 @@ def test_editing_prose_or_code_the_engine_does_not_run_keeps_every_entry(root, r
         ),  # Eq. 1
         ("ensembles/recurrence.py", "WINDOW = 0.25", "WINDOW = 0.26"),  # the recurrence metric's window
         ("engine/integrators/splitting.py", "a3 = 0.5 - (a1 + a2)", "a3 = 0.6 - (a1 + a2)"),  # a splitting coefficient
-        ("engine/tolerances.py", "return percent / 300.0", "return percent / 301.0"),  # how the tolerances are drawn
+        (
+            "engine/tolerances.py",
+            "PERCENT.check(percent) / 300.0",
+            "PERCENT.check(percent) / 301.0",
+        ),  # how the tolerances are drawn
     ],
 )
 def test_one_character_in_the_engine_invalidates_every_entry(root, rel, old, new):
