@@ -194,3 +194,23 @@ def test_under_file_urls_the_tool_says_why_it_cannot_run(page):
     page.wait_for_selector(".fpu-parts[data-state=error]", timeout=60_000)
     text = page.inner_text(".fpu-parts-error")
     assert "file://" in text and "http.server" in text, text
+
+
+def test_alpha_moves_the_tools_numbers_as_plan_parts_does(page, book_url, tmp_path):
+    """The α box is a control too: another α gives other R, and the R of plan_parts at that α."""
+    _open(page, book_url)
+    values = _values(16, 2, 0.05)
+    _plan_in_page(page, values, None, "symmetric", "both")
+    before = page.evaluate("() => document.querySelector('.fpu-parts').fpuLast.result.placements.map(p => p.R[0])")
+    page.fill("input[name=alpha]", "0.1")
+    _plan_in_page(page, values, None, "symmetric", "both")
+    last = page.evaluate(
+        "() => { const L = document.querySelector('.fpu-parts').fpuLast;"
+        " return {alpha: L.setting.alpha, R: L.result.placements.map(p => p.R[0])}; }"
+    )
+    assert last["alpha"] == 0.1 and last["R"] != before
+    vp = tmp_path / "values.csv"
+    vp.write_text(values)
+    plan = plan_parts(vp, alpha=0.1, draws=0, search_steps=0)
+    want = [plan.R[name][0] for name in NAMES]
+    assert all(abs(r - w) <= SMOOTHING_BOUND for r, w in zip(last["R"], want, strict=True)), (last["R"], want)
