@@ -137,17 +137,12 @@ def live_panel(setting: Setting | None = None, draw: int = 0) -> str:
             f"amplitude {setting.amplitude:g}"
         )
     attrs = {
-        "n": setting.n,
-        "alpha": f"{setting.alpha!r}",
-        "percent": f"{setting.percent!r}",
-        "terms": setting.terms,
-        "coupling": setting.coupling,
+        **_setting_attrs(setting),
         "draw": draw,
         "mode-colours": json.dumps(list(MODE_COLOURS[:4])),
         "class-colours": json.dumps(CLASS_COLOURS),
     }
-    data = " ".join(f'data-{k}="{html.escape(str(v))}"' for k, v in attrs.items())
-    return f'<div class="fpu-live" {data}><p class="fpu-live-fallback"><em>{_note()}</em></p></div>'
+    return f'<div class="fpu-live" {_data(attrs)}><p class="fpu-live-fallback"><em>{_note()}</em></p></div>'
 
 
 #: Ranges of the controls of chapter 09's ensemble panel, tolerance in %, N and the number of draws 0..k-1.
@@ -224,15 +219,28 @@ def ensemble_panel(setting: Setting | None = None, draws: int = 20, chart: dict 
     if chart is not None and not isinstance(chart, dict):
         raise ParameterTypeError(f"chart must be a dict from chart_classes, got {type(chart).__name__}")
     attrs = {
-        "n": setting.n,
-        "alpha": f"{setting.alpha!r}",
-        "percent": f"{setting.percent!r}",
-        "terms": setting.terms,
-        "coupling": setting.coupling,
+        **_setting_attrs(setting),
         "draws": draws,
         "class-colours": json.dumps(CLASS_COLOURS),
         "class-letters": json.dumps(CLASS_LETTERS),
         "chart": json.dumps(chart or {}, separators=(",", ":")),
     }
-    data = " ".join(f'data-{k}="{html.escape(str(v))}"' for k, v in attrs.items())
-    return f'<div class="fpu-live-ens" {data}><p class="fpu-live-fallback"><em>{_ensemble_note()}</em></p></div>'
+    return (
+        f'<div class="fpu-live-ens" {_data(attrs)}><p class="fpu-live-fallback"><em>{_ensemble_note()}</em></p></div>'
+    )
+
+
+def _setting_attrs(setting) -> dict:
+    """The setting's fields as the panels' ``data-`` attributes (floats by ``repr``, so the page reads the bits)."""
+    return {
+        "n": setting.n,
+        "alpha": f"{setting.alpha!r}",
+        "percent": f"{setting.percent!r}",
+        "terms": setting.terms,
+        "coupling": setting.coupling,
+    }
+
+
+def _data(attrs: dict) -> str:
+    """``data-key="value"`` for each item, HTML-escaped."""
+    return " ".join(f'data-{k}="{html.escape(str(v))}"' for k, v in attrs.items())
