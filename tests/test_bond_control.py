@@ -2,7 +2,8 @@
 
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
+from reference import control_hamiltonian, control_rhs
+from reference import control_run as control_reference
 
 import fpulib as F
 from fpulib.engine.forces import springs_acceleration_into
@@ -10,32 +11,6 @@ from fpulib.engine.models import ALL_COUPLINGS, BOND_COUPLING, COUPLINGS, bond_d
 from fpulib.engine.modes import fundamental_period
 from fpulib.engine.simulate import simulate_mode_energies, simulate_mode_energies_batch
 from fpulib.ensembles.recurrence import recurrence_time
-
-
-def control_rhs(x, alpha, t):
-    """``ẍ_i = t_i F(r_i) - t_{i-1} F(r_{i-1})``, ``F(r) = r + α r²``, ``r_j = x_{j+1} - x_j`` (no fpulib code)."""
-    r = np.diff(np.concatenate(([0.0], x, [0.0])))
-    f = t * (r + alpha * r**2)
-    return f[1:] - f[:-1]
-
-
-def control_hamiltonian(x, v, alpha, t):
-    """``Σ v²/2 + Σ_j t_j (r_j²/2 + α r_j³/3)`` (no fpulib code)."""
-    r = np.diff(np.concatenate(([0.0], x, [0.0])))
-    return 0.5 * np.sum(v**2) + np.sum(t * (r**2 / 2 + alpha * r**3 / 3))
-
-
-def control_reference(chain, times, rtol=1e-12, atol=1e-14):
-    """DOP853 at rtol 1e-12 on :func:`control_rhs`; ``(x, v)`` at ``times``."""
-    n, t, a = chain.n, np.array(chain.bonds), chain.alpha
-
-    def rhs(_t, y):
-        return np.concatenate((y[n:], control_rhs(y[:n], a, t)))
-
-    y0 = np.concatenate((chain.x0, chain.v0))
-    sol = solve_ivp(rhs, (times[0], times[-1]), y0, method="DOP853", t_eval=times, rtol=rtol, atol=atol)
-    assert sol.success
-    return sol.y[:n].T, sol.y[n:].T
 
 
 def test_the_control_puts_one_draw_per_bond_in_both_springs():

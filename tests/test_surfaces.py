@@ -1324,16 +1324,40 @@ def test_the_dry_runs_estimate_follows_dt_method_and_run_length(tmp_path, capsys
 )
 def test_the_estimate_is_within_2x_of_the_measured_time(n, options):
     """check_sweep's estimate (what --dry-run prints) against the CPU time of the sweep's own task runner
-    on the same plan, in this process (one core): within 2x either way."""
+    on the same plan, in this process (one core).
+
+    The model's shape is what this test holds to 2x: the estimate of each run over the estimate of the
+    paper's run at N = 32 (the run :data:`fpulib.scale.grid.COST_C` is calibrated on), against the same
+    ratio of their measured times, each the best of three interleaved timings.  A ratio does not move
+    with the CPU's speed or with a sibling hyperthread's load (the stop-34 CI measured this test's
+    dt = 0.05 run at 2.0x this machine's CPU time, and its base run too).  The absolute calibration,
+    which does move with the CPU, is held to an order of magnitude (8x either way)."""
     draws = 16
-    est = S.check_sweep({"n": n}, draws, 0, progress=False, **options)
-    plan = S._prepare(S.SweepSpec({"n": n}, draws, 0, progress=False, **options)).plans[0]
-    S._run_task(plan, 0, 1, None)  # compiled and warm
-    start = time.process_time()
-    S._run_task(plan, 0, draws, None)
-    measured = time.process_time() - start
-    estimated = est["core_hours"] * 3600
-    assert 0.5 < estimated / measured < 2.0, f"estimated {estimated:.3g} s, measured {measured:.3g} s of CPU"
+
+    def plan_and_estimate(n, options):
+        est = S.check_sweep({"n": n}, draws, 0, progress=False, **options)["core_hours"] * 3600
+        plan = S._prepare(S.SweepSpec({"n": n}, draws, 0, progress=False, **options)).plans[0]
+        S._run_task(plan, 0, 1, None)  # compiled and warm
+        return plan, est
+
+    def best(plan):
+        start = time.process_time()
+        S._run_task(plan, 0, draws, None)
+        return time.process_time() - start
+
+    base_plan, base_est = plan_and_estimate(32, {})
+    plan, est = plan_and_estimate(n, options)
+    base_times, times = [], []
+    for _ in range(3):
+        base_times.append(best(base_plan))
+        times.append(best(plan))
+    base_measured, measured = min(base_times), min(times)
+    shape = (est / base_est) / (measured / base_measured)
+    assert 0.5 < shape < 2.0, (
+        f"estimate {est:.3g} s over the paper's run's {base_est:.3g} s, against measured {measured:.3g} s "
+        f"over {base_measured:.3g} s of CPU"
+    )
+    assert 1 / 8 < est / measured < 8, f"estimated {est:.3g} s, measured {measured:.3g} s of CPU"
 
 
 # --- round 2: the parts reader reads RFC 4180 quoting, thousands separators, inline comments (issue 32) ----
