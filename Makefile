@@ -17,7 +17,7 @@ else
 unexport OPENBLAS_CORETYPE
 endif
 
-.PHONY: setup setup-test vendor wasm live-assets book test lint unit unit-fast notebooks browser soak soak-live live clean clean-numba design-data recovery-data fidelity-data pdf
+.PHONY: setup setup-test vendor wasm live-assets book test lint unit unit-fast slow notebooks browser soak soak-live live clean clean-numba design-data recovery-data fidelity-data pdf
 
 $(VENV)/.installed: requirements.txt pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -78,12 +78,18 @@ TEST_WORKERS ?= 2
 XDIST := $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder)
 # `make unit` prints its 30 slowest items (where the tier's time goes).
 unit: setup-test
-	$(BIN)/python -m pytest tests -m "not browser" $(XDIST) --durations=30
+	$(BIN)/python -m pytest tests -m "not long and not browser" $(XDIST) --durations=30
+
+# The tests marked `long` (tens of seconds each: recurrence-long references, cold compiles in a child, the quick
+# benchmark, the book's glued numbers recomputed from their ensembles).  `make test` runs them after `book`, so
+# that the ones recomputing the book's ensembles read the results cache the build filled.
+slow: setup-test
+	$(BIN)/python -m pytest tests -m "long and not browser" $(XDIST) --durations=30
 
 # The fast tier for someone changing one module: every fpulib module keeps at least one test here; the long
-# accuracy runs, notebook executions and cold compiles are marked `slow` (CI runs them: `make unit`).
+# accuracy runs, notebook executions and cold compiles are marked `slow` (`make unit` runs them) or `long` (`make slow`).
 unit-fast: setup-test
-	$(BIN)/python -m pytest tests -m "not slow and not browser" $(XDIST)
+	$(BIN)/python -m pytest tests -m "not slow and not long and not browser" $(XDIST)
 
 notebooks: setup-test
 	$(BIN)/python -m pytest --nbval-lax --nbval-current-env -p no:cacheprovider book
@@ -98,9 +104,9 @@ pdf: setup-test
 	$(BIN)/python tools/book_pdf.py
 
 # What CI runs: lint, unit tests, the book build with warnings as errors (from CI's empty results
-# cache), its PDF, every chapter again through nbval (reusing the cache), then the browser tests over
+# cache), its PDF, every chapter again through nbval (reusing the cache), the long tests, then the browser tests over
 # the built book, its PDF and the live explorer (screenshots land in _build/screenshots).
-test: lint unit book pdf notebooks browser
+test: lint unit book pdf notebooks slow browser
 
 # Soak: every chapter with live widgets, 20 runs in a row as the book build executes them, while one
 # CPU burner per core keeps the machine busy; counts hangs (no cell reply within 300 s).  Summary in

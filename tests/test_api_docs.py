@@ -198,7 +198,7 @@ def sphinx_build(source: Path, out: Path) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, capture_output=True, text=True, timeout=300, check=False)
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_the_appendix_builds_alone_under_nitpick(tmp_path):
     (tmp_path / "src").mkdir()
     (tmp_path / "src" / "index.md").write_text(PAGE.read_text(encoding="utf-8"), encoding="utf-8")

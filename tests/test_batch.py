@@ -165,7 +165,7 @@ def test_the_lane_count_is_one_register_of_doubles_of_the_widest_vectors():
     assert LANES in (*LANES_BY_ISA.values(), OTHER_LANES)
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.parametrize("lanes", sorted({*LANES_BY_ISA.values(), OTHER_LANES} - {LANES}))
 def test_the_other_lane_counts_give_the_scalar_kernels_bits(lanes):
     """The lane count of another CPU, compiled and run here: every lane still equals its scalar run."""

@@ -85,7 +85,7 @@ def _check_report(report: str) -> None:
     assert ", **0 FMA**" in report  # no contraction: the rounding of the scalar kernel
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.timeout(900)
 def test_benchmark_quick_mode_measures_what_can_be_wrong(quick_run):
     out, path = quick_run
@@ -109,13 +109,13 @@ def _check_digest(report: str, e1: str) -> None:
     assert row.split(" | ")[6] == e1, row
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.timeout(900)
 def test_the_quick_runs_kernel_ends_where_the_engine_does(quick_run):
     _check_digest(quick_run[0].stdout, _engine_e1())
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.timeout(900)
 @pytest.mark.skipif(not X86 or "avx2" not in CPU_FLAGS, reason="the AVX2 side of an x86-64 CPU")
 def test_benchmark_quick_mode_runs_on_the_avx2_side(quick_run):
@@ -131,7 +131,7 @@ def _check_avx2_side(out: str) -> None:
     assert "with zmm" not in out
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.timeout(900)
 def test_the_quick_runs_json_is_what_the_book_renders(quick_run):
     """The JSON beside the report: read back by fpulib's reader (schema, row keys and types), every table of
@@ -190,7 +190,7 @@ def _compile_peak(tmp_path, *flags):
     return exe, asm.stdout
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.timeout(900)
 def test_the_report_check_refuses_an_altered_quick_report(quick_run):
     """The same on this session's own report: each alteration alone is refused, by the check it alters."""

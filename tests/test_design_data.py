@@ -238,7 +238,7 @@ def test_a_committed_grid_file_that_is_not_the_plan_is_refused(made, monkeypatch
         D._grid_data("symmetric", D.grid_plan("symmetric"), folder)
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_a_committed_n256_draw_recomputes_bit_for_bit():
     """The book rechecks only N = 128 at build time (fpulib.studies.design.RECHECK_SIZES); the committed N = 256 file is
     rechecked here on every test run: one draw and T_R(256) through simulate_draw, every value bit for bit."""

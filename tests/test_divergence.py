@@ -13,7 +13,7 @@ def _escaping_chain():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("method", ["bm6", "yoshida4", "DOP853"])
+@pytest.mark.parametrize("method", ["bm6", "yoshida4", pytest.param("DOP853", marks=pytest.mark.long)])
 def test_an_escaping_draw_is_reported_as_diverged(method):
     chain = _escaping_chain()
     t_end = 1.5 * recurrence_time(64)
@@ -85,7 +85,7 @@ def test_the_solver_check_measures_like_the_ensemble_on_a_small_chain():
         assert chk["R"][d] == pytest.approx(m.R, abs=1e-3)
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.parametrize("terms", ["linear", "nonlinear"])
 def test_the_engine_and_an_independent_dop853_agree_on_20_draws_at_10_percent(terms):
     # the check of chapter 07 (tbl-07-solver-check): each draw's class, stop and R, over the whole 1.5 T_R

@@ -61,7 +61,7 @@ def test_the_chapter_reads_the_committed_runs_here():
         assert FI.committed_run(method, **options) is not None, run
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_committed_rk45_and_lsoda_recomputed_bit_for_bit():
     # the two SciPy methods the build does not recheck (about 40 s): every sample of every array
     lines = FI.recheck_runs(({"method": "RK45", "rtol": 1e-3}, {"method": "LSODA", "rtol": 1e-6}))

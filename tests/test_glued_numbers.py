@@ -205,7 +205,7 @@ def _median_ranked(R) -> float:
     return float(np.median(np.where(np.isfinite(R), R, -1.0)))
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_the_introductions_headline_numbers_equal_their_sources(monkeypatch):
     from fpulib.engine.models import eq1_homogeneous
     from fpulib.engine.modes import fundamental_period, mode_energies, mode_share
@@ -241,7 +241,7 @@ def test_the_introductions_headline_numbers_equal_their_sources(monkeypatch):
             assert format(glued[key], formats[key]) == format(value, formats[key]), key
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_chapter_05s_median_R_at_N_128_ranks_the_diverged_draws_lowest(monkeypatch):
     from fpulib.ensembles.paper import paper_ensemble
 

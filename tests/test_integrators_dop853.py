@@ -29,7 +29,7 @@ def test_default_integrator_matches_dop853_for_the_chaotic_variants(n64, terms, 
     assert _energy_error(res.x, res.v, rx, rv) <= 1e-3
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_loose_rk45_fakes_a_loss_of_recurrence(n64):
     """SciPy's default rtol=1e-3 heats the ideal chain ~4x and its mode-1 share returns to ~0.3, not 0.96."""
     n, t1, tr = n64

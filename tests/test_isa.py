@@ -39,7 +39,7 @@ def _env(tmp_path, cpu, features):
     return env
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.timeout(900)
 def test_the_kernel_bits_hold_when_compiled_for_avx2(tmp_path):
     out = subprocess.run(
@@ -99,7 +99,7 @@ print(json.dumps({"zmm": len(re.findall(r"\\bv(add|sub|mul)pd\\s[^\\n]*zmm", asm
 """
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.timeout(600)
 def test_the_batch_kernel_compiles_to_avx512_for_an_avx512_target(tmp_path):
     """Compiled for Skylake-AVX512 and never run, so it holds on any x86-64: the 512-bit path builds."""

@@ -102,7 +102,7 @@ def _gone(pid: int, seconds: float = 10.0) -> bool:
     return False
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_notebooks_run_two_at_a_time_into_the_cache_the_build_reads(tmp_path):
     book = _book(tmp_path, {"a": 3.0, "b": 3.0, "c": 0.1}, partners={"a": "b", "b": "a"})
     lines = []
@@ -126,7 +126,7 @@ def test_one_job_leaves_the_execution_to_jupyter_book(tmp_path):
     assert not (tmp_path / "start-a").exists()
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_the_longest_notebooks_start_first(tmp_path, monkeypatch):
     book = _book(tmp_path, {"short": 0.1, "long": 0.1, "unknown": 0.1})
     monkeypatch.setattr(nbexec, "COLD_SECONDS", {"short": 1, "long": 100})
@@ -136,7 +136,7 @@ def test_the_longest_notebooks_start_first(tmp_path, monkeypatch):
     assert started == ["book/unknown.ipynb", "book/long.ipynb", "book/short.ipynb"]
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_a_failing_notebook_is_not_cached_and_the_others_are(tmp_path):
     book = _book(tmp_path, {"good": 0.1, "bad": (0.1, True)})
     lines = []
@@ -146,7 +146,7 @@ def test_a_failing_notebook_is_not_cached_and_the_others_are(tmp_path):
     assert any("bad.ipynb failed (CellExecutionError)" in line for line in lines)
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_a_notebook_past_its_deadline_is_killed_with_its_kernel(tmp_path, monkeypatch):
     book = _book(tmp_path, {"slow": 120.0, "quick": 0.1}, timeout=600)
     monkeypatch.setattr(nbexec, "GRACE", 30.0 - 600)  # deadline: 600 s per code cell + GRACE = 30 s
@@ -165,7 +165,7 @@ def _wait_for(paths, seconds=60.0):
         time.sleep(0.05)
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_ctrl_c_kills_every_child_and_kernel(tmp_path):
     book = _book(tmp_path, {"a": 120.0, "b": 120.0, "c": 0.1})
     children = []
@@ -189,7 +189,7 @@ def test_ctrl_c_kills_every_child_and_kernel(tmp_path):
     assert not _cached(book, "a") and not _cached(book, "b")
 
 
-@pytest.mark.slow
+@pytest.mark.long
 def test_sigint_to_the_build_command_stops_it_and_its_kernels(tmp_path):
     book = _book(tmp_path, {"a": 120.0, "b": 120.0})
     env = dict(os.environ, PYTHONPATH=str(ROOT))

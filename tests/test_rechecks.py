@@ -197,7 +197,7 @@ def other(tmp_path_factory):
     return found
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.timeout(1200)
 def test_the_build_rechecks_pass_on_the_other_side_of_the_line(other):
     env, what = other

@@ -29,7 +29,7 @@ def test_static_slider_embeds_one_real_frame_per_tolerance_and_draw():
     assert np.isfinite(metrics.R) or metrics.label == "diverged"
 
 
-@pytest.mark.slow  # several seconds: make unit runs it, make unit-fast does not
+@pytest.mark.long
 def test_reusing_the_layout_gives_the_same_png_bytes():
     # frames laid out once and reused (the default) against each frame laid out by constrained layout,
     # on a grid that includes a diverged frame (laid out on its own) and tolerances far apart

@@ -1252,7 +1252,7 @@ def test_a_grid_whose_chain_has_no_recurrence_names_the_mode(tmp_path, capsys, n
 # --- round 2: SIGTERM is handled like Ctrl-C (issue 32) ----------------------------------------------
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.timeout(240)
 @pytest.mark.skipif(os.name != "posix", reason="SIGTERM to a child process")
 def test_sigterm_during_a_sweep_is_one_line_and_leaves_no_lock(tmp_path, run_cli):

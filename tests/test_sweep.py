@@ -135,7 +135,7 @@ def test_resume_after_failure_runs_only_missing_tasks(client, tmp_path, monkeypa
     xr.testing.assert_identical(again, fresh)
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.timeout(300)
 def test_cli_killed_with_sigkill_resumes(client, tmp_path, run_cli):
     """`python -m fpulib sweep` SIGKILLed (with its cluster) after some tasks; run again: complete and identical.
@@ -179,7 +179,7 @@ def test_cli_killed_with_sigkill_resumes(client, tmp_path, run_cli):
     assert list(resumed["class"].values) == list(ref.labels)
 
 
-@pytest.mark.slow
+@pytest.mark.long
 @pytest.mark.timeout(300)
 def test_cli_ctrl_c_exits_130_without_a_traceback_and_resumes(tmp_path, run_cli):
     """Ctrl-C (SIGINT to the command's process group, as a terminal sends it) mid-sweep: one line, exit 130."""
