@@ -450,7 +450,8 @@ CASES = [
     case("ex-controls-unknown", W.explorer, controls=("speed",), match="controls must be one of"),
     case("rd-setting", W.run_draw, None, exc=TE, match="setting must be an fpulib.ensembles.ensemble.Setting"),
     case("rd-modes-0", W.run_draw, S, modes=0, match="modes must be >= 1"),
-    case("rd-factor-1", W.run_draw, S, t_end_factor=1.0, match="t_end_factor must be > 1.25"),
+    case("rd-span-1", W.run_draw, S, span=1.0, match="span must be > 1.0"),
+    case("rd-span-in-window", W.run_draw, S, span=1.2, match=r"span must be > 1.25 \(1 \+ window"),
     case("rd-draw-100", W.run_draw, S, 100, match="draw must be <= 99"),
     case("rd-draws-0", W.run_draw, S, draws=0, match="draws must be >= 1"),
     case("rd-seed-negative", W.run_draw, S, seed=-1, match="seed must be in 0 \\.\\. 2147483647"),
@@ -643,7 +644,7 @@ def tripwire(monkeypatch):
     monkeypatch.setattr(R, "_recurrence_time", trip)
     monkeypatch.setattr(SIM, "_integrate", trip)
     monkeypatch.setattr(SIM, "simulate", trip)
-    monkeypatch.setattr(ENS_MOD, "simulate_mode_energies", trip)
+    monkeypatch.setattr(ENS_MOD, "run_mode_energy", trip)  # simulate_draw runs one chain
     monkeypatch.setattr(ENS_MOD, "run_mode_energies", trip)  # ensembles and sweeps run batches
     monkeypatch.setattr(SIM, "run_mode_energies", trip)
     monkeypatch.setattr(SIM, "simulate_mode_energies_batch", trip)

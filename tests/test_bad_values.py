@@ -33,6 +33,7 @@ from fpulib.ensembles.ensemble import RunOptions, Setting, draw_seed, ensemble, 
 from fpulib.ensembles.recurrence import recurrence_metrics
 from fpulib.scale import sweep as S
 from fpulib.scale.grid import SweepGrid
+from fpulib.studies import energy as EN
 from fpulib.studies import fidelity as FI
 from fpulib.studies import own_modes as OM
 from fpulib.studies import placement as PL
@@ -61,7 +62,7 @@ def tripwire(monkeypatch):
         (SIM, "run_mode_energies"),
         (SIM, "simulate_mode_energies_batch"),
         (ENS_MOD, "run_mode_energies"),
-        (ENS_MOD, "simulate_mode_energies"),
+        (ENS_MOD, "run_mode_energy"),
         (OM, "run_mode_energies"),
         (FI, "simulate"),
     ]:
@@ -129,6 +130,7 @@ ENTRY_POINTS = {
         "compare_own_modes": lambda v: OM.compare_own_modes(SMALL, 2, v),
         "draw_seed": lambda v: draw_seed(v, 4, 0),
         "recovery config": lambda v: check_config({"seed": v}),
+        "solver_check": lambda v: EN.solver_check(SMALL, 2, seed=v),
     },
     "draws": {
         "ensemble": lambda v: ensemble(SMALL, v),
@@ -146,6 +148,7 @@ ENTRY_POINTS = {
         "check_sweep": lambda v: S.check_sweep({"n": 8}, 4, workers=v),
         "compare_placements": lambda v: PL.compare_placements(SMALL, 2, workers=v),
         "compare_own_modes": lambda v: OM.compare_own_modes(SMALL, 2, workers=v),
+        "solver_check": lambda v: EN.solver_check(SMALL, 2, workers=v),
     },
     "percent": {
         "Setting": lambda v: Setting(n=8, percent=v),
@@ -273,6 +276,16 @@ def test_ensemble_enters_each_check_once_down_to_the_kernel(monkeypatch):
     )
     assert counts and set(counts.values()) == {1}, counts
     for name in ("n", "percent", "draws", "seed", "t_end", "dt", "window", "keep_modes", "workers", "method"):
+        assert counts[name] == 1, name
+
+
+def test_simulate_draw_enters_each_check_once_down_to_the_kernel(monkeypatch):
+    """simulate_draw → Setting.drawn → measure_draw → resolve_run → run_mode_energy → the one-chain kernel →
+    measured_metrics: every parameter checked once."""
+    Setting(n=8, percent=5.0).recurrence_time()
+    counts = _count_checks(monkeypatch, lambda: simulate_draw(Setting(n=8, percent=5.0), 2, seed=3, draws=4, dt=0.25))
+    assert counts and set(counts.values()) == {1}, counts
+    for name in ("modes", "window", "span", "seed", "draws", "draw", "method", "dt"):
         assert counts[name] == 1, name
 
 
@@ -409,6 +422,37 @@ def test_a_sweep_checks_its_options_once_and_its_tasks_check_nothing(monkeypatch
         assert counts[name] == 1, (name, counts)
     prepared = []
     counts = _count_checks(monkeypatch, lambda: prepared.append(S._prepare(spec[0])))
-    for name in ("draws", "seed", "window", "method", "dt", "t_end", "sample_every", "keep_modes", "workers"):
-        assert counts[name] == 0, (name, counts)
+    for name in ("n", "draws", "seed", "window", "method", "dt", "t_end", "sample_every", "keep_modes", "workers"):
+        assert counts[name] == 0, (name, counts)  # n: the cost model of the plans takes their checked n
     assert _count_checks(monkeypatch, lambda: S._run_task(prepared[0].plans[1], 0, 4, None)) == {}
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"n": 1}, "n"),
+        ({"n": 8.5}, "n"),
+        ({"span": 0.0}, "span"),
+        ({"span": float("inf")}, "span"),
+        ({"t_end": -1.0}, "t_end"),
+        ({"t_end": 2e9}, "t_end"),
+        ({"sample_every": 0.0}, "sample_every"),
+        ({"method": "rk4"}, "method"),
+        ({"dt": 3.0}, "dt"),
+        ({"t_recurrence": 0.0}, "t_recurrence"),
+    ],
+)
+def test_the_cost_model_refuses_a_bad_argument_naming_it(kwargs, name):
+    from fpulib.scale.grid import draw_seconds
+
+    args = {"n": 16, **kwargs}
+    n = args.pop("n")
+    with pytest.raises((ValueError, TypeError), match=rf"^{name} "):
+        draw_seconds(n, **args)
+
+
+def test_the_cost_model_of_checked_values_is_the_checked_models():
+    from fpulib.scale.grid import draw_seconds, draw_seconds_of
+
+    for n, span, kw in [(8, 1.5, {}), (64, 1.2, {"dt": 0.05}), (32, 1.0, {"method": "RK45", "t_end": 400.0})]:
+        assert draw_seconds(n, span, **kw) == draw_seconds_of(n, span, **kw)

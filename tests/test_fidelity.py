@@ -117,7 +117,7 @@ def test_tight_rk45_and_default_agree_with_dop853(chain, short):
     default = _as_run(run_solver(chain, t_end, every, "bm6", repeats=1), chain, t_end, t1, "bm6")
     loose = _as_run(run_solver(chain, t_end, every, "RK45", repeats=1), chain, t_end, t1, "RK45")
     # ek_error over the whole short run (window 1 "T_R" = t_end here), relative to ΣE(0)
-    e_tight, e_default, e_loose = (ek_error(r, ref, window=1.0) for r in (tight, default, loose))
+    e_tight, e_default, e_loose = (ek_error(r, ref, until=1.0) for r in (tight, default, loose))
     assert e_tight < 1e-6
     assert e_default < 1e-7
     assert e_loose > 10 * e_tight  # the metric does see a loose solver
@@ -133,11 +133,14 @@ def test_ek_error_needs_common_samples(chain, short):
     t1 = F.fundamental_period(N)
     a = _as_run(run_solver(chain, t_end, every, "bm6", repeats=1), chain, t_end, t1, "bm6")
     b = _as_run(run_solver(chain, t_end, every / 2, "bm6", repeats=1), chain, t_end, t1, "bm6")
-    assert ek_error(a, a, window=1.0) == 0.0
+    assert ek_error(a, a, until=1.0) == 0.0
     with pytest.raises(ValueError, match="sample times"):
-        ek_error(b, a, window=1.0)
+        ek_error(b, a, until=1.0)
     stopped = FidelityRun(**{**a.__dict__, "status": 1})
-    assert math.isnan(ek_error(stopped, a, window=1.0))
+    assert math.isnan(ek_error(stopped, a, until=1.0))
+    for bad in (0.0, -1.0, math.inf):  # a time in T_R, named as such (not the recurrence window's half-width)
+        with pytest.raises(ValueError, match=r"^until must be"):
+            ek_error(a, a, until=bad)
 
 
 def test_bad_options_raise(chain, short):

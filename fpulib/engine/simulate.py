@@ -48,6 +48,7 @@ __all__ = [
     "check_run_arguments",
     "resolve_run",
     "run_mode_energies",
+    "run_mode_energy",
     "sample_times",
     "simulate",
     "simulate_mode_energies",
@@ -445,6 +446,13 @@ def _reference(chain: FPUTChain) -> float:
     """``Σ_k E_k(0)`` of ``chain``, the :attr:`ModeEnergyRun.reference`."""
     with np.errstate(over="ignore", invalid="ignore"):
         return float(mode_energies_of(chain.x0, chain.v0, chain.n).sum())
+
+
+def run_mode_energy(chain: FPUTChain, spec: RunSpec, stop: StopToken | None = None) -> ModeEnergyRun:
+    """:func:`simulate_mode_energies` of a chain and a :class:`RunSpec` checked already (:func:`resolve_run`): the
+    one-chain kernel, without the checks; the same bits."""
+    run = _run(chain, spec.times, spec.method, spec.options, spec.steps, spec.modes, stop)
+    return _mode_energy_run(run, spec.times, _reference(chain))
 
 
 def simulate_mode_energies_batch(

@@ -33,19 +33,18 @@ import numpy as np
 
 from .. import _limits
 from .._interrupt import StopToken, run_jobs
-from .._limits import DRAWS, MAX_DT, MODES, SAMPLE_EVERY, SEED, SPAN, check_setting_type
+from .._limits import DRAWS, MAX_DT, MODES, SAMPLE_EVERY, SEED, SPAN, T_END, check_setting_type
 from .._limits import DT as DT_LIMIT
 from .._limits import WINDOW as WINDOW_LIMIT
 from .._validate import check_choice, check_int
 from ..engine.integrators.splitting import LANES
-from ..engine.modes import fundamental_period
 from ..engine.simulate import (
     DEFAULT_METHOD,
     SCIPY_METHODS,
     RunSpec,
     resolve_run,
     run_mode_energies,
-    simulate_mode_energies,
+    run_mode_energy,
 )
 from ..engine.simulate import METHODS as METHODS_ALL
 from .options import RunOptions, Setting, draw_seed
@@ -157,7 +156,7 @@ class EnsembleResult:
         ``"initial"`` (R measured against E(0)).
         """
         class_opts = {k: options.pop(k) for k in ("recurrence", "weak", "exchange") if k in options}
-        t1 = fundamental_period(self.setting.n)
+        t1 = self.setting.period()
         out = []
         for d in range(self.draws):
             t, f = self.share_series(d, self.setting.mode, relative_to=relative_to)
@@ -321,21 +320,27 @@ def simulate_draw(
     seed = SEED.check(seed)
     draws = DRAWS.check(draws)
     draw = check_int("draw", draw, minimum=0, maximum=draws - 1)
-    t1 = fundamental_period(setting.n)
-    sample_every = t1 / 8 if sample_every is None else SAMPLE_EVERY.check(sample_every)
+    sample_every = setting.period() / 8 if sample_every is None else SAMPLE_EVERY.check(sample_every)
     method = str(check_choice("method", method, METHODS_ALL))
     dt = DT_LIMIT.check_optional(dt, maximum=min(sample_every, MAX_DT))
     t_rec = setting.recurrence_time()
+    t_end = T_END.check(span * t_rec)
     chain = setting.drawn(seed, draws, draw)
     run, metrics = measure_draw(
-        setting, chain, span * t_rec, sample_every, max(modes, setting.mode), t_rec, window, method, dt
+        setting, chain, t_end, sample_every, max(modes, setting.mode), t_rec, window, method, dt
     )
     return run, metrics
 
 
 def measure_draw(setting, chain, t_end, sample_every, modes, t_recurrence, window, method, dt, stop=None):
-    """Simulate ``chain`` (``E_1..E_modes``) and measure its recurrence; the kernel polls ``stop``, and so does this."""
-    res = simulate_mode_energies(chain, t_end, sample_every, modes, method=method, dt=dt, stop=stop)
+    """Simulate ``chain`` (``E_1..E_modes``) and measure its recurrence; the kernel polls ``stop``, and so does this.
+
+    The arguments are checked already (:func:`simulate_draw`'s, or a plan's): only what ties them together
+    is checked here (:func:`fpulib.engine.simulate.resolve_run`), and the one-chain kernel runs
+    (:func:`fpulib.engine.simulate.run_mode_energy`)."""
+    width = 2 * chain.n if method in SCIPY_METHODS else modes + 1
+    spec = resolve_run(t_end, sample_every, method, dt, width=width, modes=modes)
+    res = run_mode_energy(chain, spec, stop)
     if stop is not None and stop.is_set():
         raise _Stopped
     return res, _metrics(setting, res, t_recurrence, window)

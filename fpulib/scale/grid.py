@@ -16,8 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._limits import N
+from .._limits import DT, SAMPLE_EVERY, T_END, N
 from .._validate import ParameterTypeError, check_choice, check_int, check_real
+from ..engine.modes import period_of
 from ..engine.simulate import DEFAULT_METHOD
 from ..ensembles.ensemble import DEFAULT_SPAN, MAX_N, Setting
 from ..ensembles.recurrence import estimated_recurrence_time
@@ -32,6 +33,7 @@ __all__ = [
     "SweepGrid",
     "default_batch",
     "draw_seconds",
+    "draw_seconds_of",
     "plan_seconds",
 ]
 
@@ -181,14 +183,39 @@ def draw_seconds(
     ``dt`` ten times smaller, a higher-order scheme or a longer run cost what they do.  ``t_recurrence``
     (T_R of the setting) places a ``t_end`` against the default run; without it T_R is taken as
     :func:`fpulib.ensembles.recurrence.estimated_recurrence_time` of mode 1, ``T_R(64) (n/64)**2.5``.
+    Each argument is checked here (``span`` and ``t_recurrence`` positive and finite, ``t_end``,
+    ``sample_every``, ``method`` and ``dt`` as :func:`fpulib.engine.simulate.simulate` checks them);
+    :func:`draw_seconds_of` is the same model of values checked already.
     """
-    from ..engine.modes import fundamental_period
+    from ..engine.simulate import METHODS
 
-    n = int(n)
-    span = float(span)
+    return draw_seconds_of(
+        N.check(n),
+        check_real("span", span, minimum=0.0, min_inclusive=False),
+        t_end=T_END.check_optional(t_end),
+        sample_every=SAMPLE_EVERY.check_optional(sample_every),
+        method=check_choice("method", method, METHODS),
+        dt=DT.check_optional(dt),
+        t_recurrence=None
+        if t_recurrence is None
+        else check_real("t_recurrence", t_recurrence, minimum=0.0, min_inclusive=False),
+    )
+
+
+def draw_seconds_of(
+    n: int,
+    span: float,
+    *,
+    t_end: float | None = None,
+    sample_every: float | None = None,
+    method: str = DEFAULT_METHOD,
+    dt: float | None = None,
+    t_recurrence: float | None = None,
+) -> float:
+    """:func:`draw_seconds` of arguments checked already (a plan's, a checked setting's, a checked config's)."""
     t_rec = estimated_recurrence_time(n) if t_recurrence is None else float(t_recurrence)
     t_run = span * t_rec if t_end is None else float(t_end)
-    t_1 = fundamental_period(n) / 8
+    t_1 = period_of(n) / 8
     base = COST_C * float(n) ** 3.5 * (t_run / t_rec)
     if t_end is None and sample_every is None and method == DEFAULT_METHOD and dt is None:
         return base  # the paper's run: the calibrated model itself
@@ -198,7 +225,7 @@ def draw_seconds(
 
 def plan_seconds(plan) -> float:
     """:func:`draw_seconds` of one draw of a resolved plan (its T_R, run length, sampling, method and step)."""
-    return draw_seconds(
+    return draw_seconds_of(
         plan.setting.n,
         plan.t_end / plan.t_recurrence,
         t_end=plan.t_end,
@@ -210,14 +237,14 @@ def plan_seconds(plan) -> float:
 
 
 def default_batch(n: int, span: float, draws: int) -> int:
-    """Draws per task when the config gives no ``batch``: the smallest power of two whose estimated
+    """Draws per task (of a checked ``n``, ``span`` and ``draws``) when the config gives no ``batch``: the smallest power of two whose estimated
     run time (:func:`draw_seconds`) reaches :data:`TASK_SECONDS`, at most ``draws``.
 
     Tasks that long keep the scheduler's per-task overhead small; tasks no longer keep a kill's loss small
     (a killed sweep resumes from its finished tasks).
     """
-    batch = 1
-    while batch < draws and batch * draw_seconds(n, span) < TASK_SECONDS:
+    batch, seconds = 1, draw_seconds_of(n, span)
+    while batch < draws and batch * seconds < TASK_SECONDS:
         batch *= 2
     return min(batch, draws)
 

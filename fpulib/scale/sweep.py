@@ -47,7 +47,7 @@ from .cluster import check_scheduler, connect, workers_numerics
 from .datasets import MAX_SEED as _MAX_SEED
 from .datasets import DatasetError, writable_folder
 from .exports import open_sweep
-from .grid import SERIES_MODES, SERIES_POINTS, default_batch, draw_seconds, plan_seconds, plan_tasks
+from .grid import SERIES_MODES, SERIES_POINTS, default_batch, draw_seconds_of, plan_seconds, plan_tasks
 from .spec import SweepSpec
 from .stores import (
     StoreMismatchError,
@@ -146,7 +146,7 @@ def spec_estimate(spec: SweepSpec, plans=None) -> dict:
         seconds = [plan_seconds(plan) for plan in plans]
     else:
         run = {"t_end": spec.t_end, "sample_every": spec.sample_every, "method": spec.method, "dt": spec.dt}
-        seconds = [draw_seconds(s.n, spec.span or DEFAULT_SPAN, **run) for s in settings]
+        seconds = [draw_seconds_of(s.n, spec.span or DEFAULT_SPAN, **run) for s in settings]
     return _summary(_batches(spec, settings), spec.draws, seconds)
 
 
@@ -325,7 +325,7 @@ def _prepare(spec: SweepSpec, *, estimate_t_r: bool = False) -> Prepared:
     plans, estimated = [], []
     for s, opts in zip(settings, options, strict=True):
         guess = None
-        if estimate_t_r and 2 * draw_seconds(s.n, 1.0) > DRY_RUN_T_R_SECONDS:  # T_R's search: about two runs of T_R
+        if estimate_t_r and 2 * draw_seconds_of(s.n, 1.0) > DRY_RUN_T_R_SECONDS:  # T_R's search: about two runs of T_R
             guess = _recurrence_time_of(s, estimate=True)
         t_rec = guess if guess is not None else _recurrence_time_of(s)
         estimated.append(guess is not None)

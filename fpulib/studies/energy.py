@@ -48,10 +48,11 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from .._limits import DRAWS, SEED, SPAN, WORKERS
 from .._validate import ParameterTypeError, check_int, check_real, check_real_array
 from ..engine.forces import acceleration, acceleration_into, barrier_indicator, springs_acceleration_into
 from ..engine.models import FPUTChain
-from ..engine.modes import fundamental_period, mode_energies, mode_matrix
+from ..engine.modes import mode_energies, mode_matrix, period_of
 from ..engine.simulate import SimulationResult, sample_times
 from ..engine.status import Status
 from ..ensembles.analysis import check_ensemble
@@ -468,15 +469,18 @@ def solver_check(
 
     if not isinstance(setting, Setting):
         raise ParameterTypeError(f"setting must be an fpulib.ensembles.ensemble.Setting, got {type(setting).__name__}")
-    ensemble_draws = check_int("ensemble_draws", ensemble_draws, minimum=1)
-    draws = check_int("draws", draws, minimum=1, maximum=ensemble_draws)
-    span = check_real("span", span, minimum=1.0 + WINDOW, maximum=100.0, min_inclusive=False)
-    workers = check_int("workers", workers, minimum=1, maximum=64)
+    seed = SEED.check(seed)
+    ensemble_draws = DRAWS.check(ensemble_draws, name="ensemble_draws")
+    draws = DRAWS.check(draws, maximum=ensemble_draws)
+    span = SPAN.check(span)
+    if span <= 1.0 + WINDOW:
+        raise ValueError(f"span must be > {1.0 + WINDOW:g} (1 + window, the end of the recurrence window), got {span}")
+    workers = WORKERS.check(workers)
     t_rec = setting.recurrence_time()
-    t1 = fundamental_period(setting.n)
+    t1 = period_of(setting.n)
 
     def one(d):
-        chain = setting.draw(seed, ensemble_draws, d)
+        chain = setting.drawn(seed, ensemble_draws, d)
         start = time.perf_counter()
         run = rk8_run(chain, span * t_rec, t1 / 8)
         seconds = time.perf_counter() - start

@@ -12,7 +12,7 @@ chain
 samples
     Every ``T_1/4`` (``T_1 = 2π/ω_1``), from 0 to ``t_end``.
 ``E_k`` error (:func:`mode_energy_error`)
-    ``max over samples with t <= window·T_R and k = 1..4 of |E_k - E_k,ref| / Σ_k E_k(0)``:
+    ``max over samples with t <= until·T_R and k = 1..4 of |E_k - E_k,ref| / Σ_k E_k(0)``:
     the largest error of the four lowest mode energies, relative to the total (harmonic)
     energy at ``t = 0``, against the reference run :data:`REFERENCE` (DOP853, rtol 1e-12,
     atol 1e-14).
@@ -724,19 +724,20 @@ def recheck_runs(runs=None, *, path=None) -> list[str]:
     return lines
 
 
-def ek_error(run: FidelityRun, reference: FidelityRun, *, window: float = ERROR_WINDOW) -> float:
-    """The benchmark's ``E_k`` error of ``run`` against ``reference`` (module docstring), over ``t <= window·T_R``.
+def ek_error(run: FidelityRun, reference: FidelityRun, *, until: float = ERROR_WINDOW) -> float:
+    """The benchmark's ``E_k`` error of ``run`` against ``reference`` (module docstring), over ``t <= until·T_R``.
 
-    Both runs must have the same sample times up to the window.  A run that stopped early
-    (``status != 0``) scores NaN.
+    ``until`` is a time in units of T_R (positive, finite), the end of the error's window from t = 0 — not
+    the recurrence window's half-width ``window`` of the ensembles.  Both runs must have the same sample
+    times up to it.  A run that stopped early (``status != 0``) scores NaN.
     """
-    window = check_real("window", window, minimum=0.0, min_inclusive=False)
+    until = check_real("until", until, minimum=0.0, min_inclusive=False)
     if run.status != 0:
         return math.nan
-    t_max = window * reference.t_recurrence * (1 + 1e-12)
+    t_max = until * reference.t_recurrence * (1 + 1e-12)
     k = int(np.count_nonzero(reference.t <= t_max))
     if k > len(run.t) or k > len(reference.t) or not np.allclose(run.t[:k], reference.t[:k], rtol=1e-12, atol=0.0):
-        raise ValueError("run and reference must share their sample times up to window·T_R")
+        raise ValueError("run and reference must share their sample times up to until·T_R")
     return mode_energy_error(run.energies[:k], reference.energies[:k], reference.e0)
 
 

@@ -258,14 +258,14 @@ def estimate_core_hours(config: dict | None = None) -> float:
     (each placement, :func:`!runs_per_bag`, plus two own-mode runs per bag); the proxy search's own
     work (O(N) per step) is left out.
     """
-    from ..scale.grid import draw_seconds
+    from ..scale.grid import draw_seconds_of
 
     c = check_config(config or {})
     total = 0.0
     for n in c["sizes"]:
         runs = sum(runs_per_bag(p, c) for p in c["placements"] if _computed(p, n, c))
         runs += len(STARTS) if n in c["own_sizes"] else 0
-        total += runs * c["bags"] * len(c["variants"]) * len(c["percents"]) * draw_seconds(n, RUN_LENGTH)
+        total += runs * c["bags"] * len(c["variants"]) * len(c["percents"]) * draw_seconds_of(n, RUN_LENGTH)
     return total / 3600.0
 
 

@@ -17,7 +17,6 @@ from .._validate import ParameterTypeError, check_choice, check_int, check_real,
 from ..engine.models import COUPLINGS, TERMS
 from ..ensembles.ensemble import Setting, simulate_draw
 from ..ensembles.paper import SIZES
-from ..ensembles.recurrence import WINDOW
 from .plot import plot_mode_energies
 
 __all__ = ["ALPHA_RANGE", "CONTROLS", "MAX_DRAWS", "SIZES", "TOLERANCE_STEPS", "explorer", "run_draw"]
@@ -43,21 +42,15 @@ def _check_member(name: str, value, allowed) -> object:
     return next(a for a in allowed if a == value)
 
 
-def run_draw(setting: Setting, draw: int = 0, *, seed: int = 0, draws: int = 100, modes: int = 4, t_end_factor=1.5):
+def run_draw(setting: Setting, draw: int = 0, *, seed: int = 0, draws: int = 100, modes: int = 4, span: float = 1.5):
     """:func:`fpulib.ensembles.ensemble.simulate_draw` timed, for the sliders: returns ``(run, metrics, seconds)``.
 
-    ``modes``: how many mode energies to keep (1..N); ``t_end_factor``: run length in T_R,
-    ``1 + WINDOW < t_end_factor <= 100`` (the R window must be covered).
+    The arguments are :func:`~fpulib.ensembles.ensemble.simulate_draw`'s, checked there once: ``modes`` mode
+    energies kept (1..N), ``span`` the run length in T_R (``1 + window < span <= MAX_SPAN``: the R window
+    must be covered).
     """
-    if not isinstance(setting, Setting):
-        raise ParameterTypeError(f"setting must be an fpulib.ensembles.ensemble.Setting, got {type(setting).__name__}")
-    modes = check_int("modes", modes, minimum=1, maximum=setting.n)
-    t_end_factor = check_real("t_end_factor", t_end_factor, minimum=1.0 + WINDOW, maximum=100.0, min_inclusive=False)
-    seed = check_seed(seed)
-    draws = check_int("draws", draws, minimum=1)
-    draw = check_int("draw", draw, minimum=0, maximum=draws - 1)
     start = time.perf_counter()
-    run, metrics = simulate_draw(setting, draw, seed=seed, draws=draws, modes=modes, span=t_end_factor)
+    run, metrics = simulate_draw(setting, draw, seed=seed, draws=draws, modes=modes, span=span)
     seconds = time.perf_counter() - start
     return run, metrics, seconds
 
