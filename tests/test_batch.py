@@ -134,6 +134,7 @@ def test_the_batch_kernel_releases_the_gil():
     assert integrate_batch_kernel.targetoptions.get("nogil") is True
 
 
+@pytest.mark.slow
 def test_the_lane_count_travels_in_the_type_of_the_control_record():
     """L is a compile-time constant: Control.lanes is a tuple of L items, so numba types its length into
     the kernel (one compile per L), and a batch kernel call with a short lanes tuple runs that many lanes."""

@@ -51,6 +51,7 @@ def test_the_force_is_the_control_equation_and_minus_the_gradient_of_its_hamilto
     np.testing.assert_allclose(got, -grad, rtol=1e-6, atol=1e-9)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["bm6", "DOP853"])
 def test_a_short_run_matches_an_independent_tight_dop853(method):
     chain = F.tolerant_chain(16, 0.25, 10.0, coupling=BOND_COUPLING, seed=1)

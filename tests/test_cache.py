@@ -156,6 +156,7 @@ def _kernels_in_fresh_process(coretype):
     return out.stdout.strip()
 
 
+@pytest.mark.slow
 def test_blas_kernels_names_openblas_own_choice():
     assert _kernels_in_fresh_process(None) not in ("", "auto")  # asked of OpenBLAS, not of the environment
 

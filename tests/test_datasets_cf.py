@@ -86,6 +86,7 @@ def test_there_are_committed_datasets():
     assert {p.name for p in FILES} >= {"design_128.nc", "design_256.nc", "design_512.nc", "recovery.nc"}
 
 
+@pytest.mark.slow
 def test_every_committed_dataset_is_self_described_in_plain_xarray():
     assert plain_xarray_problems(FILES) == []
 

@@ -137,6 +137,7 @@ def test_bootstrap_interval_covers_the_true_tau90():
     assert 0.8 <= np.mean(hits) <= 0.98  # nominal 90 %
 
 
+@pytest.mark.slow
 def test_scaling_law_recovers_a_planted_exponent():
     sizes = (8, 16, 32, 64, 128)
     s, level = 0.3, 0.9
@@ -163,6 +164,7 @@ def _with_ideal(grid, ideal, scale):
     )
 
 
+@pytest.mark.slow
 def test_tau_is_not_defined_where_the_ideal_chain_fails_the_threshold_and_the_relative_statistic_is():
     """Size 2's R is scaled by 0.78 / 0.95 (its ideal chain returns 0.78 < 0.8): the absolute τ_90 there is
     NaN (not fitted), the relative one (R / 0.78) equals the unscaled grid's τ_90 exactly."""

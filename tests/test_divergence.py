@@ -59,6 +59,7 @@ def test_the_fixed_step_dop853_of_the_solver_check_matches_scipys_adaptive_dop85
     assert np.log2(errs[0] / errs[1]) == pytest.approx(8, abs=1.0)
 
 
+@pytest.mark.slow
 def test_the_fixed_step_dop853_reports_a_chain_past_the_barrier():
     from fpulib.studies.energy import rk8_run
 

@@ -90,6 +90,7 @@ def test_recheck_names_a_flipped_bit(tmp_path, small_file, var, index):
     assert str(bad) in msg and run["method"] in msg and var in msg and str(tuple(index[1:])) in msg, msg
 
 
+@pytest.mark.slow
 def test_cached_run_reads_the_file_and_computes_where_it_may_not(tmp_path, small_file, monkeypatch):
     with xr.open_dataset(small_file, engine="scipy") as ds:
         ds = ds.load()
@@ -255,6 +256,7 @@ def test_cli_interrupted_writes_nothing_and_keeps_the_old_file(tmp_path, capsys,
     assert out.read_bytes() == before and sorted(p.name for p in tmp_path.iterdir()) == ["fidelity.nc"]
 
 
+@pytest.mark.slow
 def test_cli_writes_a_file_the_chapter_reads(tmp_path, capsys, monkeypatch):
     out = tmp_path / "fidelity.nc"
     _small_command(monkeypatch)

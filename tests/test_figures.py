@@ -201,6 +201,7 @@ def test_plot_draw_and_plot_mode_energies_single_panel():
     assert_readable(fig)
 
 
+@pytest.mark.slow
 def test_time_in_units_of_T_R_labels_t_over_T_R_and_keeps_the_data_in_model_time():
     ens = fake_ensemble(64, 1.0, diverge=(1,))
     fig, axes = plt.subplots(1, 2, figsize=(7.0, 2.4), constrained_layout=True)
@@ -383,6 +384,7 @@ def test_plot_fraction_curves_and_r_bands(design_data):
     assert_readable(fig)
 
 
+@pytest.mark.slow
 def test_plot_levels(design_data):
     _, levels, laws = design_data
     fig, ax = plt.subplots(figsize=(5.6, 3.6), layout="constrained")
@@ -522,6 +524,7 @@ def test_the_book_style_fails_a_shown_figure_with_overlapping_labels_and_names_i
         plt.show()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("crowded", [False, True], ids=["readable", "overlapping"])
 def test_the_check_measures_the_boxes_a_full_draw_gives(crowded):
     """The check lays a figure out without rasterising it; every box it compares is the one a full Agg draw gives."""

@@ -126,6 +126,7 @@ def test_one_character_in_the_engine_invalidates_every_entry(root, rel, old, new
     assert store.package_fingerprint(root) != before
 
 
+@pytest.mark.slow
 def test_a_cached_computation_is_keyed_on_the_module_that_defines_it(root):
     """cached_arrays adds the code of ``compute``'s own module, with what it imports, to the engine's: a
     computation defined in a study module follows that module's code, and edits elsewhere keep it."""

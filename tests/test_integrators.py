@@ -9,6 +9,7 @@ import fpulib as F
 from fpulib.engine.integrators import SCHEMES
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scheme", sorted(SCHEMES))
 def test_each_splitting_scheme_has_its_stated_order(scheme):
     chain = F.tolerant_chain(8, 0.25, 10.0, terms="both", coupling="asymmetric", seed=3)  # non-conservative too

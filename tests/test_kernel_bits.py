@@ -98,6 +98,7 @@ def test_the_kernel_gives_the_recorded_bits(case):
     assert digest(case) == PINNED[case]
 
 
+@pytest.mark.slow
 def test_past_barrier_decides_as_barrier_indicator():
     """Brute force over random states with NaNs and infinities in every position (first, inner, last bond)."""
     rng = np.random.default_rng(12)
@@ -268,6 +269,7 @@ def run_native(lib, inp: dict, two_pass: int = 0) -> dict:
     }
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(GCC is None, reason="needs gcc")
 @pytest.mark.parametrize("two_pass", [0, 1], ids=["fused", "two-pass"])
 def test_the_c_kernel_compiled_natively_gives_the_engines_bits(tmp_path_factory, two_pass):

@@ -210,6 +210,7 @@ print(len(names))
 """
 
 
+@pytest.mark.slow
 def test_the_engine_imports_in_an_interpreter_without_plotting_or_widget_libraries():
     code = _BLOCKER.format(blocked=PRESENTATION_LIBRARIES)
     out = subprocess.run(
@@ -251,6 +252,7 @@ def private_imports(paths) -> list[str]:
     return found
 
 
+@pytest.mark.slow
 def test_no_module_uses_another_modules_private_names():
     paths = [*PACKAGE.rglob("*.py"), *(ROOT / "benchmarks").rglob("*.py"), *(ROOT / "tools").glob("*.py")]
     assert private_imports(paths) == []

@@ -15,6 +15,7 @@ import kernelwait  # noqa: E402
 import live  # noqa: E402
 
 
+@pytest.mark.slow
 def test_serve_installs_the_kernel_wait_fix_before_voila_starts(monkeypatch):
     original = AsyncZMQSocketChannel.get_msg
     seen = {}

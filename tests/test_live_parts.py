@@ -310,6 +310,7 @@ def assets(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_the_tools_R_of_each_placement_equals_plan_parts(assets, tmp_path):
     """What the page computes (reader, placements, worker, wasm kernel) against plan_parts(draws=0, search_steps=0)."""
     from test_live_core import SMOOTHING_BOUND

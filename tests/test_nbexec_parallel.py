@@ -120,6 +120,7 @@ def test_notebooks_run_two_at_a_time_into_the_cache_the_build_reads(tmp_path):
     assert nbexec.preexecute(book, 2, log=lines.append) == {"a": "cached", "b": "cached", "c": "cached"}
 
 
+@pytest.mark.slow
 def test_one_job_leaves_the_execution_to_jupyter_book(tmp_path):
     book = _book(tmp_path, {"a": 0.1})
     assert nbexec.preexecute(book, 1, log=lambda m: None) == {}

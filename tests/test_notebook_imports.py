@@ -61,6 +61,7 @@ def module_attributes(path: Path) -> list[tuple[str, str]]:
     )
 
 
+@pytest.mark.slow
 def test_the_book_has_chapters():
     assert len(NOTEBOOKS) >= 10
     assert all(import_statements(p) for p in NOTEBOOKS), "every chapter imports fpulib"

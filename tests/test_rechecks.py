@@ -142,6 +142,7 @@ def test_a_1e9_change_in_chapter_08s_runs_fails_both_kinds(tmp_path, made, var):
         fidelity.recheck_runs(run, path=bad)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("made", ["exact", "bounded"])
 def test_a_1e9_change_in_the_design_chart_fails_both_kinds(tmp_path, made):
     """Chapter 09's recheck reads the committed file (config and export) from a folder."""
@@ -158,6 +159,7 @@ def test_a_1e9_change_in_the_design_chart_fails_both_kinds(tmp_path, made):
         design.recheck_committed(data_dir=tmp_path)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("made", ["exact", "bounded"])
 def test_a_1e9_change_in_a_sweep_export_fails_both_kinds(made):
     ds = design.load_committed(128)
@@ -172,6 +174,7 @@ def test_a_1e9_change_in_a_sweep_export_fails_both_kinds(made):
         SX.recheck(_stamped(bad, fingerprint), sample=1, seed=3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("made", ["exact", "bounded"])
 def test_a_1e9_change_in_a_recovery_dataset_fails_both_kinds(made):
     ds = recovery.load_dataset()

@@ -178,6 +178,7 @@ def test_cost_estimate_counts_the_runs(tiny):
     assert c["bags"] == 3
 
 
+@pytest.mark.slow
 def test_parts_widget_plans_pasted_values_and_shows_errors():
     from fpulib.studies.parts import plan_parts
     from fpulib.viz import recovery as VR
@@ -215,6 +216,7 @@ def test_figures_are_readable(tiny):
     plt.close("all")
 
 
+@pytest.mark.slow
 def test_a_killed_run_resumes_with_the_cells_it_finished(tmp_path, monkeypatch):
     # fault injection: the second cell dies (as a kill would); the rerun reads the first from the
     # results cache, computes only the rest, and gives the dataset of an uninterrupted run
@@ -292,6 +294,7 @@ def test_level_ratio_is_a_paired_bootstrap(tiny):
         RC.level_ratio(levels["sorted"], RC.placement_levels(tiny, ["random"], "Eq. 2 both", n_boot=20)["random"])
 
 
+@pytest.mark.slow
 def test_runs_over_disjoint_sizes_combine_into_the_whole(tiny, tmp_path, capsys):
     # N = 8 and N = 10 run apart (as on two machines) give, combined, the bits of the single run
     a = RC.recovery_dataset({**TINY, "sizes": (8,)}, workers=1)

@@ -18,6 +18,7 @@ from scipy.integrate import solve_ivp
 import fpulib as F
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n", [1, 2, 17])
 def test_the_compiled_equations_are_the_numpy_ones_bit_for_bit(rng, n):
     for _ in range(20):
@@ -31,6 +32,7 @@ def test_the_compiled_equations_are_the_numpy_ones_bit_for_bit(rng, n):
         np.testing.assert_allclose(got, control_rhs(x, 0.3, bonds), rtol=0, atol=4e-16 * np.abs(x).max())
 
 
+@pytest.mark.slow
 def test_the_fortran_reference_agrees_with_solve_ivps_dop853():
     """Two implementations of one method: Hairer's Fortran and SciPy's Python DOP853, both at rtol 1e-12."""
     chain = F.tolerant_chain(16, 0.25, 10.0, terms="both", coupling="asymmetric", seed=2)  # non-conservative
@@ -50,6 +52,7 @@ def test_the_fortran_reference_agrees_with_solve_ivps_dop853():
     assert np.array_equal(rx[0], chain.x0) and np.abs(rx[-1] - chain.x0).max() > 0.01  # it moved
 
 
+@pytest.mark.slow  # the first call compiles the equations
 def test_a_reference_out_of_steps_raises():
     chain = F.tolerant_chain(8, 0.25, 1.0, seed=1)
     lin, nl, b = np.array(chain.linear), np.array(chain.nonlinear), np.array(chain.bonds)

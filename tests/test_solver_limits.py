@@ -43,6 +43,7 @@ EXTREME = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(20)  # the first call of a method compiles its kernel (a few s); each run then takes < 3 s
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("name", list(EXTREME))
@@ -70,6 +71,7 @@ def test_a_chain_started_past_the_barrier_stops_at_zero_for_every_method(name, m
     assert res.t_stop == 0.0 and res.nfev == 0 and len(res.t) == 1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", METHODS)
 def test_a_run_that_diverges_later_reports_barrier_with_its_time(method):
     x0 = F.mode_initial_state(N, 1, 1.0)[0]
@@ -102,6 +104,7 @@ def test_mode_energies_that_overflow_are_a_nonfinite_stop_not_data(method):
     assert run.energies.shape[0] == run.total.shape[0] == len(run.t)
 
 
+@pytest.mark.slow
 def test_scipy_work_cap_stops_with_work_limit_and_names_the_option():
     chain = F.eq1_homogeneous(16)
     res = F.simulate(chain, 500.0, 10.0, method="DOP853", max_nfev=2000)
@@ -130,6 +133,7 @@ def test_a_set_stop_token_interrupts_at_once(method):
     assert res.message.startswith("interrupted")
 
 
+@pytest.mark.slow
 def test_stop_token_from_another_thread_stops_a_long_kernel_run():
     import threading
 
@@ -234,6 +238,7 @@ def test_huge_runs_are_refused_before_allocating_under_a_low_memory_limit():
     assert out[2].startswith("ValueError") and "dt" in out[2] and "t_end" in out[2] and "MAX_STEPS" in out[2]
 
 
+@pytest.mark.slow
 def test_the_limits_are_documented_numbers():
     assert MAX_SAMPLE_BYTES == 2 * 1024**3
     assert MAX_STEPS == 10**9

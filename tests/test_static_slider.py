@@ -10,6 +10,7 @@ from fpulib.viz.static_slider import tolerance_slider
 from fpulib.viz.widgets import run_draw
 
 
+@pytest.mark.slow
 def test_static_slider_embeds_one_real_frame_per_tolerance_and_draw():
     setting = Setting(n=8, percent=1.0)
     html = tolerance_slider(setting, tolerances=(0.0, 1.0, 10.0), draws=2, title="N = 8")

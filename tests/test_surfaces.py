@@ -194,6 +194,7 @@ GOOD_CONFIGS = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("text", "expect"), [pytest.param(t, e, id=i) for i, t, e in GOOD_CONFIGS])
 def test_sweep_config_accepted_as_meant(tmp_path, capsys, no_work, text, expect):
     cfg = tmp_path / "c.yaml"
@@ -865,6 +866,7 @@ def test_parts_values_refused_before_work(tmp_path, monkeypatch, raw, names):
 # --- 8. the command line as a whole (subprocesses) --------------------------------------------------
 
 
+@pytest.mark.slow
 def test_version(run_cli):
     import fpulib
 
@@ -1240,6 +1242,7 @@ def test_a_store_or_export_inside_a_store_is_refused_naming_the_store(tmp_path, 
     assert _tree(p) == before
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", [8, 7])
 def test_a_grid_whose_chain_has_no_recurrence_names_the_mode(tmp_path, capsys, no_work, mode):
     """mode = n (or n - 1) at amplitude 1 diverges in the ideal chain: the refusal names the grid's mode."""
@@ -1310,6 +1313,7 @@ def test_the_dry_runs_estimate_follows_dt_method_and_run_length(tmp_path, capsys
     assert _dry_run_hours(tmp_path, capsys, "sample_every: 0.5\n") > base  # 10x the samples
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(300)
 @pytest.mark.parametrize(
     "n, options",
@@ -1478,6 +1482,7 @@ print(f"took {{time.monotonic() - t:.3f}} code {{code}}")
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", list(_TIMED))
 def test_a_huge_n_is_refused_within_2_s(tmp_path, case):
     """The cheap refusals come before T_R's simulation (days at N = 4096): each refusal in <= 2 s (timed in a

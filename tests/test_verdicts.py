@@ -88,6 +88,7 @@ def test_every_claim_is_in_exactly_one_chapter_table_and_in_the_ledger_chapter()
     assert "VC.claims_table(shown[True])" in ledger and "VC.claims_table(shown[False])" in ledger
 
 
+@pytest.mark.slow
 def test_ledger_table_is_a_view_of_the_chapter(base):
     no_evidence = [c for c in C.CLAIMS if not c.evidence]  # evidence loaders run real computations
     ledger = C.Ledger(no_evidence, loader=lambda s: base)

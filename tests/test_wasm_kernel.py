@@ -79,6 +79,7 @@ def test_the_module_exports_the_kernel_and_imports_nothing(wasm):
     assert imports == []  # no libc, no host functions: it runs in any WebAssembly engine
 
 
+@pytest.mark.slow
 def test_the_wasm_kernel_gives_the_engines_bits_for_every_pair(wasm, tmp_path):
     problems = c_problems()
     results = run_node(wasm, [p["input"] for p in problems], tmp_path)
