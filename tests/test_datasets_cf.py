@@ -10,6 +10,7 @@ list and the same flag meanings).  A second test shows the check failing on a fi
 """
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -147,3 +148,24 @@ def test_check_bits_is_bit_for_bit():
     for stored, recomputed in ((0.5, np.nextafter(0.5, 1.0)), (0.0, -0.0), (0.5, np.nan), (2, 1)):
         with pytest.raises(datasets.RecheckError, match=r"cell: R recomputed .* != committed .* \(not bit for bit\)"):
             datasets.check_bits("cell", "R", stored, recomputed)
+
+
+def test_written_beside_removes_a_dead_writers_temporary_even_in_a_bracketed_name_and_keeps_a_live_ones(tmp_path):
+    from fpulib.scale.datasets import written_beside
+
+    path = tmp_path / "run[1].nc"  # glob metacharacters in the name
+    child = subprocess.Popen([sys.executable, "-c", "pass"])
+    child.wait()
+    dead = tmp_path / f".run[1].nc.tmp-{child.pid}-deadbeef"
+    live = tmp_path / f".run[1].nc.tmp-{os.getppid()}-cafecafe"
+    dead.write_bytes(b"half")
+    live.write_bytes(b"half")
+    with written_beside(path, "tmp", Path.unlink, f"cannot write {path}", "give another path") as tmp:
+        tmp.write_bytes(b"whole")
+        os.replace(tmp, path)
+    assert path.read_bytes() == b"whole" and not dead.exists() and live.exists()
+    with pytest.raises(OSError, match=r"cannot write .*run\[1\]\.nc: .*; free space there or give another path"):
+        with written_beside(path, "tmp", Path.unlink, f"cannot write {path}", "give another path") as tmp:
+            tmp.write_bytes(b"part")
+            raise OSError(28, "No space left on device")
+    assert not tmp.exists() and path.read_bytes() == b"whole"  # the temporary is gone, the file as it was

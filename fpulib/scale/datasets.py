@@ -32,7 +32,7 @@ from __future__ import annotations
 import os
 import subprocess
 import uuid
-from contextlib import suppress
+from contextlib import contextmanager, suppress
 from glob import escape as glob_escape
 from pathlib import Path
 
@@ -62,8 +62,10 @@ __all__ = [
     "describe",
     "git_hash",
     "open_netcdf",
+    "process_alive",
     "provenance",
     "write_netcdf",
+    "written_beside",
 ]
 
 #: The checkout that holds this fpulib (``fpulib/scale/datasets.py``): its ``data/`` and ``benchmarks/`` folders.
@@ -400,9 +402,7 @@ def write_netcdf(ds, path, *, name: str = "out", check=None) -> Path:
     Temporary files that a killed writer of ``path`` left (its process is gone) are removed first.
     """
     path = check_output(path, suffix=None, name=name)
-    _remove_stale_temporaries(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}")
-    try:
+    with written_beside(path, "tmp", Path.unlink, f"cannot write {path}", "give another path") as tmp:
         ds.to_netcdf(tmp, engine="scipy", format="NETCDF3_64BIT")
         if check is not None:
             try:
@@ -411,29 +411,42 @@ def write_netcdf(ds, path, *, name: str = "out", check=None) -> Path:
                 text = str(exc).replace(str(tmp), str(path))
                 raise type(exc)(f"{text} (nothing was written: {path} is as it was)") from None
         os.replace(tmp, path)
-    except OSError as exc:
-        raise OSError(
-            exc.errno, f"cannot write {path}: {exc.strerror}; free space there or give another path"
-        ) from None
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 
-def _remove_stale_temporaries(path: Path) -> None:
-    """Remove the temporary files of :func:`write_netcdf` for ``path`` whose writer process no longer runs."""
-    for tmp in path.parent.glob(f".{glob_escape(path.name)}.tmp-*"):
-        pid = tmp.name.rsplit(".tmp-", 1)[-1].split("-", 1)[0]
-        if not pid.isdigit() or int(pid) == os.getpid():
-            continue
-        try:
-            os.kill(int(pid), 0)
-        except ProcessLookupError:  # the writer is gone: its half-written file is nobody's
+@contextmanager
+def written_beside(path: Path, tag: str, remove, failure: str, advice: str):
+    """A temporary name beside ``path`` (``.{name}.{tag}-{pid}-{random}``) to write into and then rename onto it.
+
+    First the temporaries of ``path`` and ``tag`` that a killed writer left (its process is gone) are removed
+    with ``remove``; at the end the temporary is removed if it is still there (the rename did not happen).
+    An ``OSError`` on the way is one ``OSError`` "``failure``: why; free space there or ``advice``".
+    """
+    for stale in path.parent.glob(f".{glob_escape(path.name)}.{tag}-*"):
+        pid = stale.name.rsplit(f".{tag}-", 1)[-1].split("-", 1)[0]
+        if pid.isdigit() and int(pid) != os.getpid() and not process_alive(int(pid)):
+            with suppress(OSError):  # the writer is gone: its half-written file is nobody's
+                remove(stale)
+    tmp = path.with_name(f".{path.name}.{tag}-{os.getpid()}-{uuid.uuid4().hex[:8]}")
+    try:
+        yield tmp
+    except OSError as exc:
+        raise OSError(exc.errno, f"{failure}: {exc.strerror}; free space there or {advice}") from None
+    finally:
+        if tmp.exists():
             with suppress(OSError):
-                tmp.unlink()
-        except OSError:
-            pass  # another user's process: leave it
+                remove(tmp)
+
+
+def process_alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (another user's process counts as running)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True
+    return True
 
 
 def open_netcdf(path, *, what: str, regenerate: str | None = None):

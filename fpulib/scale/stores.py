@@ -29,7 +29,6 @@ import json
 import math
 import os
 import shutil
-import uuid
 from contextlib import contextmanager, suppress
 from pathlib import Path
 
@@ -37,7 +36,7 @@ import numpy as np
 
 from .._validate import ParameterTypeError
 from ..ensembles.recurrence import CLASSES
-from .datasets import NOT_COMPUTED, provenance
+from .datasets import NOT_COMPUTED, provenance, written_beside
 from .grid import SweepGrid, Task
 
 __all__ = ["CHUNKED_VARS", "STORE_KEY_ATTR", "StoreBusyError", "StoreMismatchError", "store_lock"]
@@ -362,16 +361,6 @@ def store_lock(store):
             os.close(fd)
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def create_store(store, template):
     """Write ``template``'s metadata: a path store under a temporary name, renamed into place when complete."""
     import zarr
@@ -380,24 +369,12 @@ def create_store(store, template):
         template.to_zarr(store, mode="w-", compute=False, consolidated=False)
         return zarr.open_group(store, mode="r+")
     path = Path(store)
-    for stale in path.parent.glob(f".{path.name}.creating-*"):  # left by a creation killed with SIGKILL
-        with suppress(ValueError, IndexError, OSError):
-            pid = int(stale.name.rsplit("-", 2)[-2])
-            if not _alive(pid):
-                shutil.rmtree(stale)
-    tmp = path.with_name(f".{path.name}.creating-{os.getpid()}-{uuid.uuid4().hex[:8]}")
-    try:
+    # a creation killed with SIGKILL leaves its temporary: removed here when its process is gone
+    with written_beside(path, "creating", shutil.rmtree, f"cannot create store {path}", "give another --out") as tmp:
         template.to_zarr(str(tmp), mode="w-", compute=False, consolidated=False)
         if path.is_dir():
             path.rmdir()  # the empty folder given as the store
         os.rename(tmp, path)
-    except OSError as exc:
-        raise OSError(
-            exc.errno, f"cannot create store {path}: {exc.strerror}; free space there or give another --out"
-        ) from None
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
     return zarr.open_group(str(path), mode="r+")
 
 
