@@ -229,7 +229,7 @@ def test_the_scheme_carries_the_engines_search_and_run(monkeypatch):
     with pytest.raises(Stop):
         R._search(n, 0.25, 1, 1.0)
     assert calls == [(sch["search_start_t1"] * t1, t1 / sch["search_samples_per_t1"])]
-    assert sch["search_limit_t1"] == R._SEARCH_T1
+    assert sch["search_limit_t1"] == R.SEARCH_LIMIT_T1
     assert sch["span"] == E.DEFAULT_SPAN and sch["window"] == R.WINDOW
     monkeypatch.undo()  # the engine's own search again, for the draw's T_R
     seen = []

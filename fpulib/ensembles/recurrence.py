@@ -68,6 +68,9 @@ __all__ = [
     "ESTIMATE_MARGIN",
     "EXCHANGE_THRESHOLD",
     "RECURRENCE_THRESHOLD",
+    "SEARCH_LIMIT_T1",
+    "SEARCH_SAMPLES_PER_T1",
+    "SEARCH_START_T1",
     "WEAK_THRESHOLD",
     "WINDOW",
     "RecurrenceMetrics",
@@ -97,8 +100,11 @@ ESTIMATE_MARGIN = 1.25
 MODE_ESTIMATE_SHARE = 8
 #: T_R of the paper's chain (N = 64, alpha 0.25, mode 1, amplitude 1), the anchor of :func:`estimated_recurrence_time`.
 _T_R_64 = 55580.41
-#: The search's limit (in T_1) of :func:`recurrence_time`.
-_SEARCH_T1 = 1e5
+#: The search of :func:`recurrence_time`: the ideal chain run over windows doubled from ``SEARCH_START_T1`` T_1
+#: while they are at most ``SEARCH_LIMIT_T1`` T_1, sampled every T_1 / ``SEARCH_SAMPLES_PER_T1``.
+SEARCH_START_T1 = 400.0
+SEARCH_LIMIT_T1 = 1e5
+SEARCH_SAMPLES_PER_T1 = 16
 
 
 def smoothed_fraction(t: np.ndarray, fraction: np.ndarray, period: float) -> np.ndarray:
@@ -187,13 +193,13 @@ def _recurrence_time(n: int, alpha: float, mode: int, amplitude: float) -> tuple
 
 
 def _search(n: int, alpha: float, mode: int, amplitude: float) -> tuple[float, float]:
-    """The first return peak ``(t, f)`` of the homogeneous chain, in windows doubled from 400 T_1."""
+    """The first return peak ``(t, f)`` of the homogeneous chain, in windows doubled from :data:`SEARCH_START_T1` T_1."""
     t1 = fundamental_period(n)
     x0, v0 = mode_initial_state(n, mode, amplitude)
     chain = eq1_homogeneous(n, alpha, x0=x0, v0=v0)
-    t_end = 400.0 * t1
-    while t_end <= _SEARCH_T1 * t1:
-        res = simulate(chain, t_end, t1 / 16)
+    t_end = SEARCH_START_T1 * t1
+    while t_end <= SEARCH_LIMIT_T1 * t1:
+        res = simulate(chain, t_end, t1 / SEARCH_SAMPLES_PER_T1)
         if not res.success:
             raise ValueError(f"the homogeneous chain (n={n}, alpha={alpha}) diverged: {res.message}")
         f = smoothed_fraction(res.t, mode_share(mode_energies(res.x, res.v), mode), t1)
@@ -259,9 +265,9 @@ def _check_searchable(n: int, alpha: float, mode: int, amplitude: float) -> None
     """Refuse at once a chain whose estimated T_R lies past the search's limit (it would search for days)."""
     estimate = estimated_recurrence_time(n, alpha, mode=mode, amplitude=amplitude)
     t1 = period_of(n)
-    if estimate is not None and estimate / ESTIMATE_MARGIN > _SEARCH_T1 * t1:
+    if estimate is not None and estimate / ESTIMATE_MARGIN > SEARCH_LIMIT_T1 * t1:
         raise ValueError(
-            f"no recurrence of mode {mode} within {_SEARCH_T1:.0e} T_1 (the search's limit) for n={n}, alpha={alpha}, "
+            f"no recurrence of mode {mode} within {SEARCH_LIMIT_T1:.0e} T_1 (the search's limit) for n={n}, alpha={alpha}, "
             f"amplitude={amplitude}: T_R is estimated at {estimate / t1:.3g} T_1 "
             "(fpulib.ensembles.recurrence.estimated_recurrence_time); choose a smaller n or a larger |alpha * amplitude|"
         )

@@ -43,13 +43,14 @@ LIVE_ALPHA_MIN = 0.05
 #: every T_1 / ``draw_samples_per_t1`` (``fpulib.ensembles.ensemble.DEFAULT_SPAN``, the ensembles' default
 #: sampling); the T_R search runs the ideal chain over windows doubled from ``search_start_t1`` T_1 while
 #: they are at most ``search_limit_t1`` T_1, sampled every T_1 / ``search_samples_per_t1`` (the search of
-#: :func:`fpulib.ensembles.recurrence.recurrence_time`; ``tests/test_live_core.py`` checks each against it).
+#: :func:`fpulib.ensembles.recurrence.recurrence_time`, its constants; ``tests/test_live_core.py`` checks that the
+#: page's search is the engine's).
 LIVE_RUN = {
     "span": DEFAULT_SPAN,
     "draw_samples_per_t1": 8,
-    "search_start_t1": 400.0,
-    "search_limit_t1": 1e5,
-    "search_samples_per_t1": 16,
+    "search_start_t1": recurrence.SEARCH_START_T1,
+    "search_limit_t1": recurrence.SEARCH_LIMIT_T1,
+    "search_samples_per_t1": recurrence.SEARCH_SAMPLES_PER_T1,
 }
 #: The table of ``(label, setting, draw)`` on which the page's numbers are checked against the engine's, in Node
 #: (``tests/test_live_core.py``) and in Chromium (``tests/browser/test_live_panels.py``); the C kernel's own
