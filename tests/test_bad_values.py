@@ -290,9 +290,10 @@ def test_simulate_draw_enters_each_check_once_down_to_the_kernel(monkeypatch):
 
 
 def test_compare_placements_enters_each_check_once_down_to_the_kernel(monkeypatch):
-    """compare_placements → _placement_bags → _placed_chain (Setting.drawn, the placements, _leak, _parts_chain)
+    """compare_placements → _placement_bags → _placed_chain (Setting.drawn, the placements — the searches' hill
+    climbs by _climb: _leak, or _parts_chain → measure_sine_one → the one-chain kernel — _leak, _parts_chain)
     → measure_sine → run_mode_energies → the batch kernel → measured_metrics: every parameter checked once."""
-    placements = ("random", "sorted", "pairing", "matched")
+    placements = ("random", "sorted", "pairing", "matched", "search (proxy)", "search (R)")  # the searches too
     Setting(n=8, percent=5.0).recurrence_time()
     counts = _count_checks(
         monkeypatch, lambda: PL.compare_placements(Setting(n=8, percent=5.0), 3, 0, placements=placements, workers=1)

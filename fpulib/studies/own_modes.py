@@ -84,6 +84,7 @@ from ..engine.simulate import (
     RunSpec,
     resolve_run,
     run_mode_energies,
+    run_mode_energy,
     simulate_mode_energies,
     simulate_mode_energies_batch,
 )
@@ -431,20 +432,24 @@ def sine_run(setting, spans=(1,)) -> tuple[tuple[int, ...], RunSpec]:
 def measure_sine(setting, chains, spans, run: RunSpec, stop=None) -> list[DrawMeasurement]:
     """:func:`measure_chains` (sine start and measure) of chains built from ``setting`` (checked already) and
     :func:`sine_run`'s ``spans`` and ``run``: the batch kernel and the metrics, without checking again."""
-    runs = run_mode_energies(chains, run, stop)
+    return [_sine_measurement(setting, res, spans) for res in run_mode_energies(chains, run, stop)]
+
+
+def measure_sine_one(setting, chain, spans, run: RunSpec, stop=None) -> DrawMeasurement:
+    """:func:`measure_sine` of one chain on the one-chain kernel (:func:`fpulib.engine.simulate.run_mode_energy`):
+    the same bits as its lane of the batch kernel, without the batch's idle lanes."""
+    return _sine_measurement(setting, run_mode_energy(chain, run, stop), spans)
+
+
+def _sine_measurement(setting, res, spans) -> DrawMeasurement:
     t_rec = setting.recurrence_time()
     t1 = setting.period()
-    k = setting.mode
-    out = []
-    for res in runs:
-        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-            share = res.energies[:, k - 1] / res.total
-        metrics = tuple(
-            measured_metrics(res.t, share, j * t_rec, t1, WINDOW / j, float(res.t_stop), bool(res.diverged))
-            for j in spans
-        )
-        out.append(DrawMeasurement("sine", spans, {"sine": metrics}))
-    return out
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        share = res.energies[:, setting.mode - 1] / res.total
+    metrics = tuple(
+        measured_metrics(res.t, share, j * t_rec, t1, WINDOW / j, float(res.t_stop), bool(res.diverged)) for j in spans
+    )
+    return DrawMeasurement("sine", spans, {"sine": metrics})
 
 
 def measure_chains(setting, chains, *, start: str = "sine", spans=(1,), stop=None) -> list[DrawMeasurement]:

@@ -93,6 +93,7 @@ from .own_modes import (
     STARTS,
     measure_chain,
     measure_sine,
+    measure_sine_one,
     own_mode_of,
     quadratic_energy_of,
     sine_run,
@@ -420,14 +421,32 @@ def search_placement(
                 "objective='proxy' measures the leak of the sine-mode start: use start='sine' or objective='R'"
             )
     initial = check_choice("initial", initial, INITIALS)
-    begin = centrosymmetric_pairing if initial == "pairing" else sorted_placement
+    return _climb(s, sites, bonds, objective, iterations, rng, start, measure, initial)
+
+
+def _climb(s: Setting, sites, bonds, objective, iterations, rng, start, measure, initial, run=None) -> SearchResult:
+    """:func:`search_placement` of arguments checked already; ``run`` (:func:`fpulib.studies.own_modes.sine_run`'s,
+    made once for a Monte Carlo) for the sine-mode run of ``objective="R"``.
+
+    The proxy is :func:`_leak` of the sites; R of a sine-mode start measured in sine modes is the one-chain kernel
+    on the placed chain (:func:`fpulib.studies.own_modes.measure_sine_one`), the same bits as
+    :func:`evaluate_placement`'s, with no check; another start or measure goes through :func:`evaluate_placement`."""
+    begin = (
+        (lambda v: _pairing(v, "ascending", None)) if initial == "pairing" else (lambda v: np.sort(v, kind="stable"))
+    )
     bags = {k: begin(v) for k, v in (("sites", sites), ("bonds", bonds)) if v is not None}
     movable = ["sites"] if objective == "proxy" else sorted(bags)
+    sine = objective == "R" and start == "sine" and measure == "sine"
+    if sine and run is None:
+        run = sine_run(s)
 
     def score(b):
         if objective == "proxy":
-            return -linear_leak(b["sites"], s.mode)
-        m = evaluate_placement(s, b.get("sites"), b.get("bonds"), start=start, measures=(measure,))
+            return -_leak(b["sites"], s.mode)
+        if sine:
+            m = measure_sine_one(s, _parts_chain(s, b.get("sites"), b.get("bonds")), *run)
+        else:
+            m = evaluate_placement(s, b.get("sites"), b.get("bonds"), start=start, measures=(measure,))
         return placement_score(m.metrics[measure][0])
 
     best = score(bags)
@@ -507,12 +526,9 @@ def proxy_rank_check(setting: Setting, bags: int = 4, seed: int = 0, *, placemen
 
 
 # ----------------------------------------------------------------------------- Monte Carlo over bags
-def _search_best(setting, sites, bonds, rng, objective, steps):
-    """The better start by the objective, then ``steps`` hill-climb steps: ``(sites, bonds)``."""
-    found = [
-        search_placement(setting, sites, bonds, objective=objective, iterations=steps, seed=rng, initial=initial)
-        for initial in INITIALS
-    ]
+def _search_best(setting, sites, bonds, rng, objective, steps, run=None):
+    """The better start by the objective, then ``steps`` hill-climb steps: ``(sites, bonds)`` (checked already)."""
+    found = [_climb(setting, sites, bonds, objective, steps, rng, "sine", "sine", initial, run) for initial in INITIALS]
     best = max(found, key=lambda r: r.score)
     return best.sites if sites is not None else None, best.bonds
 
@@ -521,7 +537,7 @@ def _search_best(setting, sites, bonds, rng, objective, steps):
 PLACEMENTS = ("random", "sorted", "pairing", "pairing, random slots", "matched", "search (proxy)", "search (R)")
 
 
-def _placed(name, setting, sites, bonds, rng, steps):
+def _placed(name, setting, sites, bonds, rng, steps, run=None):
     """``(sites, bonds)`` of placement ``name`` of one bag; ``rng`` feeds the random choices."""
 
     def each(f):
@@ -539,9 +555,9 @@ def _placed(name, setting, sites, bonds, rng, steps):
     if name == "matched":
         return each(lambda v: _matched(v, "ascending", None))
     if name == "search (proxy)":
-        si, _ = _search_best(setting, sites, bonds, rng, "proxy", steps["proxy"])
+        si, _ = _search_best(setting, sites, bonds, rng, "proxy", steps["proxy"], run)
         return si, None if bonds is None else centrosymmetric_pairing(bonds)
-    return _search_best(setting, sites, bonds, rng, "R", steps["R"])
+    return _search_best(setting, sites, bonds, rng, "R", steps["R"], run)
 
 
 @dataclass(frozen=True, eq=False)
@@ -672,12 +688,13 @@ def placed_chain(setting: Setting, bags: int, seed: int, d: int, placement: str,
     return _placed_chain(s, bags, seed, d, check_choice("placements", placement, PLACEMENTS), steps)
 
 
-def _placed_chain(s: Setting, bags: int, seed: int, d: int, placement: str, steps):
-    """:func:`placed_chain` of checked arguments: the same seeds and chain, without checking them again."""
+def _placed_chain(s: Setting, bags: int, seed: int, d: int, placement: str, steps, run=None):
+    """:func:`placed_chain` of checked arguments: the same seeds and chain, without checking them again (``run``:
+    the Monte Carlo's :func:`fpulib.studies.own_modes.sine_run`, which the searches' runs share)."""
     sites, bonds = _drawn_bag(s, seed, bags, d)
     children = np.random.SeedSequence(seed, spawn_key=(d,)).spawn(len(PLACEMENTS))  # draw_seed(seed, bags, d)'s
     rng = np.random.default_rng(children[PLACEMENTS.index(placement)])
-    si, bo = _placed(placement, s, sites, bonds, rng, steps)
+    si, bo = _placed(placement, s, sites, bonds, rng, steps, run)
     lk = _leak(si, s.mode) if (si is not None and s.terms != "nonlinear") else np.nan
     return _parts_chain(s, si, bo), lk
 
@@ -693,7 +710,7 @@ def _placement_bags(s: Setting, bags: int, seed: int, which, placements, steps, 
     chains, leaks, names = [], [], []
     for d in which:
         for p in placements:
-            chain, lk = _placed_chain(s, bags, seed, d, p, steps)
+            chain, lk = _placed_chain(s, bags, seed, d, p, steps, run)
             chains.append(chain)
             leaks.append(lk)
             names.append((d, p))
