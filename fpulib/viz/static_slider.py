@@ -24,7 +24,8 @@ import uuid
 
 import matplotlib.pyplot as plt
 
-from .._validate import ParameterTypeError, check_int, check_real, check_seed
+from .._limits import DRAWS, SEED
+from .._validate import ParameterTypeError, check_int, check_real
 from ..engine.tolerances import MAX_PERCENT
 from ..ensembles.ensemble import Setting
 from .widgets import draw_figure, run_draw, verdict_text
@@ -53,7 +54,7 @@ def _check_tolerances(tolerances) -> tuple[float, ...]:
 def _check_common(setting, draws, seed) -> tuple[int, int]:
     if not isinstance(setting, Setting):
         raise ParameterTypeError(f"setting must be an fpulib.ensembles.ensemble.Setting, got {type(setting).__name__}")
-    return check_int("draws", draws, minimum=1, maximum=MAX_DRAWS), check_seed(seed)
+    return DRAWS.check(draws, maximum=MAX_DRAWS), SEED.check(seed)  # the one limits; frames capped
 
 
 def _png(fig) -> str:

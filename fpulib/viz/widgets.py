@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+from .._limits import DRAWS
 from .._validate import ParameterTypeError, check_choice, check_int, check_real, check_seed
 from ..engine.models import COUPLINGS, TERMS
 from ..ensembles.ensemble import Setting, simulate_draw
@@ -108,7 +109,7 @@ def explorer(
     alpha = check_real("alpha", alpha, minimum=ALPHA_RANGE[0], maximum=ALPHA_RANGE[1])
     terms = check_choice("terms", terms, TERMS)
     coupling = check_choice("coupling", coupling, COUPLINGS)
-    draws = check_int("draws", draws, minimum=1, maximum=MAX_DRAWS)
+    draws = DRAWS.check(draws, maximum=MAX_DRAWS)  # the one draws limit, capped for the slider
     draw = check_int("draw", draw, minimum=0, maximum=draws - 1)
     seed = check_seed(seed)
     if isinstance(controls, (str, bytes)) or not isinstance(controls, (tuple, list)):
