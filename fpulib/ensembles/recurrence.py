@@ -100,10 +100,12 @@ ESTIMATE_MARGIN = 1.25
 MODE_ESTIMATE_SHARE = 8
 #: T_R of the paper's chain (N = 64, alpha 0.25, mode 1, amplitude 1), the anchor of :func:`estimated_recurrence_time`.
 _T_R_64 = 55580.41
-#: The search of :func:`recurrence_time`: the ideal chain run over windows doubled from ``SEARCH_START_T1`` T_1
-#: while they are at most ``SEARCH_LIMIT_T1`` T_1, sampled every T_1 / ``SEARCH_SAMPLES_PER_T1``.
+#: The first window (in T_1) of the search of :func:`recurrence_time`, which runs the ideal chain over windows
+#: doubled from this one while they are at most :data:`SEARCH_LIMIT_T1`.
 SEARCH_START_T1 = 400.0
+#: The search's limit (in T_1) of :func:`recurrence_time`: no window longer than this.
 SEARCH_LIMIT_T1 = 1e5
+#: The search's samples per T_1 (:func:`recurrence_time`).
 SEARCH_SAMPLES_PER_T1 = 16
 
 
