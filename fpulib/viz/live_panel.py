@@ -142,7 +142,7 @@ def live_panel(setting: Setting | None = None, draw: int = 0) -> str:
         "mode-colours": json.dumps(list(MODE_COLOURS[:4])),
         "class-colours": json.dumps(CLASS_COLOURS),
     }
-    return f'<div class="fpu-live" {_data(attrs)}><p class="fpu-live-fallback"><em>{_note()}</em></p></div>'
+    return f'<div class="fpu-live" {data_attributes(attrs)}><p class="fpu-live-fallback"><em>{_note()}</em></p></div>'
 
 
 #: Ranges of the controls of chapter 09's ensemble panel, tolerance in %, N and the number of draws 0..k-1.
@@ -225,9 +225,7 @@ def ensemble_panel(setting: Setting | None = None, draws: int = 20, chart: dict 
         "class-letters": json.dumps(CLASS_LETTERS),
         "chart": json.dumps(chart or {}, separators=(",", ":")),
     }
-    return (
-        f'<div class="fpu-live-ens" {_data(attrs)}><p class="fpu-live-fallback"><em>{_ensemble_note()}</em></p></div>'
-    )
+    return f'<div class="fpu-live-ens" {data_attributes(attrs)}><p class="fpu-live-fallback"><em>{_ensemble_note()}</em></p></div>'
 
 
 def _setting_attrs(setting) -> dict:
@@ -241,6 +239,7 @@ def _setting_attrs(setting) -> dict:
     }
 
 
-def _data(attrs: dict) -> str:
-    """``data-key="value"`` for each item, HTML-escaped."""
+def data_attributes(attrs: dict) -> str:
+    """``data-key="value"`` for each item, HTML-escaped: the attributes of a live div (this module's and
+    :func:`fpulib.viz.live_parts.live_parts`)."""
     return " ".join(f'data-{k}="{html.escape(str(v))}"' for k, v in attrs.items())

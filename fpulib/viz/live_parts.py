@@ -16,7 +16,6 @@ kernel the div shows its note only; there :func:`fpulib.viz.recovery.parts_widge
 
 from __future__ import annotations
 
-import html
 import json
 
 from .._validate import ParameterTypeError
@@ -24,7 +23,7 @@ from ..engine.tolerances import MAX_PERCENT
 from ..ensembles.recurrence import EXCHANGE_THRESHOLD, WINDOW
 from ..studies.own_modes import SPAN_MARGIN
 from ..studies.parts import MAX_FILE_BYTES, MAX_PARTS
-from .live_panel import LIVE_ALPHA_MIN, LIVE_LIMITS
+from .live_panel import LIVE_ALPHA_MIN, LIVE_LIMITS, data_attributes
 from .plot import CLASS_COLOURS, MODE_COLOURS
 
 __all__ = ["PARTS_ALPHA", "PARTS_PLACEMENTS", "PARTS_SPANS", "live_parts"]
@@ -79,8 +78,7 @@ def live_parts(example: str = "") -> str:
         "class-colours": json.dumps(CLASS_COLOURS),
         "example": example,
     }
-    data = " ".join(f'data-{k}="{html.escape(str(v))}"' for k, v in attrs.items())
     return (
-        f'<div class="fpu-parts" {data}><p class="fpu-parts-fallback"><em>{_NOTE}</em></p></div>'
+        f'<div class="fpu-parts" {data_attributes(attrs)}><p class="fpu-parts-fallback"><em>{_NOTE}</em></p></div>'
         f'<p class="fpu-parts-print"><em>{_PRINT}</em></p>'
     )
