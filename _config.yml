@@ -68,8 +68,13 @@ sphinx:
     numfig_secnum_depth: 1
     # Everything the pages load is served from the book itself (see tools/vendor_assets.py).
     # _build/live: the live panels' worker, kernel and data (`make live-assets`), served at fpulive/; the
-    # panel script itself is _static/fpulive_panel.js (on every page; it does nothing without a panel).
+    # page scripts are _static/fpulive_panel.js and _static/fpulive_parts.js (on every page; they do nothing
+    # without a panel), after the loader they share, _static/fpulive_common.js.
     html_extra_path: ["_vendor", "_build/live"]
+    # jupyter-book adds every _static/*.js at Sphinx's priority 800, in the order the folder lists them: the
+    # shared loader comes first by its lower priority (its second entry, jupyter-book's, is dropped by
+    # tools/sphinx_ext/offline_assets.py).
+    html_js_files: [["fpulive_common.js", {"priority": 790}]]
     mathjax_path: "../mathjax/tex-chtml.js"
     # No CDN widget manager: live ipywidgets need a kernel (Binder/Colab/local); the static
     # sliders of fpulib.viz.static_slider work without one.

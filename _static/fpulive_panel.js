@@ -1,11 +1,12 @@
 // fpulive_panel.js -- the book's live panels: every <div class="fpu-live"> (fpulib.viz.live_panel.live_panel)
 // becomes controls, a <canvas> of E_1..E_4 / E(0) against t/T_R, R, the class and the T_R marker, computed in a
 // Web Worker (fpulive_worker.js) by the wasm kernel.  No library, no network: every file is fetched from
-// ../fpulive/ beside this script's _static/ folder (relative URLs; kernel/web/ and tools/live_assets.py).
+// ../fpulive/ beside this script's _static/ folder by _static/fpulive_common.js, loaded before this script.
 (function () {
   "use strict";
-  const script = document.currentScript;
-  const BASE = new URL("../fpulive/", script && script.src ? script.src : location.href).href;
+  const C = window.FpuLiveCommon; // _static/fpulive_common.js: el and the loader of ../fpulive/
+  if (!C) throw new Error("fpulive_panel.js: _static/fpulive_common.js must be loaded before it");
+  const { el, fetched, json, kernelModule } = C;
   const MODELS = {
     eq1: { label: "Eq. 1 (no tolerance)", coupling: "symmetric" },
     eq2: { label: "Eq. 2 (symmetric)", coupling: "symmetric" },
@@ -21,45 +22,9 @@
   const FILE_HINT = " (this page was opened as a file: browsers refuse a Web Worker and its fetches under file://; serve the book's folder over http, e.g. python -m http.server in _build/html)";
   const hint = () => (typeof location !== "undefined" && location.protocol === "file:" ? FILE_HINT : "");
 
-  function el(tag, attrs, ...children) {
-    const e = document.createElement(tag);
-    for (const [k, v] of Object.entries(attrs || {})) {
-      if (k === "class") e.className = v; else if (k === "text") e.textContent = v; else e.setAttribute(k, v);
-    }
-    for (const c of children) e.append(c);
-    return e;
-  }
-
-  // The panel's files, each fetched once per page (a failed fetch is tried again on the next run).
-  const files = new Map();
-  function fetched(path, how) {
-    if (!files.has(path)) {
-      const p = fetch(BASE + path).then((r) => {
-        if (!r.ok) throw new Error(`${path}: HTTP ${r.status}`);
-        return how(r);
-      });
-      p.catch(() => files.delete(path));
-      files.set(path, p);
-    }
-    return files.get(path);
-  }
-  const json = (path) => fetched(path, (r) => r.json());
-  const kernelModule = () => fetched("fput_kernel.wasm", (r) => r.arrayBuffer().then((b) => WebAssembly.compile(b)));
-  // The worker's code as a Blob (core + worker): a restarted worker needs no network.
-  const workerURL = () => fetched("fpulive_worker.js", async (r) => {
-    const core = await fetch(BASE + "fpulive_core.js").then((c) => {
-      if (!c.ok) throw new Error(`fpulive_core.js: HTTP ${c.status}`);
-      return c.text();
-    });
-    return URL.createObjectURL(new Blob([core, "\n", await r.text()], { type: "text/javascript" }));
-  });
-  // A worker that failed (its script did not load or threw) may come from a bad fetch: the next run fetches
-  // the worker's code again instead of starting a new worker from the same Blob.
-  function forgetWorkerURL() {
-    const p = files.get("fpulive_worker.js");
-    files.delete("fpulive_worker.js");
-    if (p) p.then((u) => URL.revokeObjectURL(u), () => {});
-  }
+  const WORKER = "fpulive_worker.js";
+  const workerURL = () => C.workerURL(WORKER);
+  const forgetWorkerURL = () => C.forgetWorkerURL(WORKER);
 
   // A worker that runs one setting at a time; a new run while one is in flight terminates it (the kernel call
   // is synchronous, so a stale run is cancelled by dropping its worker) and starts a fresh one.
@@ -163,6 +128,41 @@
       { integer: name === "draw" || name === "n", alphaMin: name === "alpha" ? scheme.alpha_min : undefined });
   }
 
+  // A panel's form of controls, as controls[name].value: a number (a range and a box, `name` and `name-value`)
+  // within limits[name], each typed or slid value through clamp(name, raw, previous, notes); or a select of
+  // [value, text] options.  A change tells its notes by note(list) and calls schedule().
+  function controlForm(limits, clamp, note, schedule) {
+    const form = el("div", { class: "fpu-live-controls" });
+    const controls = {};
+    function numberControl(name, label, value, step) {
+      const [lo, hi] = limits[name];
+      const range = el("input", { type: "range", min: lo, max: hi, step, value, name, "aria-label": label });
+      const box = el("input", { type: "number", min: lo, max: hi, step: name === "percent" ? "any" : step, value, name: name + "-value", "aria-label": label + " (value)" });
+      controls[name] = { value: Number(value) };
+      const set = (raw) => {
+        const notes = [];
+        const v = clamp(name, raw, controls[name].value, notes);
+        controls[name].value = v;
+        range.value = v;
+        box.value = v;
+        note(notes);
+        schedule();
+      };
+      range.addEventListener("input", () => set(range.value));
+      box.addEventListener("change", () => set(box.value));
+      form.append(el("label", { class: "fpu-live-control" }, el("span", { text: label }), range, box));
+    }
+    function selectControl(name, label, options, value) {
+      const sel = el("select", { name, "aria-label": label });
+      for (const [v, text] of options) sel.append(el("option", { value: v, text }));
+      sel.value = value;
+      controls[name] = { get value() { return sel.value; } };
+      sel.addEventListener("change", () => { note([]); schedule(); });
+      form.append(el("label", { class: "fpu-live-control" }, el("span", { text: label }), sel));
+    }
+    return { form, controls, numberControl, selectControl };
+  }
+
   // The panel's error line (the file:// hint when the page is a file) and state "error".
   function showError(div, error, readout, err) {
     error.textContent = `The live computation failed: ${err.message}${hint()}`;
@@ -195,37 +195,9 @@
     const classColours = JSON.parse(div.dataset.classColours || "{}");
     const runner = new Runner(runTimeout(div));
     const trKnown = new Map();
-    const controls = {};
     div.replaceChildren();
-    const form = el("div", { class: "fpu-live-controls" });
-
-    function numberControl(name, label, value, step) {
-      const [lo, hi] = LIMITS[name];
-      const range = el("input", { type: "range", min: lo, max: hi, step, value, name, "aria-label": label });
-      const box = el("input", { type: "number", min: lo, max: hi, step: name === "percent" ? "any" : step, value, name: name + "-value", "aria-label": label + " (value)" });
-      const wrap = el("label", { class: "fpu-live-control" }, el("span", { text: label }), range, box);
-      controls[name] = { range, box, value: Number(value) };
-      const set = (raw) => {
-        const notes = [];
-        const v = clampNumber(scheme, name, raw, controls[name].value, notes);
-        controls[name].value = v;
-        range.value = v;
-        box.value = v;
-        note(notes);
-        schedule();
-      };
-      range.addEventListener("input", () => set(range.value));
-      box.addEventListener("change", () => set(box.value));
-      form.append(wrap);
-    }
-    function selectControl(name, label, options, value) {
-      const sel = el("select", { name, "aria-label": label });
-      for (const [v, text] of options) sel.append(el("option", { value: v, text }));
-      sel.value = value;
-      controls[name] = { select: sel, get value() { return sel.value; } };
-      sel.addEventListener("change", () => { note([]); schedule(); });
-      form.append(el("label", { class: "fpu-live-control" }, el("span", { text: label }), sel));
-    }
+    const clamp = (name, raw, previous, notes) => clampNumber(scheme, name, raw, previous, notes);
+    const { form, controls, numberControl, selectControl } = controlForm(LIMITS, clamp, note, schedule);
 
     const coupling = div.dataset.coupling || "symmetric";
     const model0 = Number(div.dataset.percent) === 0 ? "eq1" : { symmetric: "eq2", asymmetric: "eq5", bond: "bond" }[coupling];
@@ -501,35 +473,9 @@
       cells[coupling] = Object.entries(m).map(([k, v]) => { const [n, p] = k.split("|"); return [Number(n), Number(p), v]; });
     }
     const runner = new EnsembleRunner(runTimeout(div));
-    const controls = {};
     div.replaceChildren();
-    const form = el("div", { class: "fpu-live-controls" });
-    function numberControl(name, label, value, step) {
-      const [lo, hi] = ENS_LIMITS[name];
-      const range = el("input", { type: "range", min: lo, max: hi, step, value, name, "aria-label": label });
-      const box = el("input", { type: "number", min: lo, max: hi, step: name === "percent" ? "any" : step, value, name: name + "-value", "aria-label": label + " (value)" });
-      controls[name] = { value: Number(value) };
-      const set = (raw) => {
-        const notes = [];
-        const v = clampIn(ENS_LIMITS, name, raw, controls[name].value, notes, { integer: name !== "percent" });
-        controls[name].value = v;
-        range.value = v;
-        box.value = v;
-        note(notes);
-        schedule();
-      };
-      range.addEventListener("input", () => set(range.value));
-      box.addEventListener("change", () => set(box.value));
-      form.append(el("label", { class: "fpu-live-control" }, el("span", { text: label }), range, box));
-    }
-    function selectControl(name, label, options, value) {
-      const sel = el("select", { name, "aria-label": label });
-      for (const [v, text] of options) sel.append(el("option", { value: v, text }));
-      sel.value = value;
-      controls[name] = { get value() { return sel.value; } };
-      sel.addEventListener("change", () => { note([]); schedule(); });
-      form.append(el("label", { class: "fpu-live-control" }, el("span", { text: label }), sel));
-    }
+    const clamp = (name, raw, previous, notes) => clampIn(ENS_LIMITS, name, raw, previous, notes, { integer: name !== "percent" });
+    const { form, controls, numberControl, selectControl } = controlForm(ENS_LIMITS, clamp, note, schedule);
     numberControl("percent", "tolerance ± %", div.dataset.percent || "1", "0.05");
     numberControl("n", "N", div.dataset.n || "32", "1");
     selectControl("model", "model", Object.entries(ENS_MODELS).map(([k, m]) => [k, m.label]), div.dataset.coupling === "asymmetric" ? "eq5" : "eq2");
@@ -713,7 +659,7 @@
   }
   // For the browser tests: one setting through a fresh worker, every sample ({full: true}).
   window.FpuLivePanels = {
-    base: BASE,
+    base: C.base,
     compute: (s) => {
       const r = new Runner();
       const done = () => r.worker && r.worker.terminate();

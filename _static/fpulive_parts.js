@@ -3,51 +3,24 @@
 // placements "as given", "sorted" and "pairing": R at 1 and 2 T_R, the class, the best, and E_1/E against t/T_R.
 // The values are read and checked by ../fpulive/fpulive_parts.js (fpulib.studies.parts' rules and messages); the
 // runs go to a Web Worker (fpulive_core.js + fpulive_parts_worker.js) with the wasm kernel.  No library, no
-// network: every file comes from ../fpulive/ beside this script's _static/ folder.
+// network: every file comes from ../fpulive/ beside this script's _static/ folder, by _static/fpulive_common.js
+// (loaded before this script).
 (function () {
   "use strict";
-  const script = document.currentScript;
-  const BASE = new URL("../fpulive/", script && script.src ? script.src : location.href).href;
+  const C = window.FpuLiveCommon; // _static/fpulive_common.js: el and the loader of ../fpulive/
+  if (!C) throw new Error("fpulive_parts.js: _static/fpulive_common.js must be loaded before it");
+  const { el, json, kernelModule } = C;
   const MODELS = { symmetric: "Eq. 2 (symmetric)", asymmetric: "Eq. 5 (asymmetric)" };
   const TERMS = ["both", "linear", "nonlinear"];
 
-  function el(tag, attrs, ...children) {
-    const e = document.createElement(tag);
-    for (const [k, v] of Object.entries(attrs || {})) {
-      if (k === "class") e.className = v; else if (k === "text") e.textContent = v; else e.setAttribute(k, v);
-    }
-    for (const c of children) e.append(c);
-    return e;
-  }
-
-  const files = new Map(); // each file fetched once per page (a failed fetch is tried again)
-  function fetched(path, how) {
-    if (!files.has(path)) {
-      const p = fetch(BASE + path).then((r) => {
-        if (!r.ok) throw new Error(`${path}: HTTP ${r.status}`);
-        return how(r);
-      });
-      p.catch(() => files.delete(path));
-      files.set(path, p);
-    }
-    return files.get(path);
-  }
-  const json = (path) => fetched(path, (r) => r.json());
-  const kernelModule = () => fetched("fput_kernel.wasm", (r) => r.arrayBuffer().then((b) => WebAssembly.compile(b)));
-  const workerURL = () => fetched("fpulive_parts_worker.js", async (r) => {
-    const core = await fetch(BASE + "fpulive_core.js").then((c) => {
-      if (!c.ok) throw new Error(`fpulive_core.js: HTTP ${c.status}`);
-      return c.text();
-    });
-    return URL.createObjectURL(new Blob([core, "\n", await r.text()], { type: "text/javascript" }));
-  });
+  const workerURL = () => C.workerURL("fpulive_parts_worker.js");
   // The reader (fpulib's rules and messages), as a script tag: it works under file:// too.
   let reader = null;
   function loadReader() {
     if (!reader) {
       reader = new Promise((resolve, reject) => {
         if (window.FpuParts) return resolve(window.FpuParts);
-        const s = el("script", { src: BASE + "fpulive_parts.js" });
+        const s = el("script", { src: C.base + "fpulive_parts.js" });
         s.onload = () => resolve(window.FpuParts);
         s.onerror = () => { reader = null; reject(new Error("fpulive_parts.js could not be loaded")); };
         document.head.append(s);

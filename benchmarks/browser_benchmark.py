@@ -4,8 +4,8 @@
     .venv/bin/python benchmarks/browser_benchmark.py --rounds 5
     .venv/bin/python benchmarks/browser_benchmark.py --report benchmarks/browser_results.md   # the report
 
-Serves the panel's files (``make live-assets``: ``_build/live/fpulive/``, ``_static/fpulive_panel.js``) and a
-page holding one :func:`fpulib.viz.live_panel.live_panel` and one :func:`fpulib.viz.live_panel.ensemble_panel`
+Serves the panel's files (``make live-assets``: ``_build/live/fpulive/``; ``_static/fpulive_common.js`` and
+``_static/fpulive_panel.js``) and a page holding one :func:`fpulib.viz.live_panel.live_panel` and one :func:`fpulib.viz.live_panel.ensemble_panel`
 from a temporary folder on 127.0.0.1, opens it in
 Debian's Chromium through Playwright, and times, in turns with the engine (``--rounds``, best of each):
 
@@ -72,6 +72,10 @@ script's own record: on a loaded machine the times are upper bounds, and the rat
 """
 
 
+#: The panel's page scripts, in the order the book loads them (the shared loader first, ``_config.yml``).
+PAGE_SCRIPTS = ("fpulive_common.js", "fpulive_panel.js")
+
+
 class _Quiet(http.server.SimpleHTTPRequestHandler):
     def log_message(self, *args):
         pass
@@ -82,10 +86,12 @@ def _site(tmp: Path, start: Setting) -> Path:
         raise SystemExit(f"{ASSETS} has no fput_kernel.wasm: run `make live-assets` first")
     shutil.copytree(ASSETS, tmp / "fpulive")
     (tmp / "_static").mkdir()
-    shutil.copy2(ROOT / "_static" / "fpulive_panel.js", tmp / "_static")
+    for script in PAGE_SCRIPTS:
+        shutil.copy2(ROOT / "_static" / script, tmp / "_static")
     (tmp / "book").mkdir()
+    scripts = "".join(f'<script src="../_static/{script}"></script>' for script in PAGE_SCRIPTS)
     (tmp / "book" / "bench.html").write_text(
-        '<!doctype html><html><head><meta charset="utf-8"><script src="../_static/fpulive_panel.js"></script>'
+        f'<!doctype html><html><head><meta charset="utf-8">{scripts}'
         f"</head><body>{live_panel(start)}{ensemble_panel()}</body></html>"
     )
     return tmp

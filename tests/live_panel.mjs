@@ -2,12 +2,12 @@
 //
 //   node tests/live_panel.mjs PANEL_JS CASES.json
 //
-// Loads the script with stand-ins for the few globals it reads at load (document, location, window: no
-// panel on the "page"), and runs its clamping of typed values.  CASES.json: a list of {scheme (scheme.json),
+// Loads the script, after the fpulive_common.js beside it (as the book does), with stand-ins for the few
+// globals they read at load (document, location, window: no panel on the "page"), and runs its clamping of typed values.  CASES.json: a list of {scheme (scheme.json),
 // panel: "live" | "ensemble", name, raw, previous}.  Prints a JSON list: per case {value, notes}.
 import { readFileSync } from "node:fs";
 import { createRequire } from "node:module";
-import { resolve } from "node:path";
+import { dirname, join, resolve } from "node:path";
 
 const require = createRequire(import.meta.url);
 const [panelPath, casesPath] = process.argv.slice(2);
@@ -17,6 +17,7 @@ globalThis.document = {
   currentScript: null, readyState: "complete", head: { append() {} },
   querySelector: () => null, querySelectorAll: () => [], getElementById: () => null,
 };
+require(join(dirname(resolve(panelPath)), "fpulive_common.js")); // the shared loader, loaded first as on the page
 require(resolve(panelPath));
 const P = globalThis.FpuLivePanels;
 const out = [];
