@@ -4,7 +4,7 @@
 // ../fpulive/ beside this script's _static/ folder by _static/fpulive_common.js, loaded before this script.
 (function () {
   "use strict";
-  const C = window.FpuLiveCommon; // _static/fpulive_common.js: el and the loader of ../fpulive/
+  const C = window.FpuLiveCommon; // _static/fpulive_common.js: el, timeAxes and the loader of ../fpulive/
   if (!C) throw new Error("fpulive_panel.js: _static/fpulive_common.js must be loaded before it");
   const { el, fetched, json, kernelModule } = C;
   const MODELS = {
@@ -252,24 +252,8 @@
     }
 
     function draw(r, s) {
-      const ctx = canvas.getContext("2d");
-      const W = canvas.width, H = canvas.height, L = 48, R = 12, T = 12, B = 34;
-      const X = (x) => L + (x / SPAN) * (W - L - R), Y = (y) => T + (1.02 - y) / 1.04 * (H - T - B);
-      ctx.clearRect(0, 0, W, H);
-      ctx.fillStyle = "#f3f3f3";
-      ctx.fillRect(X(1 - WINDOW), T, X(1 + WINDOW) - X(1 - WINDOW), H - T - B); // the window of R
-      ctx.strokeStyle = "#999"; ctx.lineWidth = 1; ctx.fillStyle = "#333"; ctx.font = "12px sans-serif";
-      ctx.strokeRect(L, T, W - L - R, H - T - B);
-      ctx.textAlign = "center";
-      for (let x = 0; x <= SPAN + 1e-9; x += 0.25) ctx.fillText(x.toFixed(2), X(x), H - B + 15);
-      ctx.fillText("t / T_R", (L + W - R) / 2, H - 4);
-      ctx.textAlign = "right";
-      for (const y of [0, 0.5, 1]) ctx.fillText(String(y), L - 5, Y(y) + 4);
-      ctx.save(); ctx.translate(12, (T + H - B) / 2); ctx.rotate(-Math.PI / 2); ctx.textAlign = "center";
-      ctx.fillText("E_k / E(0)", 0, 0); ctx.restore();
-      ctx.setLineDash([2, 3]); ctx.strokeStyle = "#666";
-      ctx.beginPath(); ctx.moveTo(X(1), T); ctx.lineTo(X(1), H - B); ctx.stroke(); // T_R
-      ctx.setLineDash([]);
+      const { ctx, W, H, R, T, B, X, Y } = C.timeAxes(canvas,
+        { span: SPAN, step: 0.25, digits: 2, ylabel: "E_k / E(0)", marks: [1], band: [1 - WINDOW, 1 + WINDOW] });
       const n = r.t.length, m = r.m, ok = Number.isFinite(r.reference) && r.reference > 0;
       for (let k = 0; k < Math.min(4, m) && ok; k++) {
         ctx.strokeStyle = colours[k % colours.length]; ctx.lineWidth = 1.3; ctx.beginPath();

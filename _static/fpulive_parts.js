@@ -7,7 +7,7 @@
 // (loaded before this script).
 (function () {
   "use strict";
-  const C = window.FpuLiveCommon; // _static/fpulive_common.js: el and the loader of ../fpulive/
+  const C = window.FpuLiveCommon; // _static/fpulive_common.js: el, timeAxes and the loader of ../fpulive/
   if (!C) throw new Error("fpulive_parts.js: _static/fpulive_common.js must be loaded before it");
   const { el, json, kernelModule } = C;
   const MODELS = { symmetric: "Eq. 2 (symmetric)", asymmetric: "Eq. 5 (asymmetric)" };
@@ -236,23 +236,8 @@
     }
 
     function draw(result) {
-      const ctx = canvas.getContext("2d");
-      const W = canvas.width, H = canvas.height, L = 48, R = 12, T = 12, B = 34;
       const span = Math.max(...spans) + Number(d.window) + Number(d.spanMargin);
-      const X = (x) => L + (x / span) * (W - L - R), Y = (y) => T + (1.02 - y) / 1.04 * (H - T - B);
-      ctx.clearRect(0, 0, W, H);
-      ctx.strokeStyle = "#999"; ctx.lineWidth = 1; ctx.fillStyle = "#333"; ctx.font = "12px sans-serif";
-      ctx.strokeRect(L, T, W - L - R, H - T - B);
-      ctx.textAlign = "center";
-      for (let x = 0; x <= span + 1e-9; x += 0.5) ctx.fillText(x.toFixed(1), X(x), H - B + 15);
-      ctx.fillText("t / T_R", (L + W - R) / 2, H - 4);
-      ctx.textAlign = "right";
-      for (const y of [0, 0.5, 1]) ctx.fillText(String(y), L - 5, Y(y) + 4);
-      ctx.save(); ctx.translate(12, (T + H - B) / 2); ctx.rotate(-Math.PI / 2); ctx.textAlign = "center";
-      ctx.fillText("E_1 / E", 0, 0); ctx.restore();
-      ctx.setLineDash([2, 3]); ctx.strokeStyle = "#666";
-      for (const k of spans) { ctx.beginPath(); ctx.moveTo(X(k), T); ctx.lineTo(X(k), H - B); ctx.stroke(); }
-      ctx.setLineDash([]);
+      const { ctx, W, R, T, X, Y } = C.timeAxes(canvas, { span, step: 0.5, digits: 1, ylabel: "E_1 / E", marks: spans });
       result.placements.forEach((r, i) => {
         ctx.strokeStyle = colours[i % colours.length]; ctx.lineWidth = 1.2; ctx.beginPath();
         r.t.forEach((t, j) => {
