@@ -151,15 +151,22 @@ def compare(label, s, run, m, g) -> list[str]:
     return bad
 
 
-@pytest.mark.slow
-def test_the_table_of_pairs_equals_the_engine(assets, tmp_path):
-    assert len(LIVE_PAIRS) >= 20
-    got = node(assets, [case(s, d) for _, s, d in LIVE_PAIRS], tmp_path)
+def compare_table(got) -> list[str]:
+    """The mismatches of ``got`` (a page's answers, one a pair of ``LIVE_PAIRS``, in order) with the engine's runs:
+    T_R, and every number :func:`compare` compares."""
     bad = []
     for (label, s, _), (run, m), g in zip(LIVE_PAIRS, engine_runs(), got, strict=True):
         if g["tR"] != recurrence_time(s.n, s.alpha):
             bad.append(f"{label}: T_R {g['tR']!r} != {recurrence_time(s.n, s.alpha)!r}")
         bad += compare(label, s, run, m, g)
+    return bad
+
+
+@pytest.mark.slow
+def test_the_table_of_pairs_equals_the_engine(assets, tmp_path):
+    assert len(LIVE_PAIRS) >= 20
+    got = node(assets, [case(s, d) for _, s, d in LIVE_PAIRS], tmp_path)
+    bad = compare_table(got)
     assert not bad, "\n".join(bad)
     assert {g["status"] for g in got} >= {0, 1} and "diverged" in {g["label"] for g in got}
     assert len({g["label"] for g in got}) >= 3

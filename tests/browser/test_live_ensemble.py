@@ -10,21 +10,27 @@
   the starting cell's classes are the chart's; a diverged draw is counted and labelled; out-of-range values
   are clamped with a note; a failing worker shows its message; the print view keeps the static figure.
 * With every request that is not to the local server aborted the page still computes, and weighs at most
-  ``PAGE_LIMIT`` as ``test_live_panels.py`` counts it.
+  ``PAGE_LIMIT`` (``browser_support.py``) as ``test_live_panels.py`` counts it.
 """
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-from urllib.parse import urlparse
-
 import numpy as np
 import pytest
-from browser_support import HTML, require_built
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from test_live_panels import PAGE_LIMIT
+from browser_support import (
+    HTML,
+    PANEL_SCRIPTS,
+    WORKER_ROUTE,
+    check_every_control,
+    finished_runs,
+    load_offline,
+    move,
+    open_live,
+    page_weight,
+    require_built,
+    serve_worker,
+    settle,
+)
 
 from fpulib.ensembles.ensemble import Setting, ensemble, simulate_draw
 from fpulib.ensembles.paper import BOOK_DRAWS, BOOK_SEED
@@ -48,29 +54,20 @@ ENSEMBLE_CASES = [
 ]
 
 
+DEVIATES = HTML / "fpulive" / "ensemble_deviates.f64"
+WHAT = "the live panels' files"
+
+
 def _open(page, book_url):
-    require_built(HTML / "fpulive" / "ensemble_deviates.f64", "the live panels' files (make live-assets)")
-    page.goto(f"{book_url}/{CHAPTER}.html")
-    page.wait_for_selector(DONE, timeout=180_000)
+    open_live(page, f"{book_url}/{CHAPTER}.html", DONE, DEVIATES, WHAT, timeout=180_000)
 
 
 def _runs(page) -> int:
-    return int(page.get_attribute(PANEL, "data-runs"))
-
-
-def _snapshot(page) -> tuple[str, str]:
-    return (
-        page.eval_on_selector(f"{PANEL} .fpu-live-canvas", "c => c.toDataURL()"),
-        page.inner_text(f"{PANEL} .fpu-live-readout") + page.inner_text(f"{PANEL} .fpu-ens-classes"),
-    )
+    return finished_runs(page, PANEL)
 
 
 def _settle(page, runs_before: int):
-    page.wait_for_function(
-        f"() => {{ const d = document.querySelector('{PANEL}');"
-        f" return Number(d.dataset.runs) > {runs_before} && d.dataset.state !== 'running'; }}",
-        timeout=180_000,
-    )
+    settle(page, PANEL, runs_before, timeout=180_000)
 
 
 ENSEMBLE = """async ([s, count]) => {
@@ -153,30 +150,12 @@ CONTROLS = [  # (control, how to move it)
 
 
 def _move(page, how):
-    kind, selector, value = how
-    selector = f"{PANEL} {selector}"
-    if kind == "fill":
-        page.fill(selector, value)
-        page.press(selector, "Enter")
-    elif kind == "select":
-        page.select_option(selector, value)
-    else:
-        page.eval_on_selector(
-            selector, "(e, v) => { e.value = v; e.dispatchEvent(new Event('input', {bubbles: true})); }", value
-        )
+    move(page, PANEL, how)
 
 
 def test_every_control_changes_the_figure_and_the_numbers(page, book_url):
     _open(page, book_url)
-    for name, how in CONTROLS:
-        before, runs = _snapshot(page), _runs(page)
-        _move(page, how)
-        _settle(page, runs)
-        after = _snapshot(page)
-        assert page.get_attribute(PANEL, "data-state") == "done", name
-        assert after[0] != before[0], f"{name}: the figure did not change"
-        assert after[1] != before[1], f"{name}: the numbers did not change"
-        assert "NaN" not in after[1], after[1]
+    check_every_control(page, PANEL, CONTROLS, (".fpu-live-readout", ".fpu-ens-classes"), timeout=180_000)
 
 
 def test_the_starting_cell_is_the_charts_and_a_move_cancels_the_stale_run(page, book_url):
@@ -247,43 +226,12 @@ def test_print_keeps_the_static_figure_whose_caption_names_the_live_panel(page, 
     assert "live panel" in caption and page.is_visible("#fig-09-live-cell img"), caption
 
 
-def _own(path: str) -> bool:
-    return path == f"/{CHAPTER}.html" or path.startswith(("/fpulive/", "/_static/fpulive_panel.js"))
-
-
 def test_the_page_computes_with_every_other_host_blocked_and_weighs_at_most_the_limit(page, book_url):
-    blocked, sizes = [], {}
-
-    def route(r):
-        if urlparse(r.request.url).hostname in ("127.0.0.1", "localhost"):
-            r.continue_()
-        else:
-            blocked.append(r.request.url)
-            r.abort()
-
-    page.context.route("**/*", route)
-
-    def finished(request):
-        try:
-            sizes[request.url] = request.sizes()["responseBodySize"]
-        except Exception:  # a request without sizes (data:, aborted)
-            pass
-
-    page.context.on("requestfinished", finished)
-    _open(page, book_url)
-    page.wait_for_load_state("networkidle")
+    blocked, sizes = load_offline(page, lambda: _open(page, book_url))
     assert not blocked, blocked
     assert any(u.endswith("ensemble_deviates.f64") for u in sizes), sorted(sizes)
-    own = {u: n for u, n in sizes.items() if _own(urlparse(u).path)}
-    total = sum(own.values())
-    assert total <= PAGE_LIMIT, f"{CHAPTER} weighs {total / 1e6:.2f} MB: {sorted(own.items(), key=lambda x: -x[1])[:5]}"
+    own = page_weight(sizes, CHAPTER, PANEL_SCRIPTS)
     assert sum(n for u, n in own.items() if "/fpulive" in u) < 150e3  # worker, kernel, geometry, 100 draws' deviates
-
-
-def _serve_worker(page, body: str):
-    page.route(
-        "**/fpulive/fpulive_worker.js", lambda r: r.fulfill(status=200, content_type="text/javascript", body=body)
-    )
 
 
 def _state(page, state: str, timeout: int):
@@ -292,12 +240,12 @@ def _state(page, state: str, timeout: int):
 
 def test_a_pool_worker_whose_script_fails_is_dropped_and_the_next_run_computes(page, book_url):
     """Every worker of the pool whose script failed is terminated and dropped, not kept for the next run."""
-    require_built(HTML / "fpulive" / "ensemble_deviates.f64", "the live panels' files (make live-assets)")
-    _serve_worker(page, "this is not JavaScript (")
+    require_built(DEVIATES, f"{WHAT} (make live-assets)")
+    serve_worker(page, "this is not JavaScript (")
     page.goto(f"{book_url}/{CHAPTER}.html")
     _state(page, "error", 60_000)
     assert "SyntaxError" in page.inner_text(f"{PANEL} .fpu-live-error")  # the worker's own message
-    page.unroute("**/fpulive/fpulive_worker.js")
+    page.unroute(WORKER_ROUTE)
     runs = _runs(page)
     _move(page, ("fill", "input[name=percent-value]", "2"))
     _state(page, "done", 180_000)
@@ -305,15 +253,15 @@ def test_a_pool_worker_whose_script_fails_is_dropped_and_the_next_run_computes(p
 
 
 def test_a_run_with_no_answer_times_out_with_a_message_and_the_next_run_computes(page, book_url):
-    require_built(HTML / "fpulive" / "ensemble_deviates.f64", "the live panels' files (make live-assets)")
-    _serve_worker(page, "self.onmessage = () => {};")  # workers that never answer
+    require_built(DEVIATES, f"{WHAT} (make live-assets)")
+    serve_worker(page, "self.onmessage = () => {};")  # workers that never answer
     page.goto(f"{book_url}/{CHAPTER}.html")
     _state(page, "running", 60_000)
     page.eval_on_selector(PANEL, "d => { d.dataset.timeout = '2'; }")  # seconds, for this test
     _move(page, ("fill", "input[name=percent-value]", "3"))
     _state(page, "error", 30_000)
     assert "no answer from the workers within 2 s" in page.inner_text(f"{PANEL} .fpu-live-error")
-    page.unroute("**/fpulive/fpulive_worker.js")
+    page.unroute(WORKER_ROUTE)
     page.eval_on_selector(PANEL, "d => { delete d.dataset.timeout; }")
     _move(page, ("fill", "input[name=percent-value]", "2"))
     _state(page, "done", 180_000)

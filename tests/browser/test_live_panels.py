@@ -17,15 +17,24 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from urllib.parse import urlparse
 
 import pytest
-from browser_support import HTML, require_built
+from browser_support import (
+    HTML,
+    PANEL_SCRIPTS,
+    check_every_control,
+    file_url_error,
+    finished_runs,
+    load_offline,
+    open_live,
+    page_weight,
+    require_built,
+    serve_worker,
+    unroute_worker,
+)
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from test_live_core import LIVE_PAIRS, case, compare, engine_runs
-
-from fpulib.ensembles.recurrence import recurrence_time
+from test_live_core import LIVE_PAIRS, case, compare_table
 
 pytestmark = pytest.mark.browser
 
@@ -38,30 +47,16 @@ PANEL_CHAPTERS = [
     "book/04_array_size",
     "book/05_asymmetric_coupling",
 ]
-PAGE_LIMIT = 1.9e6  # bytes: the heaviest chapter page before the live panels
-DONE = ".fpu-live[data-state=done]"
+PANEL = ".fpu-live"
+DONE = f"{PANEL}[data-state=done]"
 
 
 def _open(page, book_url, chapter=CHAPTER):
-    require_built(HTML / "fpulive" / "fput_kernel.wasm", "the live panels' files (make live-assets)")
-    page.goto(f"{book_url}/{chapter}.html")
-    page.wait_for_selector(DONE, timeout=120_000)
+    open_live(page, f"{book_url}/{chapter}.html", DONE, HTML / "fpulive" / "fput_kernel.wasm", "the live panels' files")
 
 
 def _runs(page) -> int:
-    return int(page.get_attribute(".fpu-live", "data-runs"))
-
-
-def _snapshot(page) -> tuple[str, str]:
-    return page.eval_on_selector(".fpu-live-canvas", "c => c.toDataURL()"), page.inner_text(".fpu-live-readout")
-
-
-def _settle(page, runs_before: int):
-    page.wait_for_function(
-        f"() => {{ const d = document.querySelector('.fpu-live');"
-        f" return Number(d.dataset.runs) > {runs_before} && d.dataset.state !== 'running'; }}",
-        timeout=120_000,
-    )
+    return finished_runs(page, PANEL)
 
 
 COMPUTE = """async (cases) => {
@@ -79,11 +74,7 @@ COMPUTE = """async (cases) => {
 def test_the_table_of_pairs_in_chromium_equals_the_engine(page, book_url):
     _open(page, book_url)
     got = page.evaluate(COMPUTE, [case(s, d) for _, s, d in LIVE_PAIRS])
-    bad = []
-    for (label, s, _), (run, m), g in zip(LIVE_PAIRS, engine_runs(), got, strict=True):
-        if g["tR"] != recurrence_time(s.n, s.alpha):
-            bad.append(f"{label}: T_R {g['tR']!r} != {recurrence_time(s.n, s.alpha)!r}")
-        bad += compare(label, s, run, m, g)
+    bad = compare_table(got)
     assert not bad, "\n".join(bad)
     assert len(got) >= 20 and "diverged" in {g["label"] for g in got}
 
@@ -99,29 +90,9 @@ CONTROLS = [  # (control, how to move it)
 ]
 
 
-def _move(page, how):
-    kind, selector, value = how
-    if kind == "fill":
-        page.fill(selector, value)
-        page.press(selector, "Enter")
-    elif kind == "select":
-        page.select_option(selector, value)
-    else:
-        page.eval_on_selector(
-            selector, "(e, v) => { e.value = v; e.dispatchEvent(new Event('input', {bubbles: true})); }", value
-        )
-
-
 def test_every_control_changes_the_figure_and_the_numbers(page, book_url):
     _open(page, book_url)
-    for name, how in CONTROLS:
-        before, runs = _snapshot(page), _runs(page)
-        _move(page, how)
-        _settle(page, runs)
-        after = _snapshot(page)
-        assert page.get_attribute(".fpu-live", "data-state") == "done", name
-        assert after[0] != before[0], f"{name}: the figure did not change"
-        assert after[1] != before[1], f"{name}: the numbers did not change"
+    check_every_control(page, PANEL, CONTROLS)
 
 
 def test_out_of_range_values_are_clamped_with_a_note(page, book_url):
@@ -142,7 +113,7 @@ def test_out_of_range_values_are_clamped_with_a_note(page, book_url):
 
 def test_a_diverged_run_is_labelled_and_a_failing_worker_shows_its_message(page, book_url):
     _open(page, book_url)
-    runs = _runs(page)
+    runs_before = _runs(page)
     page.select_option("select[name=model]", "eq5")
     page.select_option("select[name=terms]", "linear")
     for selector, value in (
@@ -158,7 +129,7 @@ def test_a_diverged_run_is_labelled_and_a_failing_worker_shows_its_message(page,
         " && d.fpuLast.setting.terms === 'linear' && d.fpuLast.setting.n === 64; }",
         timeout=120_000,
     )
-    assert _runs(page) > runs
+    assert _runs(page) > runs_before
     last = page.evaluate(
         "() => { const r = document.querySelector('.fpu-live').fpuLast.result;"
         " return {label: r.label, tStop: r.tStop, tR: r.tR, finite: Array.from(r.e).every(Number.isFinite)}; }"
@@ -172,40 +143,14 @@ def test_a_diverged_run_is_labelled_and_a_failing_worker_shows_its_message(page,
     assert "injected fault" in page.inner_text(".fpu-live-error")
 
 
-def _own(path: str, chapter: str) -> bool:
-    return path == f"/{chapter}.html" or path.startswith(("/fpulive/", "/_static/fpulive_panel.js"))
-
-
 @pytest.mark.parametrize("chapter", PANEL_CHAPTERS)
 def test_the_page_computes_with_every_other_host_blocked_and_weighs_at_most_the_limit(page, book_url, chapter):
-    blocked, sizes = [], {}
-
-    def route(r):
-        if urlparse(r.request.url).hostname in ("127.0.0.1", "localhost"):
-            r.continue_()
-        else:
-            blocked.append(r.request.url)
-            r.abort()
-
-    page.context.route("**/*", route)
-
-    def finished(request):
-        try:
-            sizes[request.url] = request.sizes()["responseBodySize"]
-        except Exception:  # a request without sizes (data:, aborted)
-            pass
-
-    page.context.on("requestfinished", finished)
-    _open(page, book_url, chapter)
-    page.wait_for_load_state("networkidle")
+    blocked, sizes = load_offline(page, lambda: _open(page, book_url, chapter))
     assert not blocked, blocked
     assert any(u.endswith("fput_kernel.wasm") for u in sizes), sorted(sizes)  # the panel's fetches are counted
     # the page's weight as the issue counts it (1.6-1.9 MB before the panels): its HTML, with the static slider's
-    # frames inside, and what the live panel loads; the theme, MathJax and the search index every page shares,
-    # and the figure files tests/browser/test_book_html.py counts apart, are not counted
-    own = {u: n for u, n in sizes.items() if _own(urlparse(u).path, chapter)}
-    total = sum(own.values())
-    assert total <= PAGE_LIMIT, f"{chapter} weighs {total / 1e6:.2f} MB: {sorted(own.items(), key=lambda x: -x[1])[:5]}"
+    # frames inside, and what the live panel loads (browser_support.PAGE_LIMIT)
+    own = page_weight(sizes, chapter, PANEL_SCRIPTS)
     assert sum(n for u, n in own.items() if "/fpulive" in u) < 100e3  # the panel's files: worker, kernel, data
 
 
@@ -254,10 +199,7 @@ def test_soak_200_random_moves_leave_no_stuck_worker(page, book_url):
 
 def test_under_file_urls_the_panel_says_why_it_cannot_run(page):
     """Opened as a file, browsers refuse the panel's fetches and worker: the panel says so (and names a server)."""
-    require_built(HTML / f"{CHAPTER}.html", "the built book")
-    page.goto((HTML / f"{CHAPTER}.html").as_uri())
-    page.wait_for_selector(".fpu-live[data-state=error]", timeout=60_000)
-    text = page.inner_text(".fpu-live-error")
+    text = file_url_error(page, CHAPTER, PANEL, ".fpu-live-error")
     assert "file://" in text and "http.server" in text, text
 
 
@@ -265,38 +207,27 @@ BROKEN_WORKER = "this is not JavaScript ("  # the worker's script fails to load
 SILENT_WORKER = "self.onmessage = () => {};"  # a worker that never answers
 
 
-def _serve_worker(page, body: str):
-    """Serve ``body`` as the panel's worker script (fpulive/fpulive_worker.js) until _unroute_worker."""
-    page.route(
-        "**/fpulive/fpulive_worker.js", lambda r: r.fulfill(status=200, content_type="text/javascript", body=body)
-    )
-
-
-def _unroute_worker(page):
-    page.unroute("**/fpulive/fpulive_worker.js")
-
-
 def test_a_worker_whose_script_fails_is_dropped_and_the_next_run_gets_a_new_one(page, book_url):
     """The failed worker is not kept: a later move does not sit in 'running' with it, and computes again."""
     require_built(HTML / "fpulive" / "fput_kernel.wasm", "the live panels' files (make live-assets)")
-    _serve_worker(page, BROKEN_WORKER)
+    serve_worker(page, BROKEN_WORKER)
     page.goto(f"{book_url}/{CHAPTER}.html")
     page.wait_for_selector(".fpu-live[data-state=error]", timeout=60_000)
     assert "SyntaxError" in page.inner_text(".fpu-live-error")  # the worker's own message
-    _unroute_worker(page)
-    runs = _runs(page)
+    unroute_worker(page)
+    runs_before = _runs(page)
     page.fill("input[name=draw-value]", "5")
     page.press("input[name=draw-value]", "Enter")
     page.wait_for_function(
         "() => { const d = document.querySelector('.fpu-live'); return d.dataset.state === 'done'; }", timeout=60_000
     )
-    assert _runs(page) == runs + 1 and page.inner_text(".fpu-live-error") == ""
+    assert _runs(page) == runs_before + 1 and page.inner_text(".fpu-live-error") == ""
     assert page.evaluate("() => document.querySelector('.fpu-live').fpuLast.setting.draw") == 5
 
 
 def test_a_run_with_no_answer_times_out_with_a_message_and_the_next_run_computes(page, book_url):
     require_built(HTML / "fpulive" / "fput_kernel.wasm", "the live panels' files (make live-assets)")
-    _serve_worker(page, SILENT_WORKER)
+    serve_worker(page, SILENT_WORKER)
     page.goto(f"{book_url}/{CHAPTER}.html")
     page.wait_for_selector(".fpu-live[data-state=running]", timeout=60_000)
     page.eval_on_selector(".fpu-live", "d => { d.dataset.timeout = '2'; }")  # seconds, for this test
@@ -304,7 +235,7 @@ def test_a_run_with_no_answer_times_out_with_a_message_and_the_next_run_computes
     page.press("input[name=draw-value]", "Enter")
     page.wait_for_selector(".fpu-live[data-state=error]", timeout=30_000)
     assert "no answer from the worker within 2 s" in page.inner_text(".fpu-live-error")
-    _unroute_worker(page)
+    unroute_worker(page)
     page.eval_on_selector(".fpu-live", "d => { delete d.dataset.timeout; }")
     page.fill("input[name=draw-value]", "6")
     page.press("input[name=draw-value]", "Enter")

@@ -7,7 +7,7 @@
 * Bad input, pasted or uploaded, shows the message :func:`fpulib.studies.parts.read_parts` (or ``plan_parts``'
   count rules) raises for the same bytes under the same file name.
 * With every request that is not to the local server aborted, the tool computes and none is tried; chapter 10
-  weighs at most 1.9 MB (its HTML and the tool's files, counted as ``test_live_panels.py`` counts).
+  weighs at most ``PAGE_LIMIT`` of ``browser_support.py`` (its HTML and the tool's files).
 * A failing worker shows its message; the printed page hides the tool and shows the note that the HTML has it.
 """
 
@@ -15,11 +15,10 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from urllib.parse import urlparse
 
 import numpy as np
 import pytest
-from browser_support import HTML, require_built
+from browser_support import HTML, file_url_error, load_offline, open_live, page_weight
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from test_live_core import SMOOTHING_BOUND
@@ -30,15 +29,15 @@ from fpulib.studies.placement import evaluate_placement
 pytestmark = pytest.mark.browser
 
 CHAPTER = "book/10_recovering_recurrence"
-PAGE_LIMIT = 1.9e6  # bytes, as tests/browser/test_live_panels.py
 DONE = ".fpu-parts[data-state=done]"
 NAMES = ("as given", "sorted", "pairing")
+#: The tool's scripts of _static/ counted in the page's weight: every live script the page loads.
+SCRIPTS = ("/_static/fpulive_",)
 
 
 def _open(page, book_url):
-    require_built(HTML / "fpulive" / "fpulive_parts_worker.js", "the parts tool's files (make live-assets)")
-    page.goto(f"{book_url}/{CHAPTER}.html")
-    page.wait_for_selector(DONE, timeout=120_000)
+    worker = HTML / "fpulive" / "fpulive_parts_worker.js"
+    open_live(page, f"{book_url}/{CHAPTER}.html", DONE, worker, "the parts tool's files")
 
 
 def _values(m: int, seed: int, spread: float = 0.03) -> str:
@@ -154,45 +153,17 @@ def test_a_failing_worker_shows_its_message_and_the_print_shows_the_note(page, b
     assert "HTML version of this page has the parts tool" in page.inner_text(".fpu-parts-print")
 
 
-def _own(path: str) -> bool:
-    return path == f"/{CHAPTER}.html" or path.startswith(("/fpulive/", "/_static/fpulive_"))
-
-
 def test_the_tool_computes_with_every_other_host_blocked_and_the_page_weighs_at_most_the_limit(page, book_url):
-    blocked, sizes = [], {}
-
-    def route(r):
-        if urlparse(r.request.url).hostname in ("127.0.0.1", "localhost"):
-            r.continue_()
-        else:
-            blocked.append(r.request.url)
-            r.abort()
-
-    page.context.route("**/*", route)
-
-    def finished(request):
-        try:
-            sizes[request.url] = request.sizes()["responseBodySize"]
-        except Exception:  # a request without sizes (data:, aborted)
-            pass
-
-    page.context.on("requestfinished", finished)
-    _open(page, book_url)
-    page.wait_for_load_state("networkidle")
+    blocked, sizes = load_offline(page, lambda: _open(page, book_url))
     assert not blocked, blocked
     assert any(u.endswith("fpulive_parts_worker.js") for u in sizes), sorted(sizes)
-    own = {u: n for u, n in sizes.items() if _own(urlparse(u).path)}
-    total = sum(own.values())
-    assert total <= PAGE_LIMIT, f"{CHAPTER} weighs {total / 1e6:.2f} MB: {sorted(own.items(), key=lambda x: -x[1])[:5]}"
-    print(f"{CHAPTER}: {total / 1e6:.3f} MB counted")
+    own = page_weight(sizes, CHAPTER, SCRIPTS)
+    print(f"{CHAPTER}: {sum(own.values()) / 1e6:.3f} MB counted")
 
 
 def test_under_file_urls_the_tool_says_why_it_cannot_run(page):
     """Opened as a file, the reader still loads, but the browser refuses the worker's fetches: the tool says so."""
-    require_built(HTML / f"{CHAPTER}.html", "the built book")
-    page.goto((HTML / f"{CHAPTER}.html").as_uri())
-    page.wait_for_selector(".fpu-parts[data-state=error]", timeout=60_000)
-    text = page.inner_text(".fpu-parts-error")
+    text = file_url_error(page, CHAPTER, ".fpu-parts", ".fpu-parts-error")
     assert "file://" in text and "http.server" in text, text
 
 
