@@ -1,7 +1,8 @@
 """Write the static files of the book's live panels into ``_build/live/fpulive/``.
 
 The book serves them at ``fpulive/`` (``_config.yml``: ``html_extra_path``), beside ``_static/``, where the
-panel script ``_static/fpulive_panel.js`` finds them.  Every number the
+page scripts ``_static/fpulive_panel.js`` and ``_static/fpulive_parts.js`` find them (through the loader they
+share, ``_static/fpulive_common.js``).  Every number the
 browser cannot compute with the engine's bits is taken from fpulib here, at build time:
 
 * ``deviates/<d>.json`` — the standard-normal deviates of draw ``d`` (``LIVE_LIMITS["draw"]`` of
