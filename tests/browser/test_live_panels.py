@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -195,6 +196,26 @@ def test_soak_200_random_moves_leave_no_stuck_worker(page, book_url):
     assert not out["error"], out["error"]
     assert out["runs"] >= 11
     assert out["heap1"] <= 2 * out["heap0"] + 32e6, out  # the page's memory stays bounded
+
+
+#: The live scripts of _static/, each on every page, the shared loader first.
+LIVE_SCRIPTS = ("fpulive_common.js", "fpulive_panel.js", "fpulive_parts.js")
+LIVE_SCRIPT = re.compile(r'<script src="[./]*_static/(fpulive_\w+\.js)\?v=\w+"></script>')
+
+
+def test_every_page_loads_the_shared_loader_once_before_the_live_scripts():
+    """jupyter-book adds _static/*.js in the folder's order: _config.yml's priority puts fpulive_common.js first."""
+    pages = sorted(p for p in HTML.rglob("*.html") if "_static" not in p.parts and "_sources" not in p.parts)
+    require_built(HTML / f"{CHAPTER}.html", "the built book")
+    bad = []
+    for path in pages:
+        text = path.read_text(encoding="utf-8")
+        if text.startswith('<meta http-equiv="Refresh"'):  # index.html: a redirect to the first page
+            continue
+        scripts = LIVE_SCRIPT.findall(text)
+        if scripts[:1] != ["fpulive_common.js"] or sorted(scripts) != sorted(LIVE_SCRIPTS):
+            bad.append(f"{path.relative_to(HTML)}: {scripts}")
+    assert len(pages) >= 10 and not bad, "\n".join(bad)
 
 
 def test_under_file_urls_the_panel_says_why_it_cannot_run(page):
