@@ -3,51 +3,24 @@
 // placements "as given", "sorted" and "pairing": R at 1 and 2 T_R, the class, the best, and E_1/E against t/T_R.
 // The values are read and checked by ../fpulive/fpulive_parts.js (fpulib.studies.parts' rules and messages); the
 // runs go to a Web Worker (fpulive_core.js + fpulive_parts_worker.js) with the wasm kernel.  No library, no
-// network: every file comes from ../fpulive/ beside this script's _static/ folder.
+// network: every file comes from ../fpulive/ beside this script's _static/ folder, by _static/fpulive_common.js
+// (loaded before this script).
 (function () {
   "use strict";
-  const script = document.currentScript;
-  const BASE = new URL("../fpulive/", script && script.src ? script.src : location.href).href;
+  const C = window.FpuLiveCommon; // _static/fpulive_common.js: el, timeAxes and the loader of ../fpulive/
+  if (!C) throw new Error("fpulive_parts.js: _static/fpulive_common.js must be loaded before it");
+  const { el, json, kernelModule } = C;
   const MODELS = { symmetric: "Eq. 2 (symmetric)", asymmetric: "Eq. 5 (asymmetric)" };
   const TERMS = ["both", "linear", "nonlinear"];
 
-  function el(tag, attrs, ...children) {
-    const e = document.createElement(tag);
-    for (const [k, v] of Object.entries(attrs || {})) {
-      if (k === "class") e.className = v; else if (k === "text") e.textContent = v; else e.setAttribute(k, v);
-    }
-    for (const c of children) e.append(c);
-    return e;
-  }
-
-  const files = new Map(); // each file fetched once per page (a failed fetch is tried again)
-  function fetched(path, how) {
-    if (!files.has(path)) {
-      const p = fetch(BASE + path).then((r) => {
-        if (!r.ok) throw new Error(`${path}: HTTP ${r.status}`);
-        return how(r);
-      });
-      p.catch(() => files.delete(path));
-      files.set(path, p);
-    }
-    return files.get(path);
-  }
-  const json = (path) => fetched(path, (r) => r.json());
-  const kernelModule = () => fetched("fput_kernel.wasm", (r) => r.arrayBuffer().then((b) => WebAssembly.compile(b)));
-  const workerURL = () => fetched("fpulive_parts_worker.js", async (r) => {
-    const core = await fetch(BASE + "fpulive_core.js").then((c) => {
-      if (!c.ok) throw new Error(`fpulive_core.js: HTTP ${c.status}`);
-      return c.text();
-    });
-    return URL.createObjectURL(new Blob([core, "\n", await r.text()], { type: "text/javascript" }));
-  });
+  const workerURL = () => C.workerURL("fpulive_parts_worker.js");
   // The reader (fpulib's rules and messages), as a script tag: it works under file:// too.
   let reader = null;
   function loadReader() {
     if (!reader) {
       reader = new Promise((resolve, reject) => {
         if (window.FpuParts) return resolve(window.FpuParts);
-        const s = el("script", { src: BASE + "fpulive_parts.js" });
+        const s = el("script", { src: C.base + "fpulive_parts.js" });
         s.onload = () => resolve(window.FpuParts);
         s.onerror = () => { reader = null; reject(new Error("fpulive_parts.js could not be loaded")); };
         document.head.append(s);
@@ -263,23 +236,8 @@
     }
 
     function draw(result) {
-      const ctx = canvas.getContext("2d");
-      const W = canvas.width, H = canvas.height, L = 48, R = 12, T = 12, B = 34;
       const span = Math.max(...spans) + Number(d.window) + Number(d.spanMargin);
-      const X = (x) => L + (x / span) * (W - L - R), Y = (y) => T + (1.02 - y) / 1.04 * (H - T - B);
-      ctx.clearRect(0, 0, W, H);
-      ctx.strokeStyle = "#999"; ctx.lineWidth = 1; ctx.fillStyle = "#333"; ctx.font = "12px sans-serif";
-      ctx.strokeRect(L, T, W - L - R, H - T - B);
-      ctx.textAlign = "center";
-      for (let x = 0; x <= span + 1e-9; x += 0.5) ctx.fillText(x.toFixed(1), X(x), H - B + 15);
-      ctx.fillText("t / T_R", (L + W - R) / 2, H - 4);
-      ctx.textAlign = "right";
-      for (const y of [0, 0.5, 1]) ctx.fillText(String(y), L - 5, Y(y) + 4);
-      ctx.save(); ctx.translate(12, (T + H - B) / 2); ctx.rotate(-Math.PI / 2); ctx.textAlign = "center";
-      ctx.fillText("E_1 / E", 0, 0); ctx.restore();
-      ctx.setLineDash([2, 3]); ctx.strokeStyle = "#666";
-      for (const k of spans) { ctx.beginPath(); ctx.moveTo(X(k), T); ctx.lineTo(X(k), H - B); ctx.stroke(); }
-      ctx.setLineDash([]);
+      const { ctx, W, R, T, X, Y } = C.timeAxes(canvas, { span, step: 0.5, digits: 1, ylabel: "E_1 / E", marks: spans });
       result.placements.forEach((r, i) => {
         ctx.strokeStyle = colours[i % colours.length]; ctx.lineWidth = 1.2; ctx.beginPath();
         r.t.forEach((t, j) => {
