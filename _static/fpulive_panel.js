@@ -13,12 +13,12 @@
     eq5: { label: "Eq. 5 (asymmetric)", coupling: "asymmetric" },
     bond: { label: "control (bond-disordered)", coupling: "bond" },
   };
-  // The controls' ranges, the smallest |alpha|, the run's span and the window of R come from scheme.json
-  // (tools/live_assets.py, from fpulib.viz.live_panel): the page holds none of them itself.
-  // A run without an answer for this long is abandoned with a message (its worker dropped); a panel's
+  // The controls' ranges, the smallest |alpha|, the run's span, the window of R and the run's time-out come from
+  // scheme.json (tools/live_assets.py, from fpulib.viz.live_panel): the page holds none of them itself.
+  // A run without an answer for scheme.run_timeout_s is abandoned with a message (its worker dropped); a panel's
   // data-timeout (seconds), read at each run, overrides it, for the tests.
-  const RUN_TIMEOUT = 60000; // ms
-  const runTimeout = (div) => (Number(div && div.dataset.timeout) > 0 ? 1000 * Number(div.dataset.timeout) : RUN_TIMEOUT);
+  const runTimeout = (div, scheme) =>
+    1000 * (Number(div && div.dataset.timeout) > 0 ? Number(div.dataset.timeout) : scheme.run_timeout_s);
   const FILE_HINT = " (this page was opened as a file: browsers refuse a Web Worker and its fetches under file://; serve the book's folder over http, e.g. python -m http.server in _build/html)";
   const hint = () => (typeof location !== "undefined" && location.protocol === "file:" ? FILE_HINT : "");
 
@@ -32,7 +32,7 @@
   // and the run rejected: the next run starts a new one.  A run with no answer within `timeout` ms is
   // rejected with a message and its worker dropped the same way.
   class Runner {
-    constructor(timeout = RUN_TIMEOUT) { this.worker = null; this.pending = null; this.seq = 0; this.timeout = timeout; }
+    constructor(timeout) { this.worker = null; this.pending = null; this.seq = 0; this.timeout = timeout; }
     start(url) {
       const w = new Worker(url);
       this.worker = w;
@@ -193,7 +193,7 @@
     const LIMITS = scheme.limits, SPAN = scheme.span, WINDOW = scheme.window;
     const colours = JSON.parse(div.dataset.modeColours || '["#0072B2","#E69F00","#009E73","#CC79A7"]');
     const classColours = JSON.parse(div.dataset.classColours || "{}");
-    const runner = new Runner(runTimeout(div));
+    const runner = new Runner(runTimeout(div, scheme));
     const trKnown = new Map();
     div.replaceChildren();
     const clamp = (name, raw, previous, notes) => clampNumber(scheme, name, raw, previous, notes);
@@ -237,7 +237,7 @@
       div.dataset.state = "running";
       readout.textContent = trKnown.has(key) ? "computing…" : `computing T_R of the ideal chain (N = ${s.n}) and the draw…`;
       try {
-        runner.timeout = runTimeout(div);
+        runner.timeout = runTimeout(div, scheme);
         const r = await runner.run(s);
         trKnown.set(key, r.tR);
         error.textContent = "";
@@ -341,7 +341,7 @@
   // and dropped from the pool, and the run it serves rejected; a run with no answer from any worker within
   // `timeout` ms is rejected with a message, its workers dropped.
   class EnsembleRunner {
-    constructor(timeout = RUN_TIMEOUT) { this.pool = []; this.job = null; this.seq = 0; this.trKnown = new Map(); this.timeout = timeout; }
+    constructor(timeout) { this.pool = []; this.job = null; this.seq = 0; this.trKnown = new Map(); this.timeout = timeout; }
     spawn(url) {
       const w = new Worker(url);
       w.onerror = (ev) => { // from its creation: a script that fails to load fires before any message
@@ -456,7 +456,7 @@
     for (const [coupling, m] of Object.entries(chart)) {
       cells[coupling] = Object.entries(m).map(([k, v]) => { const [n, p] = k.split("|"); return [Number(n), Number(p), v]; });
     }
-    const runner = new EnsembleRunner(runTimeout(div));
+    const runner = new EnsembleRunner(runTimeout(div, scheme));
     div.replaceChildren();
     const clamp = (name, raw, previous, notes) => clampIn(ENS_LIMITS, name, raw, previous, notes, { integer: name !== "percent" });
     const { form, controls, numberControl, selectControl } = controlForm(ENS_LIMITS, clamp, note, schedule);
@@ -496,7 +496,7 @@
       readout.textContent = runner.trKnown.has(`${s.n}|${s.alpha}`) ? "computing…" : `computing T_R of the ideal chain (N = ${s.n}), then the draws…`;
       const partial = new Array(count);
       try {
-        runner.timeout = runTimeout(div);
+        runner.timeout = runTimeout(div, scheme);
         const out = await runner.run(s, count, (done, total, d, r) => {
           partial[d] = r;
           bar.value = done;
@@ -644,14 +644,14 @@
   // For the browser tests: one setting through a fresh worker, every sample ({full: true}).
   window.FpuLivePanels = {
     base: C.base,
-    compute: (s) => {
-      const r = new Runner();
+    compute: async (s) => {
+      const r = new Runner(runTimeout(null, await json("scheme.json")));
       const done = () => r.worker && r.worker.terminate();
       return r.run({ ...s, full: true }).finally(done);
     },
     // draws 0..count-1 of a setting through a fresh pool of workers: {results (per draw), tR, workers, seconds}
-    ensemble: (s, count) => {
-      const r = new EnsembleRunner();
+    ensemble: async (s, count) => {
+      const r = new EnsembleRunner(runTimeout(null, await json("scheme.json")));
       return r.run(s, count).finally(() => r.close());
     },
     interval: clopperPearson,

@@ -325,3 +325,13 @@ def test_typed_values_are_rounded_clamped_and_kept_off_zero_alpha_as_python_woul
     for (name, raw), g in zip(cases, got, strict=True):
         assert g["value"] == want(name, raw), (name, raw, g)
         assert bool(g["notes"]) == (float(raw) != want(name, raw)), (name, raw, g)
+
+
+def test_the_page_takes_its_run_time_out_from_the_scheme_and_types_no_number_of_its_own():
+    from fpulib.viz.live_panel import LIVE_RUN, live_numbers
+
+    assert live_numbers()["run_timeout_s"] == LIVE_RUN["run_timeout_s"] > 0
+    js = PANEL_JS.read_text(encoding="utf-8")
+    assert "scheme.run_timeout_s" in js
+    for typed in ("60000", "60_000", "60 * 1000", "RUN_TIMEOUT"):
+        assert typed not in js, typed

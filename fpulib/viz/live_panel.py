@@ -24,6 +24,7 @@ __all__ = [
     "CLASS_LETTERS",
     "ENSEMBLE_LIMITS",
     "LIVE_ALPHA_MIN",
+    "LIVE_INTERVAL_BOUND",
     "LIVE_LIMITS",
     "LIVE_PAIRS",
     "LIVE_RUN",
@@ -44,13 +45,15 @@ LIVE_ALPHA_MIN = 0.05
 #: sampling); the T_R search runs the ideal chain over windows doubled from ``search_start_t1`` T_1 while
 #: they are at most ``search_limit_t1`` T_1, sampled every T_1 / ``search_samples_per_t1`` (the search of
 #: :func:`fpulib.ensembles.recurrence.recurrence_time`, its constants; ``tests/test_live_core.py`` checks that the
-#: page's search is the engine's).
+#: page's search is the engine's).  A run with no answer from its worker for ``run_timeout_s`` seconds is
+#: abandoned with a message (the worker stopped; the next move starts a new one).
 LIVE_RUN = {
     "span": DEFAULT_SPAN,
     "draw_samples_per_t1": 8,
     "search_start_t1": recurrence.SEARCH_START_T1,
     "search_limit_t1": recurrence.SEARCH_LIMIT_T1,
     "search_samples_per_t1": recurrence.SEARCH_SAMPLES_PER_T1,
+    "run_timeout_s": 60.0,
 }
 #: The table of ``(label, setting, draw)`` on which the page's numbers are checked against the engine's, in Node
 #: (``tests/test_live_core.py``) and in Chromium (``tests/browser/test_live_panels.py``); the C kernel's own
@@ -81,6 +84,10 @@ LIVE_PAIRS = (
     ("eq2 both 1% N=64 alpha=-0.5", Setting(n=64, alpha=-0.5, percent=1.0), 0),
     ("eq5 linear 20% N=64 diverges", Setting(n=64, percent=20.0, terms="linear", coupling="asymmetric"), 2),
 )
+#: Bound on the gap between the page's Clopper–Pearson interval (chapter 9's live ensemble, computed in the page from
+#: binomial tails) and SciPy's (:func:`fpulib.ensembles.stats.binomial_interval`), on a table of (k, n)
+#: (``tests/browser/test_live_ensemble.py``).
+LIVE_INTERVAL_BOUND = 1e-10
 #: Bound on ``|R_page - R_engine|`` and the same for the depth: the running mean over w = 8 samples of values in [0, 1],
 #: summed in another order (NumPy's ``convolve`` in fpulib), differs by at most about w eps.
 LIVE_R_BOUND = 1e-14

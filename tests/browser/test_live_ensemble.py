@@ -35,6 +35,7 @@ from browser_support import (
 from fpulib.ensembles.ensemble import Setting, ensemble, simulate_draw
 from fpulib.ensembles.paper import BOOK_DRAWS, BOOK_SEED
 from fpulib.ensembles.stats import binomial_interval
+from fpulib.viz.live_panel import LIVE_INTERVAL_BOUND as INTERVAL_BOUND
 from fpulib.viz.live_panel import LIVE_R_BOUND
 
 pytestmark = pytest.mark.browser
@@ -43,7 +44,6 @@ CHAPTER = "book/09_design_chart"
 PANEL = ".fpu-live-ens"
 DONE = f"{PANEL}[data-state=done]"
 #: |interval_js - interval_scipy| at each end: the page sums binomial terms in logs and bisects to the double.
-INTERVAL_BOUND = 1e-10
 
 #: (setting, draws): the chart's starting cell, and two at ±20 % of Eq. 5 that diverge, break, stay weak, recur and
 #: stop exchanging (every class of the engine between them).
