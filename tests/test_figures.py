@@ -428,6 +428,18 @@ def test_plot_draw_cost_plots_the_measured_and_the_model():
     assert_readable(fig)
 
 
+def test_plot_draw_cost_draws_the_cost_model_itself_along_its_line():
+    """Chapter 9 passes fpulib's own draw_seconds, which takes an integer N (the line's N are rounded down)."""
+    from fpulib.scale.grid import draw_seconds
+
+    fig, ax = plt.subplots(figsize=(5.0, 3.3), layout="constrained")
+    VD.plot_draw_cost(ax, {64: 0.08, 128: 0.9}, draw_seconds, model_sizes=(512,), span=1.3)
+    line = {line.get_label(): line for line in ax.get_lines()}["cost model $c\\,N^{3.5}$ span"]
+    x, y = line.get_data()
+    assert len(x) == 50 and np.array_equal(y, [draw_seconds(int(n), 1.3) for n in x])
+    plt.close(fig)
+
+
 @pytest.mark.slow
 def test_plot_scan():
     scan = D.sensitivity_settings()

@@ -297,11 +297,13 @@ def plot_levels(ax, levels: dict, laws: dict, *, names: dict, colours: dict, mor
 
 def plot_draw_cost(ax, measured: dict, model, *, model_sizes, span: float):
     """Seconds of one draw against N, log–log: ``measured`` (N -> s) as filled points, the cost model
-    ``model(n, span)`` (:func:`fpulib.scale.grid.draw_seconds`) as a line, and ``model_sizes`` that were not
+    ``model(n, span)`` (:func:`fpulib.scale.grid.draw_seconds`, of an integer N) as a line, and ``model_sizes`` that were not
     measured as open points labelled "model"."""
     n = np.array(sorted(measured))
     line = np.geomspace(min(n.min(), *model_sizes) * 0.8, max(n.max(), *model_sizes) * 1.25, 50)
-    ax.plot(line, [model(x, span) for x in line], color="0.4", lw=1, ls="--", label="cost model $c\\,N^{3.5}$ span")
+    ax.plot(
+        line, [model(int(x), span) for x in line], color="0.4", lw=1, ls="--", label="cost model $c\\,N^{3.5}$ span"
+    )
     ax.plot(n, [measured[k] for k in n], "o", color="#0072B2", ms=6, label="measured (one call each)")
     extra = np.array([m for m in model_sizes if m not in measured])
     if extra.size:
