@@ -202,16 +202,7 @@ def draw_seconds(
     )
 
 
-def draw_seconds_of(
-    n: int,
-    span: float,
-    *,
-    t_end: float | None = None,
-    sample_every: float | None = None,
-    method: str = DEFAULT_METHOD,
-    dt: float | None = None,
-    t_recurrence: float | None = None,
-) -> float:
+def draw_seconds_of(n, span, *, t_end=None, sample_every=None, method=DEFAULT_METHOD, dt=None, t_recurrence=None):
     """:func:`draw_seconds` of arguments checked already (a plan's, a checked setting's, a checked config's)."""
     t_rec = estimated_recurrence_time(n) if t_recurrence is None else float(t_recurrence)
     t_run = span * t_rec if t_end is None else float(t_end)
